@@ -1,0 +1,201 @@
+"""Control-affine systems  q' = f(q) + G(q) u  (eq. (2)).
+
+A :class:`ControlAffineSystem` holds CasADi SX expressions in symbolic
+parameters, so that the same expressions serve numerical planning (parameters
+substituted by their values) and symbolic proofs (parameters kept).  It can be
+built directly or from an affine Pfaffian constraint A(q) q' = b(q) (eq. (1)) by
+:func:`from_pfaffian`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ModelError
+
+
+@dataclass(frozen=True, eq=False)
+class ControlAffineSystem:
+    """The system q' = f(q) + G(q) u of eq. (2).
+
+    Attributes
+    ----------
+    name : str
+        Registry name of the model.
+    q : casadi.SX, shape (n, 1)
+        State symbols, named by ``state_names``.
+    u : casadi.SX, shape (m, 1)
+        Control symbols, named by ``control_names``.
+    f_sym : casadi.SX, shape (n, 1)
+        Drift, in the state and the symbolic parameters ``params``.
+    G_sym : casadi.SX, shape (n, m)
+        Control matrix, in the state and the symbolic parameters.
+    params : casadi.SX, shape (k, 1)
+        Parameter symbols, named by the keys of ``parameter_values`` (in order).
+    parameter_values : dict
+        Numerical parameter values used by :attr:`f`, :attr:`G` and the Functions.
+    description : str
+        One line for listings and reports.
+    outputs : dict
+        Named scalar expressions of the state and parameters worth reporting
+        (e.g. the end-effector position ``x_e``), evaluated by :attr:`output_function`.
+    """
+
+    name: str
+    q: ca.SX
+    u: ca.SX
+    f_sym: ca.SX
+    G_sym: ca.SX
+    state_names: tuple[str, ...]
+    control_names: tuple[str, ...]
+    params: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
+    parameter_values: Mapping[str, float] = field(default_factory=dict)
+    description: str = ""
+    outputs: Mapping[str, ca.SX] = field(default_factory=dict)
+
+    def __post_init__(self):
+        n, m = self.q.numel(), self.u.numel()
+        if self.f_sym.shape != (n, 1) or self.G_sym.shape != (n, m):
+            raise ValueError(f"model {self.name}: f must be {n}x1 and G {n}x{m}, got "
+                             f"{self.f_sym.shape} and {self.G_sym.shape}")
+        if len(self.state_names) != n or len(self.control_names) != m:
+            raise ValueError(f"model {self.name}: names do not match dimensions")
+        if self.params.numel() != len(self.parameter_values):
+            raise ValueError(f"model {self.name}: parameter symbols and values differ")
+
+    # -- dimensions -------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of states."""
+        return self.q.numel()
+
+    @property
+    def m(self) -> int:
+        """Number of controls."""
+        return self.u.numel()
+
+    # -- numerical expressions ------------------------------------------------
+    @cached_property
+    def _param_vector(self) -> ca.DM:
+        return ca.DM([float(v) for v in self.parameter_values.values()])
+
+    def substitute_parameters(self, expr: ca.SX) -> ca.SX:
+        """Replace the parameter symbols in ``expr`` by their numerical values."""
+        if self.params.numel() == 0:
+            return expr
+        return ca.substitute(expr, self.params, self._param_vector)
+
+    @cached_property
+    def f(self) -> ca.SX:
+        """Drift f(q) with numerical parameters, shape (n, 1)."""
+        return self.substitute_parameters(self.f_sym)
+
+    @cached_property
+    def G(self) -> ca.SX:
+        """Control matrix G(q) with numerical parameters, shape (n, m)."""
+        return self.substitute_parameters(self.G_sym)
+
+    @cached_property
+    def rhs(self) -> ca.SX:
+        """f(q) + G(q) u, shape (n, 1)."""
+        return self.f + ca.mtimes(self.G, self.u)
+
+    # -- compiled Functions ----------------------------------------------------
+    @cached_property
+    def dynamics(self) -> ca.Function:
+        """Function (q, u) -> f(q) + G(q) u."""
+        return ca.Function("dynamics", [self.q, self.u], [self.rhs], ["q", "u"], ["qdot"])
+
+    @cached_property
+    def linearization(self) -> ca.Function:
+        """Function (q, u) -> (A, B) of eq. (7): A = d(f + G u)/dq, B = G(q)."""
+        return ca.Function("linearization", [self.q, self.u],
+                           [ca.jacobian(self.rhs, self.q), self.G], ["q", "u"], ["A", "B"])
+
+    @cached_property
+    def fields(self) -> ca.Function:
+        """Function q -> (f(q), G(q))."""
+        return ca.Function("fields", [self.q], [self.f, self.G], ["q"], ["f", "G"])
+
+    @cached_property
+    def output_function(self) -> ca.Function:
+        """Function q -> named outputs, one scalar each (numerical parameters)."""
+        names = list(self.outputs)
+        exprs = [self.substitute_parameters(self.outputs[k]) for k in names]
+        return ca.Function("outputs", [self.q], exprs, ["q"], names)
+
+    def with_parameters(self, overrides: Mapping[str, float]) -> "ControlAffineSystem":
+        """A copy with some parameter values replaced (names are checked)."""
+        unknown = [k for k in overrides if k not in self.parameter_values]
+        if unknown:
+            known = ", ".join(self.parameter_values) or "none"
+            raise ModelError(f"model {self.name} has no parameter {unknown[0]!r} (known: {known})")
+        values = dict(self.parameter_values)
+        values.update({k: float(v) for k, v in overrides.items()})
+        return ControlAffineSystem(self.name, self.q, self.u, self.f_sym, self.G_sym,
+                                   self.state_names, self.control_names, self.params,
+                                   values, self.description, self.outputs)
+
+    def state_index(self, name: str) -> int:
+        """Index of a named state coordinate."""
+        return self.state_names.index(name)
+
+
+def symbols(names: Sequence[str]) -> ca.SX:
+    """A column of SX symbols with the given names."""
+    return ca.vertcat(*[ca.SX.sym(n) for n in names]) if names else ca.SX(0, 1)
+
+
+def from_pfaffian(name: str, q: ca.SX, A: ca.SX, b: ca.SX, actuated: Sequence[int],
+                  control_names: Sequence[str], state_names: Sequence[str],
+                  params: ca.SX | None = None,
+                  parameter_values: Mapping[str, float] | None = None,
+                  description: str = "",
+                  outputs: Mapping[str, ca.SX] | None = None) -> ControlAffineSystem:
+    """The associated control system of A(q) q' = b(q) (eqs. (1)-(2)).
+
+    The actuated coordinates (indices ``actuated``, m = n - l of them) are driven
+    directly: u = their velocities.  The remaining l velocities follow from the
+    constraint, which requires the l x l block A_u of unactuated columns to be
+    invertible.  This gives
+
+        G = [ -A_u^{-1} A_a ; I ]     (columns span ker A),
+        f = [  A_u^{-1} b   ; 0 ]     (f = A# b with the right inverse A# = [A_u^{-1}; 0]),
+
+    rows ordered as the coordinates.
+
+    Parameters
+    ----------
+    A : casadi.SX, shape (l, n)
+    b : casadi.SX, shape (l, 1)
+    actuated : sequence of int
+        Indices of the actuated coordinates.
+    """
+    n = q.numel()
+    l = A.shape[0]
+    actuated = list(actuated)
+    unactuated = [i for i in range(n) if i not in actuated]
+    if A.shape != (l, n) or b.shape != (l, 1) or len(unactuated) != l:
+        raise ValueError(f"{name}: a Pfaffian constraint of {l} rows needs {n - l} actuated "
+                         f"coordinates, got {len(actuated)}")
+    A_u = A[:, unactuated]
+    A_a = A[:, actuated]
+    A_u_inv = ca.inv(A_u) if l > 1 else 1 / A_u
+    m = len(actuated)
+    G = ca.SX.zeros(n, m)
+    f = ca.SX.zeros(n, 1)
+    G[unactuated, :] = -ca.mtimes(A_u_inv, A_a)
+    f[unactuated, :] = ca.mtimes(A_u_inv, b)
+    for col, i in enumerate(actuated):
+        G[i, col] = 1
+    u = symbols(control_names)
+    return ControlAffineSystem(name, q, u, ca.simplify(f), ca.simplify(G), tuple(state_names),
+                               tuple(control_names),
+                               params if params is not None else ca.SX(0, 1),
+                               dict(parameter_values or {}), description, dict(outputs or {}))
+

@@ -1,0 +1,193 @@
+"""Minimum-energy planning by direct multiple shooting and IPOPT (``solver: ipopt``).
+
+    minimise   int_0^T |u(t)|^2 dt
+    subject to q' = f(q) + G(q) u,  q(0) = q0,  q(T) = qd,
+               optional bounds on the controls and on named states,
+
+with u a polynomial of degree ``degree`` on each of N intervals (coefficients in
+the monomials of the local time tau in [0, 1]), so the energy is the exact
+quadrature sum_k h_k c_k^T H c_k, H the Hilbert matrix.  Each interval is
+integrated by M RK4 steps (or by a CasADi integrator); the interval end states are
+decision variables, initialised by simulating the problem's initial control.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .. import controls
+from ..errors import ProblemError
+from ..validation import (Field, Schema, boolean, choice, nonnegative_int, positive_int,
+                          scalar_mapping, vector)
+from .base import PlanOutcome, Planner, register
+
+DEFAULT_IPOPT_OPTIONS = {
+    "print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-12,
+    "max_iter": 200,
+}
+
+
+def _bounds(value, where):
+    """[lo, hi] for every control, or one [lo, hi] per control."""
+    if not isinstance(value, (list, tuple)) or not value:
+        raise ProblemError(f"{where}: expected [lo, hi] or a list of [lo, hi] per control")
+    if isinstance(value[0], (list, tuple)):
+        return [vector(v, 2, f"{where}[{i}]", "[lo, hi]") for i, v in enumerate(value)]
+    return [vector(value, 2, where, "[lo, hi]")]
+
+
+def _state_bounds(value, where):
+    if not isinstance(value, dict):
+        raise ProblemError(f"{where}: expected a mapping state name -> [lo, hi]")
+    return {k: vector(v, 2, f"{where}.{k}", "[lo, hi]") for k, v in value.items()}
+
+
+SCHEMA = Schema(
+    Field("N", positive_int, 100, "number of control intervals"),
+    Field("degree", nonnegative_int, 0, "polynomial degree of the control on each interval"),
+    Field("integrator", choice(["rk4", "cvodes"]), "rk4",
+          "interval integrator: rk4 (M fixed steps) or cvodes (CasADi's adaptive integrator)"),
+    Field("M", positive_int, 4, "RK4 steps per interval"),
+    Field("expand", boolean, False, "expand the NLP to SX before solving: faster iterations, "
+          "much slower build (0.6 s at N = 100); false keeps CasADi's mapped MX graph"),
+    Field("control_bounds", _bounds, None, "[lo, hi] for all controls or one pair per control"),
+    Field("state_bounds", _state_bounds, None, "mapping state name -> [lo, hi]"),
+    Field("ipopt", scalar_mapping, {}, "IPOPT options passed to casadi.nlpsol unchanged "
+          f"(defaults: {DEFAULT_IPOPT_OPTIONS})"),
+)
+
+
+def rk4_interval(model, degree: int, steps: int) -> ca.Function:
+    """(x, c, h) -> x after one interval of length h with u(tau) = C [1, tau, .., tau^d]."""
+    x = ca.SX.sym("x", model.n)
+    c = ca.SX.sym("c", model.m * (degree + 1))
+    h = ca.SX.sym("h")
+    C = ca.reshape(c, model.m, degree + 1)
+
+    def u_at(tau):
+        return ca.mtimes(C, ca.vertcat(*[tau ** j for j in range(degree + 1)]))
+
+    f = model.dynamics
+    dt = h / steps
+    xk = x
+    for s in range(steps):
+        tau0 = s / steps
+        k1 = f(xk, u_at(tau0))
+        k2 = f(xk + dt / 2 * k1, u_at(tau0 + 0.5 / steps))
+        k3 = f(xk + dt / 2 * k2, u_at(tau0 + 0.5 / steps))
+        k4 = f(xk + dt * k3, u_at(tau0 + 1.0 / steps))
+        xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("rk4_interval", [x, c, h], [xk], ["x", "c", "h"], ["xf"])
+
+
+def cvodes_interval(model, degree: int) -> ca.Function:
+    """(x, c, h) -> x after one interval, integrated by CVODES."""
+    x = ca.SX.sym("x", model.n)
+    c = ca.SX.sym("c", model.m * (degree + 1))
+    h = ca.SX.sym("h")
+    s = ca.SX.sym("s")
+    C = ca.reshape(c, model.m, degree + 1)
+    u = ca.mtimes(C, ca.vertcat(*[s ** j for j in range(degree + 1)]))
+    dae = {"x": x, "t": s, "p": ca.vertcat(c, h), "ode": h * model.dynamics(x, u)}
+    F = ca.integrator("interval", "cvodes", dae, 0.0, 1.0, {"abstol": 1e-12, "reltol": 1e-12})
+    xs, cs, hs = ca.MX.sym("x", model.n), ca.MX.sym("c", c.numel()), ca.MX.sym("h")
+    return ca.Function("cvodes_interval", [xs, cs, hs], [F(x0=xs, p=ca.vertcat(cs, hs))["xf"]],
+                       ["x", "c", "h"], ["xf"])
+
+
+@register("ipopt")
+class IpoptPlanner(Planner):
+    """Direct multiple shooting, minimum control energy, IPOPT."""
+
+    schema = SCHEMA
+
+    def build(self) -> None:
+        s, model, pb = self.settings, self.problem.model, self.problem
+        N, d = s["N"], s["degree"]
+        n, m = model.n, model.m
+        self.grid = np.linspace(0.0, pb.T, N + 1)
+        h = pb.T / N
+        if s["integrator"] == "rk4":
+            step = rk4_interval(model, d, s["M"])
+        else:
+            step = cvodes_interval(model, d)
+        self.step = step
+        nc = m * (d + 1)
+        X = ca.MX.sym("X", n, N + 1)
+        U = ca.MX.sym("U", nc, N)
+        gaps = step.map(N)(X[:, :-1], U, h) - X[:, 1:]
+        hilbert = np.array([[1.0 / (i + j + 1) for j in range(d + 1)] for i in range(d + 1)])
+        weight = h * np.kron(hilbert, np.eye(m))          # coefficient order: (power, control)
+        energy = ca.sum2(ca.sum1(U * ca.mtimes(ca.DM(weight), U)))
+        w = ca.vertcat(ca.vec(X), ca.vec(U))
+        nlp = {"x": w, "f": energy, "g": ca.vec(gaps)}
+        opts = dict(DEFAULT_IPOPT_OPTIONS)
+        if s["integrator"] == "cvodes":
+            opts["hessian_approximation"] = "limited-memory"
+        opts.update(s["ipopt"])
+        self.solver = ca.nlpsol("ms", "ipopt", nlp, {"ipopt": opts, "print_time": False,
+                                                      "expand": s["expand"] and s["integrator"] == "rk4"})
+        self._bounds(N, d)
+
+    def _bounds(self, N, d):
+        s, model, pb = self.settings, self.problem.model, self.problem
+        n, m = model.n, model.m
+        xlo = np.full((n, N + 1), -np.inf)
+        xhi = np.full((n, N + 1), np.inf)
+        for name, (lo, hi) in (s["state_bounds"] or {}).items():
+            if name not in model.state_names:
+                raise ProblemError(f"solver.settings.state_bounds.{name}: unknown state "
+                                   f"(states: {', '.join(model.state_names)})")
+            i = model.state_index(name)
+            xlo[i], xhi[i] = lo, hi
+        xlo[:, 0] = xhi[:, 0] = pb.q0
+        xlo[:, -1] = xhi[:, -1] = pb.qd
+        ulo = np.full((m * (d + 1), N), -np.inf)
+        uhi = np.full((m * (d + 1), N), np.inf)
+        cb = s["control_bounds"]
+        if cb is not None:
+            if d > 0:
+                raise ProblemError("solver.settings.control_bounds: bounds are supported for "
+                                   "degree 0 (piecewise-constant) controls only")
+            if len(cb) not in (1, m):
+                raise ProblemError(f"solver.settings.control_bounds: give one [lo, hi] or {m}")
+            pairs = cb * m if len(cb) == 1 else cb
+            for i, (lo, hi) in enumerate(pairs):
+                ulo[i], uhi[i] = lo, hi
+        self.lbx = np.concatenate([xlo.ravel(order="F"), ulo.ravel(order="F")])
+        self.ubx = np.concatenate([xhi.ravel(order="F"), uhi.ravel(order="F")])
+
+    def initial_guess(self):
+        """Project u0 onto the grid and simulate it with the planner's own step."""
+        s, pb, model = self.settings, self.problem, self.problem.model
+        N, d = s["N"], s["degree"]
+        u0 = controls.project(pb.initial_control, self.grid, d)
+        coeffs = u0.params[:, 2:].T                          # (m (d+1), N)
+        h = pb.T / N
+        X = np.array(self.step.mapaccum(N)(pb.q0, coeffs, h))
+        X = np.hstack([pb.q0[:, None], X])
+        return np.concatenate([X.ravel(order="F"), coeffs.ravel(order="F")])
+
+    def plan(self) -> PlanOutcome:
+        s, pb, model = self.settings, self.problem, self.problem.model
+        N, d, n, m = s["N"], s["degree"], model.n, model.m
+        sol = self.solver(x0=self.initial_guess(), lbx=self.lbx, ubx=self.ubx, lbg=0, ubg=0)
+        stats = self.solver.stats()
+        w = np.array(sol["x"]).ravel()
+        coeffs = w[n * (N + 1):].reshape(m * (d + 1), N, order="F")
+        control = controls.piecewise_polynomial(self.grid, coeffs.T.reshape(N, d + 1, m))
+        x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, pb.T / N))[:, -1]
+        its = stats.get("iterations", {})
+        history = [{"iteration": k, "objective": float(o), "infeasibility": float(i)}
+                   for k, (o, i) in enumerate(zip(its.get("obj", []), its.get("inf_pr", [])))]
+        ok = bool(stats.get("success"))
+        ret = stats.get("return_status", "unknown")
+        message = f"IPOPT: {ret}"
+        if not ok:
+            message += " - try a different initial control, a larger max_iter, or looser bounds"
+        self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations, "
+                 f"energy {float(sol['f']):.6e}")
+        return PlanOutcome(ok, "solved" if ok else f"ipopt_{ret.lower()}", message, control,
+                           int(stats.get("iter_count", 0)), history,
+                           float(np.linalg.norm(x_end - pb.qd)))

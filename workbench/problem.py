@@ -1,0 +1,194 @@
+"""Problem files: YAML -> validated, frozen :class:`Problem`.
+
+A problem names the model and its parameters, the horizon T, the start q0 and
+goal qd (in the model's coordinates), the initial control u0 and the planner with
+its settings.  Example (``problems/src_paper.yaml``)::
+
+    model: {name: src_manipulator, parameters: {p: 0.02}}
+    horizon: 20
+    start: [0, 0, pi/8]
+    goal: [-pi/10, pi/6, pi/2]
+    initial_control: {constant: [pi/120, pi/64]}
+    solver: {name: ipopt, settings: {N: 100}}
+
+YAML is read with ``yaml.safe_load`` and numbers may be formulas (``pi/8``), parsed
+by :mod:`workbench.expressions`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import yaml
+
+from . import controls
+from .errors import ModelError, ProblemError
+from .models import MODELS, ControlAffineSystem, build_model
+from .validation import (check_keys, matrix, number, positive_number, vector)
+
+TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
+            "tolerance", "rank_tolerance", "solver")
+DEFAULT_TOLERANCE = 1e-8
+DEFAULT_RANK_TOLERANCE = 1e-8
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A validated motion-planning task H_{q0,T}(u) = qd (§3).
+
+    Attributes
+    ----------
+    model : ControlAffineSystem
+    T : float
+    q0, qd : ndarray, shape (n,)
+    initial_control : Control
+    tolerance : float
+        A plan is accepted when the verified |q(T) - qd| (Euclidean) is at most this.
+    rank_tolerance : float
+        Relative singular-value threshold for the Gram-matrix rank verdict.
+    solver : str
+        Planner name from the problem file (``--solver`` may override it).
+    settings : dict
+        The planner settings as written (validated by the planner's schema).
+    echo : dict
+        The problem as read, for result files.
+    """
+
+    name: str
+    description: str
+    model: ControlAffineSystem
+    T: float
+    q0: np.ndarray
+    qd: np.ndarray
+    initial_control: controls.Control
+    tolerance: float
+    rank_tolerance: float
+    solver: str | None
+    settings: Mapping[str, Any]
+    echo: Mapping[str, Any] = field(default_factory=dict)
+    base_dir: Path = Path(".")
+
+
+def read_yaml(path: str | Path, where: str = "") -> Any:
+    """Read a YAML file safely; errors name the file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ProblemError(f"{where or path}: cannot read {path}: {exc.strerror}") from None
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        raise ProblemError(f"{path}: not valid YAML{at}: {getattr(exc, 'problem', exc)}") from None
+
+
+def load_problem(path: str | Path) -> Problem:
+    """Read and validate a problem file."""
+    path = Path(path)
+    data = read_yaml(path)
+    if data is None:
+        raise ProblemError(f"{path}: the file is empty")
+    return problem_from_dict(data, base_dir=path.parent, default_name=path.stem)
+
+
+def _model(data: Any) -> ControlAffineSystem:
+    if isinstance(data, str):
+        data = {"name": data}
+    check_keys(data, ("name", "parameters"), "model", required=("name",))
+    name = data["name"]
+    if name not in MODELS:
+        import difflib
+        hint = difflib.get_close_matches(str(name), MODELS, n=1)
+        tip = f"; did you mean {hint[0]!r}?" if hint else ""
+        raise ProblemError(f"model.name: unknown model {name!r} (known: {', '.join(MODELS)}){tip}")
+    model = build_model(name)
+    params = data.get("parameters") or {}
+    check_keys(params, model.parameter_values, "model.parameters")
+    values = {k: number(v, f"model.parameters.{k}") for k, v in params.items()}
+    try:
+        return model.with_parameters(values)
+    except ModelError as exc:
+        raise ProblemError(f"model.parameters: {exc}") from None
+
+
+def initial_control(data: Any, m: int, T: float, base_dir: Path,
+                    where: str = "initial_control") -> controls.Control:
+    """The initial control u0 from its description.
+
+    Forms: ``{constant: [..m..]}``; ``{fourier: {constant: [..], cosines: [[..K..]*m],
+    sines: [[..]*m]}}`` (u_i = a0_i + sum_k a_ik cos(2 pi k t/T) + b_ik sin(2 pi k t/T));
+    ``{result: path/to/result.json}`` (a previous plan, warm start).
+    """
+    if data is None:
+        raise ProblemError(f"{where}: missing; give e.g. {{constant: [{', '.join(['0.01'] * m)}]}}")
+    check_keys(data, ("constant", "fourier", "result"), where)
+    if len(data) != 1:
+        raise ProblemError(f"{where}: give exactly one of constant, fourier, result")
+    kind, spec = next(iter(data.items()))
+    if kind == "constant":
+        return controls.fourier(T, vector(spec, m, f"{where}.constant", "(one per control)"))
+    if kind == "fourier":
+        check_keys(spec, ("constant", "cosines", "sines"), f"{where}.fourier", required=("constant",))
+        a0 = vector(spec["constant"], m, f"{where}.fourier.constant", "(one per control)")
+        cos = matrix(spec["cosines"], m, None, f"{where}.fourier.cosines") if "cosines" in spec else None
+        sin = matrix(spec["sines"], m, None, f"{where}.fourier.sines") if "sines" in spec else None
+        return controls.fourier(T, a0, cos, sin)
+    return control_from_result(spec, m, T, base_dir, f"{where}.result")
+
+
+def control_from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> controls.Control:
+    """The control of a result.json written by ``nhplan solve --out``."""
+    if not isinstance(spec, str):
+        raise ProblemError(f"{where}: expected the path of a result.json")
+    path = Path(spec) if Path(spec).is_absolute() else base_dir / spec
+    try:
+        data = json.loads(path.read_text())
+        control = controls.from_dict(data["control"])
+    except OSError as exc:
+        raise ProblemError(f"{where}: cannot read {path}: {exc.strerror}") from None
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ProblemError(f"{where}: {path} holds no readable control ({exc})") from None
+    if control.m != m or abs(control.T - T) > 1e-12 * max(1.0, T):
+        raise ProblemError(f"{where}: the control in {path} has {control.m} inputs on [0, "
+                           f"{control.T:g}], the problem needs {m} on [0, {T:g}]")
+    return control
+
+
+def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str = "problem") -> Problem:
+    """Validate a problem given as a mapping (the parsed YAML)."""
+    base_dir = Path(base_dir)
+    check_keys(data, TOP_KEYS, "", required=("model", "horizon", "start", "goal"))
+    model = _model(data["model"])
+    T = positive_number(data["horizon"], "horizon")
+    q0 = np.array(vector(data["start"], model.n, "start", f"({', '.join(model.state_names)})"))
+    qd = np.array(vector(data["goal"], model.n, "goal", f"({', '.join(model.state_names)})"))
+    u0 = initial_control(data.get("initial_control"), model.m, T, base_dir) \
+        if "initial_control" in data else controls.fourier(T, np.full(model.m, 0.01))
+    tol = positive_number(data.get("tolerance", DEFAULT_TOLERANCE), "tolerance")
+    rank_tol = positive_number(data.get("rank_tolerance", DEFAULT_RANK_TOLERANCE), "rank_tolerance")
+    solver, settings = _solver(data.get("solver"), base_dir)
+    return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
+                   model, T, q0, qd, u0, tol, rank_tol, solver, settings, dict(data), base_dir)
+
+
+def _solver(data: Any, base_dir: Path) -> tuple[str | None, dict]:
+    if data is None:
+        return None, {}
+    if isinstance(data, str):
+        return data, {}
+    check_keys(data, ("name", "settings"), "solver", required=("name",))
+    settings = data.get("settings") or {}
+    if isinstance(settings, str):
+        path = Path(settings) if Path(settings).is_absolute() else base_dir / settings
+        if not path.exists() and Path(settings).exists():
+            path = Path(settings)
+        settings = read_yaml(path, "solver.settings") or {}
+    if not isinstance(settings, Mapping):
+        raise ProblemError("solver.settings: expected a mapping or the path of a settings file")
+    return str(data["name"]), dict(settings)

@@ -1,0 +1,71 @@
+"""Adaptive re-simulation of ODEs driven by a :class:`~workbench.controls.Control`.
+
+This is the workbench's independent integrator: CasADi's CVODES (variable-order
+BDF with error control) at tight tolerances, restarted at every control
+breakpoint.  Planners use their own fixed discretisations (RK4, collocation,
+closed forms); every plan is checked here, never by the planner's own scheme.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .controls import Control
+
+DEFAULT_TOLERANCE = 1e-12
+_CACHE: dict = {}
+
+
+def _segment_integrator(rhs: ca.Function, control: Control, samples: int, tol: float):
+    """Integrator over one segment in normalised time s in [0, 1], t = t_k + s h_k."""
+    key = (id(rhs), id(control.function), samples, tol)
+    if key in _CACHE:
+        return _CACHE[key][0]
+    nx = rhs.size1_in(0)
+    x = ca.SX.sym("x", nx)
+    s = ca.SX.sym("s")
+    t0, h = ca.SX.sym("t0"), ca.SX.sym("h")
+    p = ca.SX.sym("p", control.function.size1_in(1))
+    u = control.function(t0 + s * h, p)
+    dae = {"x": x, "t": s, "p": ca.vertcat(t0, h, p), "ode": h * rhs(x, u)}
+    grid = list(np.linspace(0.0, 1.0, samples + 1)[1:])
+    opts = {"abstol": tol, "reltol": tol, "max_num_steps": 100000}
+    F = ca.integrator("segment", "cvodes", dae, 0.0, grid, opts)
+    _CACHE[key] = (F, rhs, control.function)   # keep the keyed objects alive
+    return F
+
+
+def simulate(rhs: ca.Function, control: Control, x0, samples_per_segment: int = 1,
+             tol: float = DEFAULT_TOLERANCE):
+    """Integrate x' = rhs(x, u(t)) from x(0) = x0 over the control's horizon.
+
+    Parameters
+    ----------
+    rhs : casadi.Function
+        (x, u) -> x', x of shape (nx, 1), u of shape (m, 1).
+    control : Control
+    x0 : array, shape (nx,)
+    samples_per_segment : int
+        Output points per control segment (evenly spaced in time).
+    tol : float
+        Absolute and relative tolerance of CVODES.
+
+    Returns
+    -------
+    t : ndarray, shape (S * samples + 1,)
+    x : ndarray, shape (S * samples + 1, nx)
+    """
+    F = _segment_integrator(rhs, control, samples_per_segment, tol)
+    bp = control.breakpoints
+    xs = [np.asarray(x0, float).reshape(-1)]
+    ts = [np.array([bp[0]])]
+    xk = xs[0]
+    frac = np.linspace(0.0, 1.0, samples_per_segment + 1)[1:]
+    for k in range(control.segments):
+        h = bp[k + 1] - bp[k]
+        out = np.array(F(x0=xk, p=np.concatenate([[bp[k], h], control.params[k]]))["xf"])
+        xs.append(out.T)
+        ts.append(bp[k] + h * frac)
+        xk = out[:, -1]
+    return np.concatenate(ts), np.vstack(xs)

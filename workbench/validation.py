@@ -1,0 +1,162 @@
+"""Checks for user input: every message names the key path and what would fix it.
+
+:class:`Schema` is the one place planner settings are declared: it validates a
+mapping (unknown keys get a "did you mean"), fills defaults, and prints a
+commented YAML template (``nhplan settings NAME``).
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable, Mapping
+
+from .errors import ProblemError
+from .expressions import evaluate_number
+
+
+def _join(where: str, key: str) -> str:
+    return f"{where}.{key}" if where else key
+
+
+def check_keys(data: Any, allowed: Iterable[str], where: str,
+               required: Iterable[str] = ()) -> Mapping:
+    """``data`` must be a mapping whose keys are among ``allowed`` and include ``required``."""
+    if not isinstance(data, Mapping):
+        raise ProblemError(f"{where or 'problem'}: expected a mapping of keys, "
+                           f"got {type(data).__name__}")
+    allowed = list(allowed)
+    for key in data:
+        if key not in allowed:
+            hint = difflib.get_close_matches(str(key), allowed, n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else f" (allowed: {', '.join(allowed)})"
+            raise ProblemError(f"{_join(where, str(key))}: unknown key{tip}")
+    for key in required:
+        if key not in data:
+            raise ProblemError(f"{_join(where, key)}: missing (required)")
+    return data
+
+
+def number(value: Any, where: str) -> float:
+    """A finite float, from a number or a formula like ``pi/8``."""
+    try:
+        return evaluate_number(value, where)
+    except ProblemError:
+        raise
+    except ValueError as exc:          # ExpressionError is a ValueError too
+        raise ProblemError(str(exc)) from None
+
+
+def positive_number(value: Any, where: str) -> float:
+    x = number(value, where)
+    if x <= 0:
+        raise ProblemError(f"{where}: expected a positive number, got {value!r}")
+    return x
+
+
+def nonnegative_number(value: Any, where: str) -> float:
+    x = number(value, where)
+    if x < 0:
+        raise ProblemError(f"{where}: expected a number >= 0, got {value!r}")
+    return x
+
+
+def positive_int(value: Any, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+        raise ProblemError(f"{where}: expected a positive integer, got {value!r}")
+    return value
+
+
+def nonnegative_int(value: Any, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ProblemError(f"{where}: expected an integer >= 0, got {value!r}")
+    return value
+
+
+def boolean(value: Any, where: str) -> bool:
+    if not isinstance(value, bool):
+        raise ProblemError(f"{where}: expected true or false, got {value!r}")
+    return value
+
+
+def vector(value: Any, length: int | None, where: str, what: str = "") -> list[float]:
+    """A list of finite numbers (formulas allowed), of the given length if not None."""
+    if not isinstance(value, (list, tuple)):
+        raise ProblemError(f"{where}: expected a list of {length or ''} numbers"
+                           f"{' ' + what if what else ''}, got {type(value).__name__}")
+    if length is not None and len(value) != length:
+        raise ProblemError(f"{where}: expected {length} numbers{' ' + what if what else ''}, "
+                           f"got {len(value)}")
+    return [number(v, f"{where}[{i}]") for i, v in enumerate(value)]
+
+
+def matrix(value: Any, rows: int, cols: int | None, where: str) -> list[list[float]]:
+    """A list of ``rows`` lists of numbers, all of one length (``cols`` if given)."""
+    if not isinstance(value, (list, tuple)) or len(value) != rows:
+        raise ProblemError(f"{where}: expected a list of {rows} rows")
+    out = [vector(r, cols, f"{where}[{i}]") for i, r in enumerate(value)]
+    if len({len(r) for r in out}) > 1:
+        raise ProblemError(f"{where}: rows have different lengths")
+    return out
+
+
+def choice(options: Iterable[str]) -> Callable[[Any, str], str]:
+    options = list(options)
+
+    def check(value: Any, where: str) -> str:
+        if value not in options:
+            hint = difflib.get_close_matches(str(value), options, n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            raise ProblemError(f"{where}: expected one of {', '.join(options)}, got {value!r}{tip}")
+        return value
+    return check
+
+
+def scalar_mapping(value: Any, where: str) -> dict:
+    """A mapping of option names to numbers, strings or booleans (solver pass-through)."""
+    if not isinstance(value, Mapping):
+        raise ProblemError(f"{where}: expected a mapping of option names to values")
+    for k, v in value.items():
+        if not isinstance(v, (int, float, str, bool)) or (isinstance(v, float) and
+                                                           not math.isfinite(v)):
+            raise ProblemError(f"{where}.{k}: expected a number, string or boolean")
+    return dict(value)
+
+
+@dataclass(frozen=True)
+class Field:
+    """One setting: its checker, default (None: optional and absent) and documentation."""
+    name: str
+    check: Callable[[Any, str], Any]
+    default: Any
+    doc: str
+
+
+class Schema:
+    """The settings of one planner (or one section of a problem)."""
+
+    def __init__(self, *fields: Field):
+        self.fields = {f.name: f for f in fields}
+
+    def validate(self, data: Mapping | None, where: str) -> dict:
+        data = {} if data is None else data
+        check_keys(data, self.fields, where)
+        out = {}
+        for name, fld in self.fields.items():
+            if name in data and data[name] is not None:
+                out[name] = fld.check(data[name], _join(where, name))
+            else:
+                out[name] = fld.default
+        return out
+
+    def template(self) -> str:
+        """A YAML template with every setting, its default and its meaning."""
+        import yaml
+        lines = []
+        for fld in self.fields.values():
+            lines.append(f"# {fld.doc}")
+            dumped = yaml.safe_dump({fld.name: fld.default}, default_flow_style=True,
+                                    sort_keys=False).strip()
+            lines.append(dumped[1:-1] if dumped.startswith("{") else dumped)
+        return "\n".join(lines) + "\n"
