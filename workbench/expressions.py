@@ -23,7 +23,6 @@ _BINARY = {
     ast.Mult: operator.mul,
     ast.Div: operator.truediv,
     ast.Pow: lambda a, b: _power(a, b),
-    ast.BitXor: lambda a, b: _power(a, b),  # "^" is read as a power, as in the paper
 }
 
 
@@ -63,7 +62,8 @@ def evaluate(text: str, names: Mapping[str, Any] | None = None,
     table.update(names or {})
     funcs = MATH_FUNCTIONS if functions is None else functions
     try:
-        tree = ast.parse(str(text).strip(), mode="eval")
+        # "^" means a power, as in the paper; replacing it keeps the precedence of "**".
+        tree = ast.parse(str(text).strip().replace("^", "**"), mode="eval")
     except SyntaxError:
         raise ExpressionError(f"{where}: cannot parse {text!r} as a formula") from None
 

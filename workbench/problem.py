@@ -28,7 +28,7 @@ import yaml
 from . import controls
 from .errors import ModelError, ProblemError
 from .models import MODELS, ControlAffineSystem, build_model
-from .validation import (check_keys, matrix, number, positive_number, vector)
+from .validation import check_keys, did_you_mean, matrix, number, positive_number, vector
 
 TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
             "tolerance", "rank_tolerance", "solver")
@@ -103,10 +103,8 @@ def _model(data: Any) -> ControlAffineSystem:
     check_keys(data, ("name", "parameters"), "model", required=("name",))
     name = data["name"]
     if name not in MODELS:
-        import difflib
-        hint = difflib.get_close_matches(str(name), MODELS, n=1)
-        tip = f"; did you mean {hint[0]!r}?" if hint else ""
-        raise ProblemError(f"model.name: unknown model {name!r} (known: {', '.join(MODELS)}){tip}")
+        raise ProblemError(f"model.name: unknown model {name!r} (known: {', '.join(MODELS)})"
+                           f"{did_you_mean(name, MODELS)}")
     model = build_model(name)
     params = data.get("parameters") or {}
     check_keys(params, model.parameter_values, "model.parameters")
@@ -173,6 +171,9 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     tol = positive_number(data.get("tolerance", DEFAULT_TOLERANCE), "tolerance")
     rank_tol = positive_number(data.get("rank_tolerance", DEFAULT_RANK_TOLERANCE), "rank_tolerance")
     solver, settings = _solver(data.get("solver"), base_dir)
+    if solver is not None:
+        from .planners import planner_class        # late: planners depend on this module
+        planner_class(solver).schema.validate(settings, "solver.settings")
     return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
                    model, T, q0, qd, u0, tol, rank_tol, solver, settings, dict(data), base_dir)
 

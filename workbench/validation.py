@@ -16,6 +16,14 @@ from .errors import ProblemError
 from .expressions import evaluate_number
 
 
+def did_you_mean(word: Any, options: Iterable[str]) -> str:
+    """"; did you mean 'x'?" for the closest option (case-insensitive), or ""."""
+    options = [str(o) for o in options]
+    lowered = {o.lower(): o for o in options}
+    hint = difflib.get_close_matches(str(word).lower(), list(lowered), n=1)
+    return f"; did you mean {lowered[hint[0]]!r}?" if hint else ""
+
+
 def _join(where: str, key: str) -> str:
     return f"{where}.{key}" if where else key
 
@@ -29,8 +37,7 @@ def check_keys(data: Any, allowed: Iterable[str], where: str,
     allowed = list(allowed)
     for key in data:
         if key not in allowed:
-            hint = difflib.get_close_matches(str(key), allowed, n=1)
-            tip = f"; did you mean {hint[0]!r}?" if hint else f" (allowed: {', '.join(allowed)})"
+            tip = did_you_mean(key, allowed) or f" (allowed: {', '.join(allowed)})"
             raise ProblemError(f"{_join(where, str(key))}: unknown key{tip}")
     for key in required:
         if key not in data:
@@ -106,8 +113,7 @@ def choice(options: Iterable[str]) -> Callable[[Any, str], str]:
 
     def check(value: Any, where: str) -> str:
         if value not in options:
-            hint = difflib.get_close_matches(str(value), options, n=1)
-            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            tip = did_you_mean(value, options)
             raise ProblemError(f"{where}: expected one of {', '.join(options)}, got {value!r}{tip}")
         return value
     return check

@@ -43,7 +43,11 @@ class SRCSymbols:
         self.F = (m1 * m2 * (l1 - d1) * d2 + M * m2 * l1 * d2) / mc                     # (20)
 
 
-def lagrangian(P: SRCSymbols):
+SYMBOLS = SRCSymbols()
+"""The parameter symbols shared by every SRC model, so their expressions can be compared."""
+
+
+def lagrangian(P: SRCSymbols = SYMBOLS):
     """The Lagrangian (19) as an SX expression.
 
     Returns ``(L, q, qdot)`` with q = (x, y, phi, theta1, theta2), x, y the centre of mass.
@@ -59,7 +63,7 @@ def lagrangian(P: SRCSymbols):
     return L, q, qd
 
 
-def momentum_constraint(P: SRCSymbols):
+def momentum_constraint(P: SRCSymbols = SYMBOLS):
     """The angular-momentum constraint dL/dphi' = p, derived from (19).
 
     Returns ``(A, b, q)`` with A(q) q' = b of eq. (1), q = (phi, theta1, theta2),
@@ -74,26 +78,26 @@ def momentum_constraint(P: SRCSymbols):
     return A, ca.SX(P.p), q
 
 
-def printed_momentum_constraint(P: SRCSymbols, q: ca.SX) -> ca.SX:
+def printed_momentum_constraint(q: ca.SX, P: SRCSymbols = SYMBOLS) -> ca.SX:
     """The coefficients (K, M, N) of (21) as printed in the paper (M is wrong)."""
     c2 = ca.cos(q[2])
     return ca.horzcat(P.Ib + P.D + P.E + 2 * P.F * c2, P.D + P.E + P.F * c2, P.E + P.F * c2)
 
 
-def end_effector(P: SRCSymbols, theta1, theta2):
+def end_effector(theta1, theta2, P: SRCSymbols = SYMBOLS):
     """End-effector position (x_e, y_e) in the base frame (§4.4)."""
     return (P.l1 * ca.cos(theta1) + P.l2 * ca.cos(theta1 + theta2),
             P.l1 * ca.sin(theta1) + P.l2 * ca.sin(theta1 + theta2))
 
 
-def to_reduced(P: SRCSymbols, q: ca.SX) -> ca.SX:
+def to_reduced(q: ca.SX, P: SRCSymbols = SYMBOLS) -> ca.SX:
     """The change of coordinates (22): (phi, theta1, theta2) -> (alpha, beta, theta2)."""
     phi, th1, th2 = q[0], q[1], q[2]
     alpha = (P.Ib + P.D + P.E) * phi + (P.D + P.E) * th1 + P.E * th2 + P.F * ca.sin(th2)
     return ca.vertcat(alpha, phi + th1, th2)
 
 
-def to_joint(P: SRCSymbols, z: ca.SX) -> ca.SX:
+def to_joint(z: ca.SX, P: SRCSymbols = SYMBOLS) -> ca.SX:
     """Inverse of (22): (alpha, beta, theta2) -> (phi, theta1, theta2).
 
     From (22), alpha = Ib phi + (D + E) beta + E theta2 + F sin theta2.
@@ -103,12 +107,11 @@ def to_joint(P: SRCSymbols, z: ca.SX) -> ca.SX:
     return ca.vertcat(phi, beta - phi, th2)
 
 
-def joint_model(P: SRCSymbols | None = None) -> ControlAffineSystem:
+def joint_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
     """Associated system of (21) in (phi, theta1, theta2), controls the joint velocities."""
-    P = P or SRCSymbols()
     A, b, q = momentum_constraint(P)
-    xe, ye = end_effector(P, q[1], q[2])
-    red = to_reduced(P, q)
+    xe, ye = end_effector(q[1], q[2], P)
+    red = to_reduced(q, P)
     return from_pfaffian(
         "src_manipulator", q, A, b, actuated=[1, 2],
         control_names=("dtheta1", "dtheta2"), state_names=JOINT_STATES,
@@ -117,16 +120,15 @@ def joint_model(P: SRCSymbols | None = None) -> ControlAffineSystem:
         outputs={"x_e": xe, "y_e": ye, "alpha": red[0], "beta": red[1]})
 
 
-def reduced_model(P: SRCSymbols | None = None) -> ControlAffineSystem:
+def reduced_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
     """The associated system (23) in (alpha, beta, theta2), controls u1 = beta', u2 = theta2'."""
-    P = P or SRCSymbols()
     z = symbols(REDUCED_STATES)
     u = symbols(("dbeta", "dtheta2"))
     c2 = ca.cos(z[2])
     f = ca.vertcat(P.p, 0, 0)
     G = ca.vertcat(ca.horzcat(-2 * P.F * c2, 0), ca.horzcat(1, 0), ca.horzcat(0, 1))
-    q = to_joint(P, z)
-    xe, ye = end_effector(P, q[1], q[2])
+    q = to_joint(z, P)
+    xe, ye = end_effector(q[1], q[2], P)
     return ControlAffineSystem(
         "src_reduced", z, u, f, G, REDUCED_STATES, ("dbeta", "dtheta2"), P.vector,
         dict(DEFAULT_PARAMETERS),

@@ -22,9 +22,9 @@ from typing import Any, Callable, ClassVar
 import numpy as np
 
 from ..controls import Control
-from ..errors import InputError
+from ..errors import InputError, ProblemError
 from ..problem import Problem
-from ..validation import Schema
+from ..validation import Schema, did_you_mean
 from ..verify import Verification, verify
 
 PLANNERS: dict[str, type["Planner"]] = {}
@@ -41,10 +41,8 @@ def register(name: str):
 
 def planner_class(name: str) -> type["Planner"]:
     if name not in PLANNERS:
-        import difflib
-        hint = difflib.get_close_matches(str(name), PLANNERS, n=1)
-        tip = f"; did you mean {hint[0]!r}?" if hint else ""
-        raise InputError(f"solver: unknown planner {name!r} (known: {', '.join(sorted(PLANNERS))}){tip}")
+        raise ProblemError(f"solver: unknown planner {name!r} (known: {', '.join(sorted(PLANNERS))})"
+                           f"{did_you_mean(name, PLANNERS)}")
     return PLANNERS[name]
 
 

@@ -90,7 +90,9 @@ def cvodes_interval(model, degree: int) -> ca.Function:
     C = ca.reshape(c, model.m, degree + 1)
     u = ca.mtimes(C, ca.vertcat(*[s ** j for j in range(degree + 1)]))
     dae = {"x": x, "t": s, "p": ca.vertcat(c, h), "ode": h * model.dynamics(x, u)}
-    F = ca.integrator("interval", "cvodes", dae, 0.0, 1.0, {"abstol": 1e-12, "reltol": 1e-12})
+    F = ca.integrator("interval", "cvodes", dae, 0.0, 1.0,
+                      {"abstol": 1e-12, "reltol": 1e-12, "disable_internal_warnings": True,
+                       "show_eval_warnings": False})
     xs, cs, hs = ca.MX.sym("x", model.n), ca.MX.sym("c", c.numel()), ca.MX.sym("h")
     return ca.Function("cvodes_interval", [xs, cs, hs], [F(x0=xs, p=ca.vertcat(cs, hs))["xf"]],
                        ["x", "c", "h"], ["xf"])
@@ -123,10 +125,8 @@ class IpoptPlanner(Planner):
         w = ca.vertcat(ca.vec(X), ca.vec(U))
         nlp = {"x": w, "f": energy, "g": ca.vec(gaps)}
         opts = dict(DEFAULT_IPOPT_OPTIONS)
-        if s["integrator"] == "cvodes":
-            opts["hessian_approximation"] = "limited-memory"
         opts.update(s["ipopt"])
-        self.solver = ca.nlpsol("ms", "ipopt", nlp, {"ipopt": opts, "print_time": False,
+        self.solver = ca.nlpsol("ms", "ipopt", nlp, {"ipopt": opts, "print_time": False, "show_eval_warnings": False,
                                                       "expand": s["expand"] and s["integrator"] == "rk4"})
         self._bounds(N, d)
 

@@ -1,0 +1,94 @@
+"""Exit codes, summaries and result files of the command line."""
+
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, SRC_PAPER
+from workbench.cli import main
+
+
+def run(*args):
+    """The CLI as a user runs it, in a fresh interpreter."""
+    return subprocess.run([sys.executable, "-m", "workbench", *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_solve_writes_verified_results(tmp_path):
+    proc = run("solve", SRC_PAPER, "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    assert "verified error" in proc.stdout and "solved" in proc.stdout
+    data = json.loads((tmp_path / "out" / "result.json").read_text())
+    assert data["success"] and data["status"] == "solved"
+    assert data["metrics"]["verified_endpoint_error"] <= 1e-8
+    assert data["problem"]["echo"]["goal"] == ["-pi/10", "pi/6", "pi/2"]
+    assert data["versions"]["casadi"]
+    with open(tmp_path / "out" / "trajectories.csv") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0][:6] == ["t", "phi", "theta1", "theta2", "dtheta1", "dtheta2"]
+    last = np.array(rows[-1][1:4], float)
+    np.testing.assert_allclose(last, data["metrics"]["verified_endpoint"], rtol=1e-15)
+    assert float(rows[-1][0]) == pytest.approx(20.0)
+    assert not list((tmp_path / "out").glob(".*tmp"))          # no temporary files left
+
+
+def test_warm_start_from_a_result_file(tmp_path, write_problem):
+    assert main(["solve", str(SRC_PAPER), "--out", str(tmp_path / "first"), "--quiet"]) == 0
+    text = SRC_PAPER.read_text().replace("  constant: [(pi/6)/20, (pi/2 - pi/8)/20]",
+                                         f"  result: {tmp_path / 'first' / 'result.json'}")
+    text = text.replace("../configs/ipopt.yaml", str(ROOT / "configs" / "ipopt.yaml"))
+    path = write_problem(text)
+    from workbench import load_problem, solve
+    pb = load_problem(path)
+    r = solve(pb)
+    assert r.success and r.iterations <= 2          # it starts at the optimum
+
+
+def test_bad_input_exits_2_with_one_line(write_problem):
+    path = write_problem(SRC_PAPER.read_text().replace("horizon: 20", "horizon: -20"))
+    proc = run("solve", path)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == "nhplan: error: horizon: expected a positive number, got -20"
+
+
+def test_missing_file_and_unknown_solver_exit_2(tmp_path, capsys):
+    assert main(["solve", str(tmp_path / "none.yaml")]) == 2
+    assert main(["solve", str(SRC_PAPER), "--solver", "ipotp"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot read" in err and "did you mean 'ipopt'?" in err
+
+
+def test_failed_plan_exits_1(write_problem, tmp_path):
+    text = SRC_PAPER.read_text().replace("settings: ../configs/ipopt.yaml",
+                                         "settings: {N: 4, M: 1}")
+    path = write_problem(text)
+    assert main(["solve", str(path), "--out", str(tmp_path / "o"), "--quiet"]) == 1
+    data = json.loads((tmp_path / "o" / "result.json").read_text())
+    assert data["status"] == "not_verified" and not data["success"]
+
+
+def test_singular_reports_the_gram_verdict(write_problem, capsys):
+    assert main(["singular", str(SRC_PAPER)]) == 0
+    assert "regular control" in capsys.readouterr().out
+    text = """
+model: src_reduced
+horizon: 20
+start: [0, 0, pi/8]
+goal: [0, 0, pi/2]
+initial_control: {constant: [0, 0]}
+"""
+    assert main(["singular", str(write_problem(text))]) == 1
+    assert "singular control: the Gram matrix has rank 2 < 3" in capsys.readouterr().out
+
+
+def test_settings_template_is_valid_yaml(capsys):
+    import yaml
+    from workbench.planners import planner_class
+    assert main(["settings", "ipopt"]) == 0
+    template = yaml.safe_load(capsys.readouterr().out)
+    assert planner_class("ipopt").schema.validate(template, "t")["N"] == 100

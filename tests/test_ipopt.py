@@ -1,0 +1,86 @@
+"""The IPOPT minimum-energy planner against closed forms and the paper task."""
+
+import numpy as np
+import pytest
+
+from workbench import solve
+from helpers import double_integrator, problem_for
+
+
+def discrete_minimum_energy(N: int) -> float:
+    """Least-norm piecewise-constant u on N intervals driving x'' = u from (0,0) to (1,0), T = 1.
+
+    x(1) = sum_k h u_k (1 - t_{k+1/2}) and v(1) = sum_k h u_k are exact for such u, so the
+    minimum of h |u|^2 subject to A u = b is h b^T (A A^T)^{-1} b.
+    """
+    h = 1.0 / N
+    mid = (np.arange(N) + 0.5) * h
+    A = np.vstack([h * (1 - mid), h * np.ones(N)])
+    b = np.array([1.0, 0.0])
+    return float(h * b @ np.linalg.solve(A @ A.T, b))
+
+
+def test_minimum_energy_of_the_double_integrator():
+    energies = []
+    for N in (10, 20, 40):
+        pb = problem_for(double_integrator(), [0, 0], [1, 0], 1.0, [0.1], settings={"N": N, "M": 1})
+        r = solve(pb)
+        assert r.success, r.message
+        assert r.energy == pytest.approx(discrete_minimum_energy(N), rel=1e-9)
+        energies.append(r.energy)
+    # ... and the discrete optimum converges to the continuous one, 12, at order 2 in h.
+    errors = np.abs(np.array(energies) - 12.0)
+    orders = np.log2(errors[:-1] / errors[1:])
+    np.testing.assert_allclose(orders, 2.0, atol=0.05)
+
+
+def test_paper_task_converges_in_a_handful_of_iterations(src_paper):
+    r = solve(src_paper, solver="ipopt")
+    assert r.success and r.status == "solved"
+    assert r.iterations <= 15
+    assert r.endpoint_error <= 1e-8
+    assert r.planner_endpoint_error <= 1e-10
+    # The energy in the result is the integral of the returned control, which equals
+    # the objective IPOPT minimised (exact quadrature of the piecewise-constant control).
+    assert r.energy == pytest.approx(r.control.energy(), rel=1e-12)
+    assert r.energy == pytest.approx(r.history[-1]["objective"], rel=1e-9)
+
+
+def test_richer_controls_do_not_cost_more_energy(src_paper):
+    constant = solve(src_paper, settings={"N": 50})
+    quadratic = solve(src_paper, settings={"N": 50, "degree": 2})
+    assert constant.success and quadratic.success
+    assert quadratic.energy <= constant.energy + 1e-9
+
+
+def test_cvodes_and_rk4_transcriptions_agree(src_paper):
+    rk4 = solve(src_paper, settings={"N": 10, "M": 20})
+    cvodes = solve(src_paper, settings={"N": 10, "integrator": "cvodes"})
+    assert rk4.success and cvodes.success
+    assert rk4.energy == pytest.approx(cvodes.energy, rel=1e-8)
+
+
+def test_a_coarse_plan_is_not_verified(src_paper):
+    """RK4 with one step on 4 intervals meets the goal in its own arithmetic only."""
+    r = solve(src_paper, settings={"N": 4, "M": 1})
+    assert r.planner_endpoint_error < 1e-12
+    assert r.endpoint_error > src_paper.tolerance
+    assert not r.success and r.status == "not_verified"
+    assert "re-simulation" in r.message
+
+
+def test_infeasible_bounds_are_reported(src_paper):
+    r = solve(src_paper, settings={"control_bounds": [-1e-3, 1e-3], "ipopt": {"max_iter": 50}})
+    assert not r.success
+    assert r.status.startswith("ipopt_")
+
+
+def test_state_bounds_are_respected(src_paper):
+    free = solve(src_paper)
+    lowest = free.verification.q[:, 0].min()
+    bound = 0.5 * lowest
+    r = solve(src_paper, settings={"state_bounds": {"phi": [bound, 1.0]}})
+    assert r.success, r.message
+    grid_states = r.verification.q[::4, 0]        # samples include the interval ends
+    assert grid_states.min() >= bound - 1e-6
+    assert r.energy > free.energy

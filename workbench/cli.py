@@ -1,0 +1,123 @@
+"""The ``nhplan`` command line.  No mathematics here: parse, dispatch, print, exit.
+
+Exit codes: 0 solved and verified (or check passed), 1 planner failed or plan not
+verified (or control singular, for ``singular``), 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import InputError
+
+EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
+
+
+def _print_summary(result) -> None:
+    m = result.metrics()
+    err = m["verified_endpoint_error"]
+    times = ", ".join(f"{k} {v:.3f} s" for k, v in result.times.items())
+    rows = [("status", result.status + ("" if result.success else f" - {result.message}"))]
+    if err is not None:
+        rows.append(("verified error", f"{err:.3e}  (|q(T) - qd| by cvodes re-simulation; "
+                                       f"tolerance {m['tolerance']:g})"))
+        rows.append(("control energy", f"{m['control_energy']:.6e}  (int_0^T |u|^2 dt)"))
+        end = ", ".join(f"{x:.6f}" for x in m["verified_endpoint"])
+        rows.append(("reached q(T)", f"({end})"))
+    rows.append(("iterations", str(result.iterations)))
+    rows.append(("time", times))
+    for key, value in rows:
+        print(f"  {key:<16}{value}")
+
+
+def cmd_solve(args) -> int:
+    from .planners import solve
+    from .problem import load_problem
+    problem = load_problem(args.problem)
+    log = (lambda line: None) if args.quiet else (lambda line: print(f"  {line}"))
+    name = args.solver or problem.solver
+    print(f"nhplan solve {args.problem}: model {problem.model.name}, planner {name}, "
+          f"T = {problem.T:g}")
+    result = solve(problem, solver=args.solver, log=log)
+    _print_summary(result)
+    if args.out:
+        from .results import save
+        for path in save(result, args.out):
+            print(f"  wrote {path}")
+    return EXIT_OK if result.success else EXIT_FAILED
+
+
+def cmd_singular(args) -> int:
+    from .jacobian import gram_verdict
+    from .problem import control_from_result, load_problem
+    problem = load_problem(args.problem)
+    if args.control:
+        control = control_from_result(args.control, problem.model.m, problem.T, Path("."),
+                                      "--control")
+        source = args.control
+    else:
+        control = problem.initial_control
+        source = "the problem's initial control"
+    verdict = gram_verdict(problem.model, control, problem.q0, problem.rank_tolerance)
+    print(f"nhplan singular {args.problem}: Gram matrix (12) of {source}, model "
+          f"{problem.model.name}, T = {problem.T:g}")
+    print(f"  {verdict.message}")
+    return EXIT_OK if verdict.regular else EXIT_FAILED
+
+
+def cmd_settings(args) -> int:
+    from .planners import planner_class
+    cls = planner_class(args.planner)
+    print(f"# settings of the {args.planner} planner, with their defaults")
+    print(cls.schema.template(), end="")
+    return EXIT_OK
+
+
+def cmd_bench(args) -> int:
+    from .benchmark import run
+    run(args.problem, args.repeat, args.solvers)
+    return EXIT_OK
+
+
+def parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="nhplan", description="Motion planning for non-holonomic "
+                                 "robotic systems (Tchon & Ratajczak), built on CasADi.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("solve", help="plan a motion and verify it")
+    p.add_argument("problem", help="problem file (YAML)")
+    p.add_argument("--solver", help="planner to use instead of the problem's")
+    p.add_argument("--out", help="folder for result.json and trajectories.csv")
+    p.add_argument("--quiet", action="store_true", help="no progress log")
+    p.set_defaults(run=cmd_solve)
+    p = sub.add_parser("singular", help="Gram-matrix singularity test (12) of a control")
+    p.add_argument("problem")
+    p.add_argument("--control", help="result.json whose control to test "
+                   "(default: the problem's initial control)")
+    p.set_defaults(run=cmd_singular)
+    p = sub.add_parser("settings", help="print a planner's settings template")
+    p.add_argument("planner")
+    p.set_defaults(run=cmd_settings)
+    p = sub.add_parser("bench", help="benchmark build and solve times")
+    p.add_argument("problem", nargs="?", default="problems/src_paper.yaml")
+    p.add_argument("--repeat", type=int, default=5, help="runs per figure (median is printed)")
+    p.add_argument("--solvers", default=None, help="comma-separated planners (default: all)")
+    p.set_defaults(run=cmd_bench)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.run(args)
+    except InputError as exc:
+        print(f"nhplan: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("nhplan: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,126 @@
+"""Writing results: result.json and the trajectories, each file whole or not at all.
+
+Every file is written to a temporary name in the target folder and moved into
+place with :func:`os.replace`, which is atomic on POSIX file systems: a reader
+never sees half a file, and an interrupted run leaves the previous file intact.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import platform
+import tempfile
+from datetime import datetime, timezone
+from pathlib import Path
+
+import numpy as np
+
+from .planners.base import PlanResult
+
+
+def versions() -> dict:
+    import casadi
+    import matplotlib
+    import yaml
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        own = version("nhplan")
+    except PackageNotFoundError:
+        own = "unknown"
+    return {"nhplan": own, "python": platform.python_version(), "casadi": casadi.__version__,
+            "numpy": np.__version__, "matplotlib": matplotlib.__version__, "pyyaml": yaml.__version__}
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and an atomic rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)          # mkstemp creates 0600; honour the umask
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _jsonable(value):
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        x = float(value)
+        return x if np.isfinite(x) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if value is None or isinstance(value, (str, int, bool)):
+        return value
+    return str(value)     # e.g. a date that yaml.safe_load produced
+
+
+def result_dict(result: PlanResult) -> dict:
+    """Everything about a result that JSON can hold (the trajectories go to the CSV)."""
+    pb = result.problem
+    model = pb.model
+    return _jsonable({
+        "problem": {"name": pb.name, "echo": pb.echo, "model": model.name,
+                    "parameters": dict(model.parameter_values), "horizon": pb.T,
+                    "start": pb.q0, "goal": pb.qd, "states": list(model.state_names),
+                    "controls": list(model.control_names)},
+        "solver": result.solver,
+        "settings": result.settings,
+        "success": result.success,
+        "status": result.status,
+        "message": result.message,
+        "metrics": result.metrics(),
+        "stats": {"iterations": result.iterations, "times": result.times},
+        "history": result.history,
+        "extra": result.extra,
+        "control": None if result.control is None else result.control.to_dict(),
+        "verification": {"integrator": "CasADi cvodes", "abstol": 1e-12, "reltol": 1e-12},
+        "versions": versions(),
+        "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    })
+
+
+def trajectories_csv(result: PlanResult) -> str:
+    """The verified trajectory: t, states, controls and model outputs, one row per time."""
+    v = result.verification
+    model = result.problem.model
+    outputs = model.output_function
+    names = list(model.outputs)
+    cols = [v.t[:, None], v.q, v.u]
+    if names:
+        out = outputs.map(len(v.t))(v.q.T)
+        out = [out] if len(names) == 1 else list(out)
+        cols.append(np.column_stack([np.array(o).ravel() for o in out]))
+    table = np.hstack(cols)
+    buf = io.StringIO()
+    writer = csv.writer(buf)
+    writer.writerow(["t", *model.state_names, *model.control_names, *names])
+    for row in table:
+        writer.writerow([repr(float(x)) for x in row])
+    return buf.getvalue()
+
+
+def save(result: PlanResult, out_dir: str | Path) -> list[Path]:
+    """Write result.json and, if the plan was simulated, trajectories.csv into ``out_dir``."""
+    out = Path(out_dir)
+    files = [(out / "result.json", json.dumps(result_dict(result), indent=2) + "\n")]
+    if result.verification is not None:
+        files.append((out / "trajectories.csv", trajectories_csv(result)))
+    for path, text in files:
+        write_atomic(path, text)
+    return [p for p, _ in files]
