@@ -126,7 +126,7 @@ def gram_verdict(model: ControlAffineSystem, control: Control, q0,
     """Singular values and rank of the Gram matrix (12).
 
     The rank counts singular values above ``rank_tolerance`` times the largest; the
-    integrator's tolerance (1e-12) bounds the error of each entry, so thresholds below
+    integrator's tolerance (1e-13) bounds the error of each entry, so thresholds below
     about 1e-10 relative would count integration noise.
     """
     W = gram_matrix(model, control, q0)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .planners.base import PlanResult
+from .simulate import DEFAULT_TOLERANCE
 
 
 def versions() -> dict:
@@ -89,7 +90,8 @@ def result_dict(result: PlanResult) -> dict:
         "history": result.history,
         "extra": result.extra,
         "control": None if result.control is None else result.control.to_dict(),
-        "verification": {"integrator": "CasADi cvodes", "abstol": 1e-12, "reltol": 1e-12},
+        "verification": {"integrator": "CasADi cvodes (BDF), restarted at every breakpoint",
+                         "abstol": DEFAULT_TOLERANCE, "reltol": DEFAULT_TOLERANCE},
         "versions": versions(),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
     })

@@ -1,7 +1,7 @@
 """Adaptive re-simulation of ODEs driven by a :class:`~workbench.controls.Control`.
 
 This is the workbench's independent integrator: CasADi's CVODES (variable-order
-BDF with error control) at tight tolerances, restarted at every control
+BDF with error control) at tight tolerances (1e-13), restarted at every control
 breakpoint.  Planners use their own fixed discretisations (RK4, collocation,
 closed forms); every plan is checked here, never by the planner's own scheme.
 """
@@ -13,7 +13,7 @@ import numpy as np
 
 from .controls import Control
 
-DEFAULT_TOLERANCE = 1e-12
+DEFAULT_TOLERANCE = 1e-13
 _CACHE: dict = {}
 
 
@@ -30,7 +30,8 @@ def _segment_integrator(rhs: ca.Function, control: Control, samples: int, tol: f
     u = control.function(t0 + s * h, p)
     dae = {"x": x, "t": s, "p": ca.vertcat(t0, h, p), "ode": h * rhs(x, u)}
     grid = list(np.linspace(0.0, 1.0, samples + 1)[1:])
-    opts = {"abstol": tol, "reltol": tol, "max_num_steps": 100000}
+    opts = {"abstol": tol, "reltol": tol, "max_num_steps": 100000,
+            "disable_internal_warnings": True}
     F = ca.integrator("segment", "cvodes", dae, 0.0, grid, opts)
     _CACHE[key] = (F, rhs, control.function)   # keep the keyed objects alive
     return F

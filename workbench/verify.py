@@ -1,6 +1,6 @@
 """Independent verification of a plan and the metrics every result carries.
 
-The planner's control is re-simulated by CVODES at tolerance 1e-12 (see
+The planner's control is re-simulated by CVODES at tolerance 1e-13 (see
 :mod:`workbench.simulate`); the endpoint error, control energy and trajectories in
 a result come from this re-simulation, never from the planner's own scheme.
 """

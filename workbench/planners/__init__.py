@@ -1,6 +1,6 @@
 """Planners, registered by the name a problem file gives under ``solver.name``."""
 
 from .base import PLANNERS, PlanOutcome, PlanResult, Planner, planner_class, register, solve
-from . import ipopt  # noqa: F401  (registers "ipopt")
+from . import ipopt, lji  # noqa: F401  (register "ipopt", "lji")
 
 __all__ = ["PLANNERS", "PlanOutcome", "PlanResult", "Planner", "planner_class", "register", "solve"]

@@ -152,9 +152,15 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     success, status, message = outcome.success, outcome.status, outcome.message
     if outcome.control is not None:
         t0 = time.perf_counter()
-        verification = verify(problem, outcome.control)
+        try:
+            verification = verify(problem, outcome.control)
+        except RuntimeError as exc:          # CVODES gives up on a control that blows up
+            verification = None
+            if success:
+                success, status = False, "not_verified"
+            message += f" (re-simulation failed: {str(exc).splitlines()[-1][:200]})"
         times["verify"] = time.perf_counter() - t0
-        err = verification.endpoint_error
+        err = np.inf if verification is None else verification.endpoint_error
         if success and not err <= problem.tolerance:
             success, status = False, "not_verified"
             message = (f"the planner reported convergence but the independent re-simulation "

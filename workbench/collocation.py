@@ -1,0 +1,154 @@
+"""Collocated end-point map and its linearisation on a grid of N intervals.
+
+On interval k (length h = T/N, local time tau in [0, 1]) the state is the polynomial
+of degree d through x_k = X_{k,0} and the stage states X_{k,1..d} at the collocation
+nodes tau_1..tau_d (Gauss-Legendre or Radau), and the control is the polynomial of
+degree d - 1 through its node values u_{k,1..d}.  The collocation equations
+
+    sum_r C[r, j] X_{k,r} = h (f(X_{k,j}) + G(X_{k,j}) u_{k,j}),   j = 1..d,
+    x_{k+1} = sum_r D[r] X_{k,r},
+
+define the discrete end-point map U -> x_N (eq. (4)).  Its exact derivative (the
+discrete counterpart of (6)-(8)) follows from the implicit-function theorem on each
+interval, so one iteration costs O(N): nothing of size N x N is ever formed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+
+from . import controls
+from .models import ControlAffineSystem
+
+
+@dataclass(frozen=True)
+class Scheme:
+    """Collocation coefficients on [0, 1] for ``degree`` nodes of family ``nodes``.
+
+    Attributes
+    ----------
+    tau : ndarray, shape (d,)          collocation nodes
+    C : ndarray, shape (d + 1, d)      C[r, j] = l_r'(tau_j), l_r Lagrange basis on (0, tau_1..tau_d)
+    D : ndarray, shape (d + 1,)        D[r] = l_r(1)
+    weights : ndarray, shape (d,)      quadrature weights of the nodes, sum = 1
+    to_monomial : ndarray, shape (d, d) node values of a degree d-1 polynomial -> monomial coefficients
+    order : int                        classical order of the scheme (2d Gauss, 2d-1 Radau)
+    """
+    degree: int
+    nodes: str
+    tau: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    weights: np.ndarray
+    to_monomial: np.ndarray
+    order: int
+
+
+def scheme(degree: int, nodes: str = "legendre") -> Scheme:
+    tau = np.array(ca.collocation_points(degree, nodes))
+    C, D, weights = (np.array(a) for a in ca.collocation_coeff(list(tau)))
+    d = degree
+    V = tau[:, None] ** np.arange(d)[None, :]
+    order = 2 * d if nodes == "legendre" else 2 * d - 1
+    return Scheme(d, nodes, tau, C, D.ravel(), weights.ravel(), np.linalg.inv(V), order)
+
+
+class CollocatedSystem:
+    """The collocated end-point map of a model on a uniform grid."""
+
+    def __init__(self, model: ControlAffineSystem, T: float, N: int, sch: Scheme):
+        self.model, self.T, self.N, self.scheme = model, float(T), int(N), sch
+        self.h = self.T / self.N
+        self.grid = np.linspace(0.0, self.T, self.N + 1)
+        self.node_times = (self.grid[:-1, None] + self.h * sch.tau[None, :])   # (N, d)
+        n, m, d = model.n, model.m, sch.degree
+        x = ca.SX.sym("x", n)
+        U = ca.SX.sym("U", m * d)
+        Z = ca.SX.sym("Z", n * d)
+        X = [x] + [Z[j * n:(j + 1) * n] for j in range(d)]
+        res = []
+        A_nodes, B_nodes = [], []
+        for j in range(d):
+            xp = sum(sch.C[r, j] * X[r] for r in range(d + 1))
+            uj = U[j * m:(j + 1) * m]
+            res.append(xp - self.h * model.dynamics(X[j + 1], uj))
+            A, B = model.linearization(X[j + 1], uj)
+            A_nodes.append(ca.vec(A))
+            B_nodes.append(ca.vec(B))
+        R = ca.vertcat(*res)
+        x_next = sum(sch.D[r] * X[r] for r in range(d + 1))
+        residual = ca.Function("residual", [Z, ca.vertcat(x, U)], [R])
+        solver = ca.rootfinder("collocation", "newton", residual,
+                               {"abstol": 1e-14, "abstolStep": 1e-16, "max_iter": 50,
+                                "error_on_fail": False})
+        xs, Us = ca.MX.sym("x", n), ca.MX.sym("U", m * d)
+        Zs = solver(ca.repmat(xs, d, 1), ca.vertcat(xs, Us))
+        x_next_fn = ca.Function("x_next", [x, Z], [x_next])
+        step = ca.Function("interval", [xs, Us], [x_next_fn(xs, Zs), Zs], ["x", "U"], ["x_next", "Z"])
+        self._simulate = step.mapaccum("collocated", self.N)
+        lin = ca.Function("linearisation", [x, U, Z],
+                          [ca.jacobian(R, Z), ca.jacobian(R, ca.vertcat(x, U)),
+                           ca.horzcat(*A_nodes), ca.horzcat(*B_nodes)])
+        self._linearise = lin.map(self.N)
+
+    # -- controls on the grid ---------------------------------------------------
+    def node_values(self, control: controls.Control) -> np.ndarray:
+        """The control's values at the collocation nodes, shape (N, d, m)."""
+        t = self.node_times.ravel()
+        return control(t).reshape(self.N, self.scheme.degree, self.model.m)
+
+    def control(self, U: np.ndarray) -> controls.Control:
+        """The piecewise polynomial of degree d-1 through node values U, shape (N, d, m)."""
+        coeffs = np.einsum("rj,kjm->krm", self.scheme.to_monomial, U)
+        return controls.piecewise_polynomial(self.grid, coeffs)
+
+    def energy(self, U: np.ndarray) -> float:
+        """int |u|^2 dt, exact for the degree d-1 control by the node quadrature (degree >= 2d-2)."""
+        return float(self.h * np.einsum("j,kjm->", self.scheme.weights, U ** 2))
+
+    # -- the map and its derivative --------------------------------------------
+    def simulate(self, q0, U: np.ndarray):
+        """States x_0..x_N, shape (N+1, n), and stage states Z, shape (N, d, n)."""
+        n, d = self.model.n, self.scheme.degree
+        xs, Z = self._simulate(q0, U.reshape(self.N, -1).T)
+        x = np.vstack([np.asarray(q0, float)[None, :], np.array(xs).T])
+        return x, np.array(Z).T.reshape(self.N, d, n)
+
+    def linearise(self, x: np.ndarray, Z: np.ndarray, U: np.ndarray) -> dict:
+        """Per-interval sensitivities of the collocation equations.
+
+        Returns arrays over k = 0..N-1:
+        ``Ax`` (N, n, n) = dx_{k+1}/dx_k;  ``Bu`` (N, n, d m) = dx_{k+1}/dU_k;
+        ``Zx`` (N, d, n, n), ``Zu`` (N, d, n, d m): stage-state sensitivities;
+        ``A`` (N, d, n, n), ``B`` (N, d, n, m): the matrices (7) at the nodes.
+        """
+        N, n, m, d = self.N, self.model.n, self.model.m, self.scheme.degree
+        JZ, Jp, A, B = self._linearise(x[:-1].T, U.reshape(N, -1).T, Z.reshape(N, -1).T)
+        # Mapped outputs are concatenated horizontally: column block k is interval k.
+        JZ = np.array(JZ).reshape(n * d, N, n * d).transpose(1, 0, 2)
+        Jp = np.array(Jp).reshape(n * d, N, n + m * d).transpose(1, 0, 2)
+        dZ = -np.linalg.solve(JZ, Jp)                           # (N, n d, n + d m)
+        dZ = dZ.reshape(N, d, n, n + m * d)
+        Dx = self.scheme.D
+        dx_next = np.einsum("j,kjab->kab", Dx[1:], dZ)
+        dx_next[:, :, :n] += Dx[0] * np.eye(n)
+        # Each node's matrix arrives as a column-major vec: unstack, then transpose.
+        A = np.array(A).reshape(n * n, N, d).transpose(1, 2, 0).reshape(N, d, n, n)
+        B = np.array(B).reshape(n * m, N, d).transpose(1, 2, 0).reshape(N, d, m, n)
+        A, B = np.swapaxes(A, -1, -2), np.swapaxes(B, -1, -2)
+        return {"Ax": dx_next[:, :, :n], "Bu": dx_next[:, :, n:], "Zx": dZ[..., :n],
+                "Zu": dZ[..., n:], "A": A, "B": B}
+
+    def jacobian_rows(self, lin: dict) -> np.ndarray:
+        """The discrete Jacobian dx_N/dU, shape (n, N, d m): Phi(N, k+1) Bu_k, built backwards."""
+        N, n = self.N, self.model.n
+        J = np.empty((n, N, lin["Bu"].shape[2]))
+        P = np.eye(n)
+        for k in range(N - 1, -1, -1):
+            J[:, k] = P @ lin["Bu"][k]
+            P = P @ lin["Ax"][k]
+        return J

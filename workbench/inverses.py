@@ -1,0 +1,223 @@
+"""Lagrangian Jacobian inverses on the collocation grid (eqs. (15)-(17)).
+
+Given the linearisation of the collocated end-point map and an end-point variation
+w, each function returns the control variation v (node values, shape (N, d, m))
+that reaches xi(T) = w while minimising the Lagrange objective (15)
+
+    1/2 int [xi; v]^T [[Q, S], [S^T, R]] [xi; v] dt
+
+in the variational system (6)-(7).  Two formulations:
+
+* :class:`DiscreteInverse`: the exact minimiser of the discretised objective (node
+  quadrature) subject to the discrete variational equations, from the sparse
+  banded KKT system (a weighted right inverse of the discrete Jacobian);
+* :class:`PmpInverse`: the closed form (16) with the 2n x 2n Hamiltonian system (17)
+  integrated by the same collocation scheme along the current trajectory.
+  (17) is used as derived from the maximum principle, lower-left block
+  Q - S R^-1 S^T included: the paper's claim that it vanishes for the specific
+  choice Q = A^T A, S = A^T B, R = B^T B is false in general (it equals
+  A^T (I - B (B^T B)^-1 B^T) A, see ``nhplan check``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .collocation import CollocatedSystem
+
+INVERSES = ("slji", "moore-penrose", "custom")
+
+
+@dataclass
+class Variation:
+    """A control variation and what it cost to compute."""
+    V: np.ndarray                 # (N, d, m) node values
+    objective: float              # the Lagrange objective (15) of (xi, v)
+    singular_values: np.ndarray   # of the (discrete) Gram matrix or of phi12(T)
+    condition: float
+
+
+def weights(inverse: str, A: np.ndarray, B: np.ndarray, custom: dict | None = None):
+    """Q, S, R of (15) at the nodes, shapes (N, d, n, n), (N, d, n, m), (N, d, m, m)."""
+    N, d, n, m = B.shape
+    if inverse == "slji":                          # minimum energy of the state variation
+        At = np.swapaxes(A, -1, -2)
+        return At @ A, At @ B, np.swapaxes(B, -1, -2) @ B
+    if inverse == "moore-penrose":                 # minimum norm of the control variation
+        return (np.zeros((N, d, n, n)), np.zeros((N, d, n, m)),
+                np.broadcast_to(np.eye(m), (N, d, m, m)))
+    Q, S, R = (np.broadcast_to(np.asarray(custom[k], float), shape) for k, shape in
+               (("Q", (N, d, n, n)), ("S", (N, d, n, m)), ("R", (N, d, m, m))))
+    return Q, S, R
+
+
+def _omega(Q, S, R):
+    top = np.concatenate([Q, S], axis=-1)
+    bottom = np.concatenate([np.swapaxes(S, -1, -2), R], axis=-1)
+    return np.concatenate([top, bottom], axis=-2)
+
+
+def discrete_gram(cs: CollocatedSystem, J: np.ndarray) -> np.ndarray:
+    """Gram matrix of the discrete Jacobian, J W^-1 J^T with W the node quadrature;
+    it converges to (12) as N grows."""
+    n, N, dm = J.shape
+    m = cs.model.m
+    w = np.repeat(cs.h * cs.scheme.weights, m)        # per node value, order (j, i)
+    return np.einsum("akc,c,bkc->ab", J, 1.0 / w, J)
+
+
+class DiscreteKKT:
+    """The banded KKT system of the discrete inverse; its pattern is built once per grid.
+
+    Unknowns per interval k: V_k (d m), lambda_{k+1} (n), xi_{k+1} (n); then the terminal
+    multiplier nu (n).  Stationarity and the discrete variational equations give
+
+        W_k [xi_k; V_k] - [Ax_k^T; Bu_k^T] lambda_{k+1} + [lambda_k; 0] = 0,
+        xi_{k+1} = Ax_k xi_k + Bu_k V_k,   xi_0 = 0,   xi_N - mu nu = w,
+
+    with W_k the node-quadrature weight of (15) on interval k and mu the damping (the
+    Levenberg-Marquardt form of a damped inverse; mu = 0 is the exact inverse).
+    """
+
+    def __init__(self, N: int, n: int, dm: int):
+        self.N, self.n, self.dm = N, n, dm
+        self.blk = dm + 2 * n
+        self.size = N * self.blk + n
+        k = np.arange(N)
+        v, lam, xi_next = k * self.blk, k * self.blk + dm, k * self.blk + dm + n
+        xi = xi_next[:-1]                       # xi_k for k = 1..N-1 sits in block k-1
+        nu = np.array([N * self.blk])
+        # (row offsets, column offsets, block shape, mirrored?) in the order values are given
+        self.blocks = [
+            (v, v, (dm, dm), False),                    # W_vv
+            (v, lam, (dm, n), True),                    # -Bu^T
+            (lam, xi_next, (n, n), True),               # I
+            (xi, xi, (n, n), False),                    # W_xx, k >= 1
+            (v[1:], xi, (dm, n), True),                 # W_vx, k >= 1
+            (xi, lam[1:], (n, n), True),                # -Ax^T, k >= 1
+            (xi_next[-1:], nu, (n, n), True),           # I
+            (nu, nu, (n, n), False),                    # -mu I
+        ]
+        rows, cols = [], []
+        for r0, c0, (a, b), mirror in self.blocks:
+            shape = (len(r0), a, b)
+            r = np.broadcast_to(r0[:, None, None] + np.arange(a)[None, :, None], shape).ravel()
+            c = np.broadcast_to(c0[:, None, None] + np.arange(b)[None, None, :], shape).ravel()
+            rows.append(r), cols.append(c)
+            if mirror:                  # the transposed block, values in the same order
+                rows.append(c), cols.append(r)
+        rows, cols = np.concatenate(rows), np.concatenate(cols)
+        probe = ca.DM.triplet(rows.tolist(), cols.tolist(),
+                              (np.arange(rows.size) + 1.0).tolist(), self.size, self.size)
+        self.sparsity = probe.sparsity()
+        self.order = np.array(probe.nonzeros(), dtype=int) - 1   # triplet index of each nonzero
+        self.linsol = ca.Linsol("kkt", "csparse", self.sparsity)
+        self.linsol.sfact(probe)             # the symbolic analysis depends on the pattern only
+
+    def solve(self, W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, w: np.ndarray,
+              damping: float) -> np.ndarray:
+        n, dm = self.n, self.dm
+        eye = np.broadcast_to(np.eye(n), (self.N, n, n))
+        values = [W[:, n:, n:], -np.swapaxes(Bu, 1, 2), eye, W[1:, :n, :n], W[1:, n:, :n],
+                  -np.swapaxes(Ax[1:], 1, 2), np.eye(n)[None], -damping * np.eye(n)[None]]
+        parts = []
+        for (_, _, _, mirror), M in zip(self.blocks, values):
+            parts += [M.ravel()] * (2 if mirror else 1)
+        nz = np.concatenate(parts)[self.order]
+        K = ca.DM(self.sparsity, nz)
+        rhs = np.zeros(self.size)
+        rhs[-n:] = w
+        self.linsol.nfact(K)
+        return np.array(self.linsol.solve(K, ca.DM(rhs))).ravel()
+
+
+class DiscreteInverse:
+    """Exact minimiser of the discretised (15) s.t. the discrete variational system, xi_N = w."""
+
+    def __init__(self, cs: CollocatedSystem):
+        self.cs = cs
+        self.kkt = DiscreteKKT(cs.N, cs.model.n, cs.scheme.degree * cs.model.m)
+
+    def __call__(self, lin: dict, Qn, Sn, Rn, w: np.ndarray, damping: float = 0.0) -> Variation:
+        return _discrete(self.cs, self.kkt, lin, Qn, Sn, Rn, w, damping)
+
+
+def _discrete(cs, kkt, lin, Qn, Sn, Rn, w, damping) -> Variation:
+    N, d, n, m = cs.N, cs.scheme.degree, cs.model.n, cs.model.m
+    dm = d * m
+    Om = _omega(Qn, Sn, Rn)                                        # (N, d, n+m, n+m)
+    L = np.zeros((N, d, n + m, n + dm))
+    L[:, :, :n, :n] = lin["Zx"]
+    L[:, :, :n, n:] = lin["Zu"]
+    for j in range(d):
+        L[:, j, n:, n + j * m:n + (j + 1) * m] = np.eye(m)
+    Lt = np.swapaxes(L, -1, -2)
+    W = np.einsum("j,kjab->kab", cs.h * cs.scheme.weights, Lt @ Om @ L)
+    z = kkt.solve(W, lin["Ax"], lin["Bu"], w, damping)
+    sol = z[:N * kkt.blk].reshape(N, kkt.blk)
+    V = sol[:, :dm]
+    xi = np.vstack([np.zeros(n), sol[:-1, dm + n:]])               # xi_0..xi_{N-1}
+    y = np.concatenate([xi, V], axis=1)
+    objective = 0.5 * float(np.einsum("ka,kab,kb->", y, W, y))
+    J = cs.jacobian_rows(lin)
+    s = np.linalg.svd(discrete_gram(cs, J), compute_uv=False)
+    return Variation(V.reshape(N, d, m), objective, s, _condition(s))
+
+
+class PmpInverse:
+    """The closed form (16) with (17) collocated on the planner's grid."""
+
+    def __init__(self, cs: CollocatedSystem):
+        self.cs = cs
+
+    def __call__(self, lin: dict, Qn, Sn, Rn, w: np.ndarray, damping: float = 0.0) -> Variation:
+        return _pmp(self.cs, lin, Qn, Sn, Rn, w, damping)
+
+
+def _pmp(cs, lin, Qn, Sn, Rn, w, damping) -> Variation:
+    N, d, n, m = cs.N, cs.scheme.degree, cs.model.n, cs.model.m
+    A, B = lin["A"], lin["B"]
+    Rinv = np.linalg.inv(Rn)
+    Bt, St = np.swapaxes(B, -1, -2), np.swapaxes(Sn, -1, -2)
+    H = np.zeros((N, d, 2 * n, 2 * n))
+    H[..., :n, :n] = A - B @ Rinv @ St
+    H[..., :n, n:] = B @ Rinv @ Bt
+    H[..., n:, :n] = Qn - Sn @ Rinv @ St
+    H[..., n:, n:] = -np.swapaxes(A, -1, -2) + Sn @ Rinv @ Bt
+    # Stage transitions of the linear ODE Y' = H Y: sum_r C[r,j] Y_r = h H_j Y_j.
+    C, D = cs.scheme.C, cs.scheme.D
+    p = 2 * n
+    M = np.zeros((N, d * p, d * p))
+    for j in range(d):
+        for r in range(1, d + 1):
+            M[:, j * p:(j + 1) * p, (r - 1) * p:r * p] = C[r, j] * np.eye(p)
+        M[:, j * p:(j + 1) * p, j * p:(j + 1) * p] -= cs.h * H[:, j]
+    rhs = np.concatenate([-C[0, j] * np.eye(p) for j in range(d)], axis=0)
+    stages = np.linalg.solve(M, np.broadcast_to(rhs, (N, d * p, p))).reshape(N, d, p, p)
+    step = D[0] * np.eye(p) + np.einsum("j,kjab->kab", D[1:], stages)
+    Y = np.empty((N, d, p, p))                     # phi at the nodes
+    Yk = np.eye(p)
+    for k in range(N):
+        Y[k] = stages[k] @ Yk
+        Yk = step[k] @ Yk
+    phi12_T = Yk[:n, n:]
+    s = np.linalg.svd(phi12_T, compute_uv=False)
+    psi0 = np.linalg.solve(phi12_T + damping * np.eye(n), w)
+    xi = Y[..., :n, n:] @ psi0                       # xi(t) = phi12(t) psi0
+    psi = Y[..., n:, n:] @ psi0                      # psi(t) = phi22(t) psi0
+    V = np.einsum("kjab,kjb->kja", Rinv, np.einsum("kjab,kjb->kja", Bt, psi)
+                  - np.einsum("kjab,kjb->kja", St, xi))
+    y = np.concatenate([xi, V], axis=-1)
+    objective = 0.5 * cs.h * float(np.einsum("j,kja,kjab,kjb->", cs.scheme.weights, y,
+                                             _omega(Qn, Sn, Rn), y))
+    return Variation(V, objective, s, _condition(s))
+
+
+def _condition(s: np.ndarray) -> float:
+    return float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+
+
+FORMULATIONS = {"discrete": DiscreteInverse, "pmp": PmpInverse}

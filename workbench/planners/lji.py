@@ -1,0 +1,164 @@
+"""Collocated Lagrangian-Jacobian-inverse homotopy (``solver: lji``), eqs. (10), (15)-(18).
+
+The homotopy (18), du/dtheta = -gamma J#(u) (H(u) - qd), is followed by Euler steps
+of length gamma * dtheta = ``step`` (1: a Newton-like step) on the collocated
+end-point map of :mod:`workbench.collocation`, with J# a Lagrangian Jacobian inverse
+from :mod:`workbench.inverses`.  The error then decays as e <- (1 - step) e up to
+second-order terms, the discrete picture of (11).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..collocation import CollocatedSystem, scheme
+from ..errors import ProblemError
+from ..inverses import FORMULATIONS, INVERSES, weights
+from ..problem import initial_control
+from ..validation import (Field, Schema, boolean, choice, nonnegative_number, positive_int,
+                          positive_number)
+from .base import PlanOutcome, Planner, register
+
+
+def _any(value, where):
+    return value
+
+
+SCHEMA = Schema(
+    Field("N", positive_int, 100, "number of control intervals"),
+    Field("degree", positive_int, 3, "collocation nodes per interval (controls of degree - 1)"),
+    Field("nodes", choice(["legendre", "radau"]), "legendre", "collocation node family"),
+    Field("inverse", choice(INVERSES), "slji",
+          "slji (Q = A^T A, S = A^T B, R = B^T B), moore-penrose (Q = S = 0, R = I) or custom"),
+    Field("Q", _any, None, "custom inverse: constant n x n matrix, Q >= 0"),
+    Field("S", _any, None, "custom inverse: constant n x m matrix"),
+    Field("R", _any, None, "custom inverse: constant m x m matrix, R > 0, Q - S R^-1 S^T >= 0"),
+    Field("formulation", choice(list(FORMULATIONS)), "discrete",
+          "discrete (exact inverse of the discrete Jacobian) or pmp (closed form (16)-(17))"),
+    Field("step", positive_number, 1.0, "Euler step gamma * dtheta of the homotopy (1: Newton-like)"),
+    Field("adaptive", boolean, False, "halve the step while the error does not decrease"),
+    Field("tol", positive_number, 1e-10, "stop when |e| = |H(u) - qd| <= tol"),
+    Field("max_iter", positive_int, 50, "maximal homotopy steps"),
+    Field("damping", nonnegative_number, 0.0,
+          "mu > 0: damped inverse (J J^T + mu I)^-1 style, to pass through singular controls"),
+    Field("initial_control", _any, None,
+          "u0 as in the problem file ({constant: ..}, {fourier: ..}, {result: ..}); "
+          "default: the problem's initial_control"),
+    Field("verbose", boolean, True, "print one line per iteration"),
+)
+
+
+def _check_custom(settings: dict, n: int, m: int) -> dict:
+    """Validate the constant Q, S, R of a custom inverse against the conditions under (15)."""
+    from ..validation import matrix
+    where = "solver.settings"
+    missing = [k for k in ("Q", "S", "R") if settings[k] is None]
+    if missing:
+        raise ProblemError(f"{where}.{missing[0]}: required by inverse: custom "
+                           f"(Q is {n}x{n}, S {n}x{m}, R {m}x{m})")
+    Q = np.array(matrix(settings["Q"], n, n, f"{where}.Q"))
+    S = np.array(matrix(settings["S"], n, m, f"{where}.S"))
+    R = np.array(matrix(settings["R"], m, m, f"{where}.R"))
+    for name, M in (("Q", Q), ("R", R)):
+        if not np.allclose(M, M.T, rtol=0, atol=1e-12 * max(1.0, np.abs(M).max())):
+            raise ProblemError(f"{where}.{name}: must be symmetric")
+    eig = np.linalg.eigvalsh
+    scale = max(1.0, np.abs(Q).max(), np.abs(R).max())
+    if eig(Q).min() < -1e-12 * scale:
+        raise ProblemError(f"{where}.Q: must be positive semidefinite (smallest eigenvalue "
+                           f"{eig(Q).min():.3g})")
+    if eig(R).min() <= 1e-12 * scale:
+        raise ProblemError(f"{where}.R: must be positive definite (smallest eigenvalue "
+                           f"{eig(R).min():.3g})")
+    schur = Q - S @ np.linalg.solve(R, S.T)
+    if eig(0.5 * (schur + schur.T)).min() < -1e-12 * scale:
+        raise ProblemError(f"{where}: Q - S R^-1 S^T must be positive semidefinite (smallest "
+                           f"eigenvalue {eig(0.5 * (schur + schur.T)).min():.3g}); "
+                           f"reduce S or enlarge Q")
+    return {"Q": Q, "S": S, "R": R}
+
+
+@register("lji")
+class LJIPlanner(Planner):
+    """Lagrangian Jacobian inverse homotopy on a collocation grid."""
+
+    schema = SCHEMA
+
+    def build(self) -> None:
+        s, pb = self.settings, self.problem
+        n, m = pb.model.n, pb.model.m
+        self.custom = _check_custom(s, n, m) if s["inverse"] == "custom" else None
+        if s["inverse"] != "custom" and any(s[k] is not None for k in ("Q", "S", "R")):
+            raise ProblemError("solver.settings: Q, S, R are used only with inverse: custom")
+        self.u0 = (pb.initial_control if s["initial_control"] is None else
+                   initial_control(s["initial_control"], m, pb.T, pb.base_dir,
+                                   "solver.settings.initial_control"))
+        self.cs = CollocatedSystem(pb.model, pb.T, s["N"], scheme(s["degree"], s["nodes"]))
+        self.inverse = FORMULATIONS[s["formulation"]](self.cs)
+
+    def _variation(self, x, Z, U, e):
+        lin = self.cs.linearise(x, Z, U)
+        Q, S, R = weights(self.settings["inverse"], lin["A"], lin["B"], self.custom)
+        return self.inverse(lin, Q, S, R, e, self.settings["damping"])
+
+    def plan(self) -> PlanOutcome:
+        s, pb, cs = self.settings, self.problem, self.cs
+        log = self.log if s["verbose"] else (lambda line: None)
+        U = cs.node_values(self.u0)
+        x, Z = cs.simulate(pb.q0, U)
+        e = x[-1] - pb.qd
+        err0 = np.linalg.norm(e)
+        history = []
+        status, message = "max_iterations", (f"|e| still above tol = {s['tol']:g} after "
+                                             f"{s['max_iter']} steps; raise max_iter or step")
+        log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'objective(15)':>14} "
+            f"{'condition':>10} {'step':>6}")
+        it = 0
+        for it in range(s["max_iter"] + 1):
+            err = float(np.linalg.norm(e))
+            row = {"iteration": it, "error": err, "control_energy": cs.energy(U)}
+            if not np.isfinite(err) or err > 1e6 * max(err0, 1e-300):
+                status, message = "diverged", (f"the end-point error grew to {err:.3e}; use a "
+                                               f"smaller or adaptive step, or another u0")
+                history.append(row)
+                break
+            if err <= s["tol"]:
+                status, message = "converged", f"|e| = {err:.3e} <= tol = {s['tol']:g}"
+                history.append(row)
+                log(f"{it:>4} {err:>10.3e} {row['control_energy']:>12.6e}")
+                break
+            if it == s["max_iter"]:
+                history.append(row)
+                break
+            var = self._variation(x, Z, U, e)
+            row.update(objective=var.objective, condition=var.condition)
+            if s["damping"] == 0 and var.singular_values[-1] <= pb.rank_tolerance * var.singular_values[0]:
+                status = "singular_control"
+                what = ("Gram matrix of the discrete Jacobian" if s["formulation"] == "discrete"
+                        else "phi12(T) of (16)")
+                message = (f"singular control: the {what} has lost rank (singular values "
+                           f"{', '.join(f'{v:.2e}' for v in var.singular_values)}; condition "
+                           f"{var.condition:.2e} > 1/rank_tolerance) - start from another "
+                           f"initial_control, or set damping > 0 to pass through")
+                history.append(row)
+                break
+            step = s["step"]
+            while True:
+                U_new = U - step * var.V
+                x_new, Z_new = cs.simulate(pb.q0, U_new)
+                e_new = x_new[-1] - pb.qd
+                if not s["adaptive"] or np.linalg.norm(e_new) < err or step < 1e-6:
+                    break
+                step /= 2
+            row["step"] = step
+            history.append(row)
+            log(f"{it:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>14.6e} "
+                f"{var.condition:>10.3e} {step:>6.3g}")
+            U, x, Z, e = U_new, x_new, Z_new, e_new
+        control = cs.control(U)
+        ok = status == "converged"
+        return PlanOutcome(ok, status, message, control, it, history,
+                           float(np.linalg.norm(e)),
+                           {"initial_control": self.u0.to_dict() if self.u0.kind ==
+                            "piecewise_polynomial" else {"kind": self.u0.kind,
+                                                          "params": self.u0.params.tolist()}})
