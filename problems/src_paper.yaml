@@ -20,3 +20,6 @@ tolerance: 1e-8
 solver:
   name: ipopt
   settings: ../configs/ipopt.yaml
+# Settings of the other planners, used with --solver NAME (and by nhplan compare).
+planner_settings:
+  lji: ../configs/lji.yaml

@@ -10,6 +10,11 @@ ROOT = Path(__file__).resolve().parents[1]
 SRC_PAPER = ROOT / "problems" / "src_paper.yaml"
 
 
+def paper_text() -> str:
+    """src_paper.yaml with its settings files as absolute paths, to copy elsewhere."""
+    return SRC_PAPER.read_text().replace("../configs/", f"{ROOT / 'configs'}/")
+
+
 @pytest.fixture(scope="session")
 def src_paper():
     from workbench import load_problem

@@ -18,4 +18,4 @@ def double_integrator() -> ControlAffineSystem:
 
 def problem_for(model, q0, qd, T, u0, solver="ipopt", settings=None, tolerance=1e-8):
     return Problem(model.name, "", model, float(T), np.asarray(q0, float), np.asarray(qd, float),
-                   controls.fourier(T, u0), tolerance, 1e-8, solver, settings or {})
+                   controls.fourier(T, u0), tolerance, 1e-8, solver, {solver: settings or {}})

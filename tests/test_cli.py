@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from conftest import ROOT, SRC_PAPER
+from conftest import ROOT, SRC_PAPER, paper_text
 from workbench.cli import main
 
 
@@ -38,9 +38,8 @@ def test_solve_writes_verified_results(tmp_path):
 
 def test_warm_start_from_a_result_file(tmp_path, write_problem):
     assert main(["solve", str(SRC_PAPER), "--out", str(tmp_path / "first"), "--quiet"]) == 0
-    text = SRC_PAPER.read_text().replace("  constant: [(pi/6)/20, (pi/2 - pi/8)/20]",
-                                         f"  result: {tmp_path / 'first' / 'result.json'}")
-    text = text.replace("../configs/ipopt.yaml", str(ROOT / "configs" / "ipopt.yaml"))
+    text = paper_text().replace("  constant: [(pi/6)/20, (pi/2 - pi/8)/20]",
+                                f"  result: {tmp_path / 'first' / 'result.json'}")
     path = write_problem(text)
     from workbench import load_problem, solve
     pb = load_problem(path)
@@ -49,7 +48,7 @@ def test_warm_start_from_a_result_file(tmp_path, write_problem):
 
 
 def test_bad_input_exits_2_with_one_line(write_problem):
-    path = write_problem(SRC_PAPER.read_text().replace("horizon: 20", "horizon: -20"))
+    path = write_problem(paper_text().replace("horizon: 20", "horizon: -20"))
     proc = run("solve", path)
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
@@ -64,8 +63,8 @@ def test_missing_file_and_unknown_solver_exit_2(tmp_path, capsys):
 
 
 def test_failed_plan_exits_1(write_problem, tmp_path):
-    text = SRC_PAPER.read_text().replace("settings: ../configs/ipopt.yaml",
-                                         "settings: {N: 4, M: 1}")
+    text = paper_text().replace(f"settings: {ROOT / 'configs'}/ipopt.yaml",
+                                "settings: {N: 4, M: 1}")
     path = write_problem(text)
     assert main(["solve", str(path), "--out", str(tmp_path / "o"), "--quiet"]) == 1
     data = json.loads((tmp_path / "o" / "result.json").read_text())

@@ -23,7 +23,8 @@ def test_the_paper_problem_is_read(src_paper):
     assert src_paper.model.parameter_values["p"] == 0.02
     np.testing.assert_allclose(src_paper.initial_control(3.0),
                                [np.pi / 120, (np.pi / 2 - np.pi / 8) / 20], rtol=1e-15)
-    assert src_paper.settings["N"] == 100     # read from configs/ipopt.yaml
+    assert src_paper.settings["ipopt"]["N"] == 100     # read from configs/ipopt.yaml
+    assert src_paper.settings["lji"]["inverse"] == "slji"    # planner_settings.lji
 
 
 @pytest.mark.parametrize("old, new, message", [
@@ -79,3 +80,12 @@ def test_fourier_initial_control(write_problem):
     w = 2 * np.pi / 20
     np.testing.assert_allclose(pb.initial_control(t),
                                [0.01 + 0.1 * np.cos(w * t), np.pi * np.sin(w * t)], rtol=1e-14)
+
+
+def test_planner_settings_are_validated(write_problem):
+    with pytest.raises(ProblemError, match="planner_settings.ljj: unknown planner 'ljj'"):
+        load_problem(write_problem(BASE + "planner_settings: {ljj: {N: 10}}\n"))
+    with pytest.raises(ProblemError, match="planner_settings.lji.step: expected a positive number"):
+        load_problem(write_problem(BASE + "planner_settings: {lji: {step: -1}}\n"))
+    pb = load_problem(write_problem(BASE + "planner_settings: {lji: {N: 20}}\n"))
+    assert pb.settings == {"ipopt": {"N": 50}, "lji": {"N": 20}}

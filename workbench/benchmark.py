@@ -36,4 +36,22 @@ def run(problem_path: str, repeat: int = 5, solvers: str | None = None) -> list[
         print(f"  {name:<10}{med['build']:>11.4f}{med['solve']:>11.4f}"
               f"{med['build'] + med['solve']:>13.4f}{med['verify']:>12.4f}{r.iterations:>7}  "
               f"{err} ({r.status})")
+    if "lji" in names:
+        scaling(problem, repeat)
     return rows
+
+
+def scaling(problem, repeat: int, grid=(100, 200, 400, 800)) -> None:
+    """Solve time per LJI iteration as N grows; linear cost means ratio ~ N / 100."""
+    print(f"  lji cost per iteration against N (median of {repeat}; linear would be N/100):")
+    base = None
+    for N in grid:
+        per_it = []
+        for _ in range(max(1, repeat)):
+            r = solve(problem, solver="lji", settings={**problem.settings.get("lji", {}),
+                                                       "N": N, "verbose": False})
+            per_it.append(r.times["solve"] / max(1, r.iterations))
+        t = statistics.median(per_it)
+        base = base or t
+        print(f"    N = {N:<5} {1e3 * t:8.2f} ms/iteration   x{t / base:5.2f}   "
+              f"iterations {r.iterations}, verified error {r.endpoint_error:.2e}")

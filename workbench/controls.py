@@ -199,3 +199,10 @@ def stack(first: Control, second: Control) -> Control:
     u = ca.vertcat(first.function(t, p1), second.function(t, p2))
     fn = ca.Function("u_stacked", [t, ca.vertcat(p1, p2)], [u], ["t", "p"], ["u"])
     return Control(bp, params, fn, "stacked")
+
+
+def refine(control: Control, times) -> Control:
+    """The same control with extra breakpoints at ``times`` (where integrators then stop)."""
+    bp = np.union1d(control.breakpoints, np.clip(np.asarray(times, float), 0.0, control.T))
+    mid = 0.5 * (bp[:-1] + bp[1:])
+    return Control(bp, control.params[control.segment_of(mid)], control.function, control.kind)

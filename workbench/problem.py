@@ -31,7 +31,7 @@ from .models import MODELS, ControlAffineSystem, build_model
 from .validation import check_keys, did_you_mean, matrix, number, positive_number, vector
 
 TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
-            "tolerance", "rank_tolerance", "solver")
+            "tolerance", "rank_tolerance", "solver", "planner_settings")
 DEFAULT_TOLERANCE = 1e-8
 DEFAULT_RANK_TOLERANCE = 1e-8
 
@@ -53,7 +53,8 @@ class Problem:
     solver : str
         Planner name from the problem file (``--solver`` may override it).
     settings : dict
-        The planner settings as written (validated by the planner's schema).
+        Planner name -> settings as written (validated by the planner's schema): the
+        ``solver.settings`` of the named planner and the ``planner_settings`` of others.
     echo : dict
         The problem as read, for result files.
     """
@@ -171,11 +172,32 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     tol = positive_number(data.get("tolerance", DEFAULT_TOLERANCE), "tolerance")
     rank_tol = positive_number(data.get("rank_tolerance", DEFAULT_RANK_TOLERANCE), "rank_tolerance")
     solver, settings = _solver(data.get("solver"), base_dir)
+    per_planner = _planner_settings(data.get("planner_settings"), base_dir)
     if solver is not None:
-        from .planners import planner_class        # late: planners depend on this module
-        planner_class(solver).schema.validate(settings, "solver.settings")
+        per_planner[solver] = settings
+    from .planners import planner_class            # late: planners depend on this module
+    for name, values in per_planner.items():
+        where = "solver.settings" if name == solver else f"planner_settings.{name}"
+        if name != solver:
+            try:
+                planner_class(name)
+            except ProblemError as exc:
+                raise ProblemError(f"planner_settings.{name}: {str(exc).split(': ', 1)[1]}") from None
+        planner_class(name).schema.validate(values, where)
     return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
-                   model, T, q0, qd, u0, tol, rank_tol, solver, settings, dict(data), base_dir)
+                   model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data), base_dir)
+
+
+def _settings(value: Any, base_dir: Path, where: str) -> dict:
+    """Settings inline, or the path of a YAML file (relative to the problem file)."""
+    if value is None:
+        return {}
+    if isinstance(value, str):
+        path = Path(value) if Path(value).is_absolute() else base_dir / value
+        value = read_yaml(path, where) or {}
+    if not isinstance(value, Mapping):
+        raise ProblemError(f"{where}: expected a mapping or the path of a settings file")
+    return dict(value)
 
 
 def _solver(data: Any, base_dir: Path) -> tuple[str | None, dict]:
@@ -184,12 +206,12 @@ def _solver(data: Any, base_dir: Path) -> tuple[str | None, dict]:
     if isinstance(data, str):
         return data, {}
     check_keys(data, ("name", "settings"), "solver", required=("name",))
-    settings = data.get("settings") or {}
-    if isinstance(settings, str):
-        path = Path(settings) if Path(settings).is_absolute() else base_dir / settings
-        if not path.exists() and Path(settings).exists():
-            path = Path(settings)
-        settings = read_yaml(path, "solver.settings") or {}
-    if not isinstance(settings, Mapping):
-        raise ProblemError("solver.settings: expected a mapping or the path of a settings file")
-    return str(data["name"]), dict(settings)
+    return str(data["name"]), _settings(data.get("settings"), base_dir, "solver.settings")
+
+
+def _planner_settings(data: Any, base_dir: Path) -> dict:
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping):
+        raise ProblemError("planner_settings: expected a mapping planner name -> settings")
+    return {str(k): _settings(v, base_dir, f"planner_settings.{k}") for k, v in data.items()}

@@ -126,8 +126,8 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     solver : str, optional
         Planner name; defaults to the problem's ``solver.name``.
     settings : dict, optional
-        Planner settings; default: the problem's settings if the problem names the
-        same planner, else the planner's defaults.
+        Planner settings; default: the problem's settings for that planner
+        (``solver.settings`` or ``planner_settings``), else the planner's defaults.
     log : callable, optional
         Receives progress lines; silent by default.
     """
@@ -138,7 +138,7 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
                          f"or pass --solver (known: {', '.join(sorted(PLANNERS))})")
     cls = planner_class(name)
     if settings is None:
-        settings = dict(problem.settings) if name == problem.solver else {}
+        settings = dict(problem.settings.get(name, {}))
     checked = cls.schema.validate(settings, "solver.settings")
     planner = cls(problem, checked, log)
     times = {}

@@ -1,0 +1,149 @@
+"""The collocated Lagrangian-Jacobian-inverse homotopy (eqs. (10), (15)-(18))."""
+
+import json
+
+import numpy as np
+import pytest
+
+from workbench import controls, problem_from_dict, solve
+from workbench.collocation import CollocatedSystem, scheme
+from workbench.errors import ProblemError
+from workbench.inverses import DiscreteInverse, PmpInverse, weights
+from workbench.jacobian import gram_matrix, transition_matrices
+
+QUIET = {"verbose": False}
+
+
+@pytest.mark.parametrize("formulation", ["discrete", "pmp"])
+@pytest.mark.parametrize("inverse", ["slji", "moore-penrose"])
+def test_paper_task_converges(src_paper, formulation, inverse):
+    r = solve(src_paper, solver="lji", settings={**QUIET, "formulation": formulation,
+                                                 "inverse": inverse})
+    assert r.success and r.status == "converged", r.message
+    assert r.iterations <= 10
+    assert r.endpoint_error <= 1e-8
+    assert r.planner_endpoint_error <= 1e-10
+    errors = [h["error"] for h in r.history]
+    assert errors[-1] <= 1e-10 and len(errors) == r.iterations + 1
+
+
+def _linearised(problem, N, degree, nodes, inverse):
+    cs = CollocatedSystem(problem.model, problem.T, N, scheme(degree, nodes))
+    U = cs.node_values(problem.initial_control)
+    x, Z = cs.simulate(problem.q0, U)
+    lin = cs.linearise(x, Z, U)
+    return cs, lin, weights(inverse, lin["A"], lin["B"]), x[-1] - problem.qd
+
+
+@pytest.mark.parametrize("degree", [1, 3, 4])
+def test_formulations_converge_to_each_other_at_the_stage_order_on_radau_nodes(src_paper, degree):
+    gaps = []
+    for N in (10, 20, 40):
+        cs, lin, (Q, S, R), e = _linearised(src_paper, N, degree, "radau", "slji")
+        a, b = DiscreteInverse(cs)(lin, Q, S, R, e), PmpInverse(cs)(lin, Q, S, R, e)
+        gaps.append(np.sqrt(cs.energy(a.V - b.V)))          # L2 distance of the variations
+    orders = np.log2(np.array(gaps[:-1]) / np.array(gaps[1:]))
+    np.testing.assert_allclose(orders, degree, atol=0.1)
+
+
+@pytest.mark.parametrize("inverse", ["slji", "moore-penrose"])
+def test_formulations_coincide_on_gauss_nodes(src_paper, inverse):
+    """Gauss collocation is symplectic, so discretise-then-optimise and optimise-then-
+    discretise give the same variation (to round-off) on every grid, not only in the limit."""
+    for N, degree in ((10, 1), (20, 2), (40, 3)):
+        cs, lin, (Q, S, R), e = _linearised(src_paper, N, degree, "legendre", inverse)
+        a, b = DiscreteInverse(cs)(lin, Q, S, R, e), PmpInverse(cs)(lin, Q, S, R, e)
+        assert np.sqrt(cs.energy(a.V - b.V)) <= 1e-8 * np.sqrt(cs.energy(a.V))
+
+
+def test_discrete_inverse_is_the_weighted_minimum_norm_right_inverse(src_paper):
+    """Moore-Penrose: V = W^-1 J^T (J W^-1 J^T)^-1 w with W the node quadrature weights."""
+    cs, lin, (Q, S, R), e = _linearised(src_paper, 8, 2, "legendre", "moore-penrose")
+    V = DiscreteInverse(cs)(lin, Q, S, R, e).V.reshape(cs.N, -1)
+    J = cs.jacobian_rows(lin).reshape(3, -1)
+    w = np.tile(np.repeat(cs.h * cs.scheme.weights, 2), cs.N)
+    expected = (J / w).T @ np.linalg.solve((J / w) @ J.T, e)
+    np.testing.assert_allclose(V.ravel(), expected, rtol=1e-9, atol=1e-14)
+    np.testing.assert_allclose(J @ V.ravel(), e, atol=1e-12)
+
+
+def test_pmp_moore_penrose_is_the_gramian_formula(src_paper):
+    """With Q = S = 0, R = I, (16)-(17) reduce to v(t) = B^T Phi(T,t)^T G^-1 w, G of (12);
+    compare with the adaptive-integrator Gram and transition matrices of workbench.jacobian."""
+    cs, lin, (Q, S, R), e = _linearised(src_paper, 50, 3, "legendre", "moore-penrose")
+    V = PmpInverse(cs)(lin, Q, S, R, e).V
+    control = cs.control(cs.node_values(src_paper.initial_control))
+    G = gram_matrix(src_paper.model, control, src_paper.q0)
+    nodes = cs.node_times.ravel()
+    t, q, Phi_T = transition_matrices(src_paper.model, controls.refine(control, nodes),
+                                      src_paper.q0)
+    at = np.searchsorted(t, nodes)
+    np.testing.assert_allclose(t[at], nodes, rtol=1e-15)
+    B = np.array([np.array(src_paper.model.fields(qk)[1]) for qk in q[at]])
+    expected = np.einsum("kba,kcb,c->ka", B, Phi_T[at], np.linalg.solve(G, e))
+    np.testing.assert_allclose(V.reshape(-1, 2), expected, rtol=1e-6, atol=1e-8)
+
+
+def test_error_decays_exponentially_with_small_steps(src_paper):
+    """(11): de/dtheta = -gamma e; an Euler step s multiplies e by (1 - s) near the solution."""
+    r = solve(src_paper, solver="lji", settings={**QUIET, "step": 0.25, "max_iter": 200})
+    assert r.success
+    e = np.array([h["error"] for h in r.history])
+    ratios = e[1:] / e[:-1]
+    assert np.all(ratios < 0.8)
+    np.testing.assert_allclose(ratios[-10:], 0.75, atol=1e-3)
+
+
+def reduced_problem(u0):
+    return problem_from_dict({"model": "src_reduced", "horizon": 20, "start": [0, 0, 0.4],
+                              "goal": [0.3, 0.2, 1.2], "initial_control": {"constant": u0}})
+
+
+@pytest.mark.parametrize("formulation, what", [("discrete", "Gram matrix"), ("pmp", "phi12(T)")])
+def test_singular_start_is_refused(formulation, what):
+    r = solve(reduced_problem([0, 0]), solver="lji", settings={**QUIET, "formulation": formulation})
+    assert not r.success and r.status == "singular_control"
+    assert what in r.message and "damping" in r.message
+
+
+def test_damping_passes_through_a_singular_start():
+    r = solve(reduced_problem([0, 0]), solver="lji", settings={**QUIET, "damping": 1e-6})
+    assert r.success and r.endpoint_error <= 1e-8
+
+
+def test_custom_inverse_equal_to_moore_penrose(src_paper):
+    custom = {"inverse": "custom", "Q": np.zeros((3, 3)).tolist(), "S": np.zeros((3, 2)).tolist(),
+              "R": np.eye(2).tolist()}
+    a = solve(src_paper, solver="lji", settings={**QUIET, **custom})
+    b = solve(src_paper, solver="lji", settings={**QUIET, "inverse": "moore-penrose"})
+    assert a.success and b.success
+    assert a.energy == pytest.approx(b.energy, rel=1e-12)
+
+
+@pytest.mark.parametrize("Q, S, R, message", [
+    (np.eye(3), np.zeros((3, 2)), -np.eye(2), "R: must be positive definite"),
+    (-np.eye(3), np.zeros((3, 2)), np.eye(2), "Q: must be positive semidefinite"),
+    (np.eye(3), 2 * np.ones((3, 2)), np.eye(2), "Q - S R^-1 S^T must be positive semidefinite"),
+    (np.triu(np.ones((3, 3))), np.zeros((3, 2)), np.eye(2), "Q: must be symmetric"),
+    (np.eye(3), np.zeros((2, 2)), np.eye(2), "solver.settings.S: expected a list of 3 rows"),
+])
+def test_custom_matrices_are_validated(src_paper, Q, S, R, message):
+    settings = {"inverse": "custom", "Q": Q.tolist(), "S": S.tolist(), "R": R.tolist()}
+    with pytest.raises(ProblemError) as info:
+        solve(src_paper, solver="lji", settings=settings)
+    assert message in str(info.value)
+
+
+def test_custom_needs_its_matrices(src_paper):
+    with pytest.raises(ProblemError, match="solver.settings.Q: required by inverse: custom"):
+        solve(src_paper, solver="lji", settings={"inverse": "custom"})
+
+
+def test_history_is_written_to_result_json(src_paper, tmp_path):
+    from workbench.results import save
+    r = solve(src_paper, solver="lji", settings=QUIET)
+    save(r, tmp_path)
+    data = json.loads((tmp_path / "result.json").read_text())
+    assert [h["iteration"] for h in data["history"]] == list(range(r.iterations + 1))
+    assert data["history"][0]["control_energy"] == pytest.approx(r.history[0]["control_energy"])
+    assert data["status"] == "converged"
