@@ -17,6 +17,28 @@ MODELS: dict[str, Callable[[], ControlAffineSystem]] = {
 }
 
 
+def feedback_to(model: ControlAffineSystem, normal_form: str):
+    """The feedback a model declares to a normal form, or None.
+
+    Declared: src_reduced -> pfaff_darboux by (27); src_manipulator -> pfaff_darboux by
+    (22) then (27); every normal form to itself.
+    """
+    from ..feedback import compose, identity
+    from . import src_manipulator as src
+    if model.name == normal_form:
+        return identity(model)
+    if normal_form != "pfaff_darboux":
+        return None
+    pd = pfaff_darboux()
+    if model.name == "src_reduced":
+        return src.feedback_27(model, pd)
+    if model.name == "src_manipulator":
+        reduced = reduced_model().with_parameters(model.parameter_values)
+        return compose(src.feedback_22(model, reduced), src.feedback_27(reduced, pd),
+                       "(27) o (22)")
+    return None
+
+
 def build_model(name: str, parameters: dict | None = None) -> ControlAffineSystem:
     """Build a registered model and apply parameter overrides."""
     if name not in MODELS:
@@ -25,4 +47,4 @@ def build_model(name: str, parameters: dict | None = None) -> ControlAffineSyste
     return model.with_parameters(parameters) if parameters else model
 
 
-__all__ = ["ControlAffineSystem", "from_pfaffian", "MODELS", "build_model"]
+__all__ = ["ControlAffineSystem", "from_pfaffian", "MODELS", "build_model", "feedback_to"]

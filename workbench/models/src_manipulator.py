@@ -15,6 +15,7 @@ momentum p = 0.02 of §4.4.
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from .base import ControlAffineSystem, from_pfaffian, symbols
 
@@ -134,3 +135,40 @@ def reduced_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
         dict(DEFAULT_PARAMETERS),
         "SRC manipulator in the coordinates (alpha, beta, theta2) of (22), system (23)",
         {"x_e": xe, "y_e": ye, "phi": q[0], "theta1": q[1]})
+
+
+def feedback_22(source: ControlAffineSystem, target: ControlAffineSystem, P: SRCSymbols = SYMBOLS):
+    """The change of coordinates (22) as a feedback from the joint system to (23).
+
+    The input transformation is the one (22) induces (joint velocities from u1 = beta',
+    u2 = theta2'); (22) is a global diffeomorphism, so there is a single chart.
+    """
+    from ..feedback import Feedback, induced_inputs
+    phi = to_reduced(source.q, P)
+    alpha, beta = induced_inputs(source, target, phi)
+    return Feedback("(22)", source, target, phi, alpha, beta, to_joint(target.q, P))
+
+
+def feedback_27(source: ControlAffineSystem, target: ControlAffineSystem, P: SRCSymbols = SYMBOLS):
+    """The feedback (27) from (23) to the Pfaff-Darboux form (25), valid where sin theta2 != 0.
+
+    z1 = alpha/p, z2 = 2F cos theta2, z3 = -beta/p, u1 = -p v2, u2 = -v1 / (2F sin theta2).
+    Its inverse needs a chart: theta2 = 2 pi j + s arccos(z2 / 2F) with s = sign(sin theta2).
+    """
+    from ..feedback import Feedback
+    alpha, beta, th2 = source.q[0], source.q[1], source.q[2]
+    z = target.q
+    phi = ca.vertcat(alpha / P.p, 2 * P.F * ca.cos(th2), -beta / P.p)
+    a = ca.SX.zeros(2, 1)
+    b = ca.vertcat(ca.horzcat(0, -P.p), ca.horzcat(-1 / (2 * P.F * ca.sin(th2)), 0))
+    s, j = ca.SX.sym("s"), ca.SX.sym("j")
+    inverse = ca.vertcat(P.p * z[0], -P.p * z[2], 2 * np.pi * j + s * ca.acos(z[1] / (2 * P.F)))
+
+    def chart_of(q):
+        th = float(np.asarray(q).ravel()[2])
+        sign = 1.0 if np.sin(th) >= 0 else -1.0
+        period = np.floor(th / (2 * np.pi)) if sign > 0 else np.ceil(th / (2 * np.pi))
+        return np.array([sign, period])
+
+    return Feedback("(27)", source, target, phi, a, b, inverse, ca.vertcat(s, j), chart_of,
+                    1 - (z[1] / (2 * P.F)) ** 2, "sin(theta2) != 0, i.e. |z2| < 2F")

@@ -1,0 +1,173 @@
+"""Sinusoid planner on the Pfaff-Darboux normal form (``solver: sinusoid``), §4.3-4.4.
+
+1. map q0, qd through the model's declared feedback to (25) (for the SRC manipulator
+   (22) then (27)); start and goal must lie in one chart of the feedback;
+2. steer (25) by the closed-form sinusoids of :mod:`workbench.sinusoids`: the endpoint
+   is met exactly, for any choice of the free amplitude a, harmonic k and sign;
+3. choose those free parameters to minimise int |u|^2 in the *original* controls
+   u = alpha(q) + beta(q) v, among the sinusoids whose path keeps
+   ``domain_z`` (for (27): sin^2 theta2) above ``margin`` for the whole horizon;
+4. return u(t) = alpha(q(t)) + beta(q(t)) v(t) with q(t) = phi^-1(z(t)) in closed form.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .. import controls
+from ..errors import ProblemError
+from ..models import feedback_to
+from ..sinusoids import Sinusoid, amplitudes, endpoint_constraint, path
+from ..validation import Field, Schema, positive_int, positive_number
+from .base import PlanOutcome, Planner, register
+
+SCHEMA = Schema(
+    Field("harmonics", positive_int, 3, "largest harmonic k tried (omega = 2 pi k / T)"),
+    Field("margin", positive_number, 1e-2,
+          "smallest admissible value of the feedback's domain function along the path "
+          "(for (27): sin^2 theta2)"),
+    Field("samples", positive_int, 24, "Gauss-Legendre points for the energy in the search"),
+    Field("grid", positive_int, 9, "amplitudes a tried per harmonic and sign (half-decade "
+          "log grid) before the refinement"),
+    Field("refinements", positive_int, 10, "halvings of the step in log|a| around the best "
+          "admissible amplitude (it may lie on the domain boundary)"),
+    Field("check_points", positive_int, 2001, "points of the final dense chart check"),
+)
+
+@register("sinusoid")
+class SinusoidPlanner(Planner):
+    """Closed-form sinusoids on (25), mapped back through the model's feedback."""
+
+    schema = SCHEMA
+
+    def build(self) -> None:
+        pb, st = self.problem, self.settings
+        fb = feedback_to(pb.model, "pfaff_darboux")
+        if fb is None:
+            raise ProblemError(f"solver: the sinusoid planner needs a feedback to the "
+                               f"Pfaff-Darboux form (25); model {pb.model.name!r} declares none")
+        self.fb = fb
+        t = ca.SX.sym("t")
+        theta = ca.SX.sym("theta", 5)
+        z0 = ca.SX.sym("z0", 3)
+        z, v = (ca.vertcat(*e) for e in path(t, theta, z0))
+        q = ca.substitute(fb.numeric(fb.inverse), fb.target.q, z)
+        u = ca.substitute(fb.numeric(fb.alpha) + ca.mtimes(fb.numeric(fb.beta), v),
+                          fb.source.q, q)
+        domain = ca.substitute(fb.numeric(fb.domain_z), fb.target.q, z)
+        params = ca.vertcat(theta, z0, fb.chart)
+        self.signal = ca.Function("sinusoid_u", [t, params], [u], ["t", "p"], ["u"])
+        series = 2 * st["harmonics"]
+        batch = ca.Function("energy_density", [t, params], [ca.sumsqr(u), domain])
+        S = st["samples"]
+        self.coarse = batch.map(S * series * st["grid"])
+        self.fine = batch.map(S * series * 2)
+        self.chart_check = fb.functions["domain"].map(st["check_points"])
+        self.sampled = ca.Function("path", [t, params], [z, v, q]).map(401)
+        x, w = np.polynomial.legendre.leggauss(S)
+        self.nodes, self.weights = pb.T * (x + 1) / 2, pb.T * w / 2
+
+    def _energies(self, fn, log_a, k, sign, z0, zd, fixed):
+        """int |u|^2 (Gauss-Legendre) and the smallest domain value on the nodes, for
+        candidate amplitudes a = sign 10^log_a; arrays of equal shape (series, points)."""
+        T, S = self.problem.T, len(self.nodes)
+        a = sign * 10.0 ** log_a
+        a0, b0, b, om = amplitudes(z0, zd, T, k, a)
+        theta = np.stack([np.full_like(a, a0), a, np.full_like(a, b0), b, om + 0 * a])
+        P = np.concatenate([theta, np.broadcast_to(fixed[:, None, None], (len(fixed),) + a.shape)])
+        P = np.repeat(P.reshape(P.shape[0], -1), S, axis=1)
+        tt = np.tile(self.nodes, a.size)
+        usq, dom = (np.array(r).reshape(a.shape + (S,)) for r in fn(tt, P))
+        energy = usq @ self.weights
+        dom = np.where(np.isfinite(dom), dom, -np.inf).min(axis=-1)
+        bad = ~np.isfinite(energy) | (dom < self.settings["margin"])
+        return np.where(bad, np.inf, energy)
+
+    def _search(self, z0, zd, fixed):
+        """Minimise the energy over k, the sign of a and log|a|: a half-decade grid, then
+        parabolic steps in log|a|, all harmonics and signs in one batch."""
+        st, T = self.settings, self.problem.T
+        K = st["harmonics"]
+        k = np.repeat(np.arange(1, K + 1), 2)[:, None].astype(float)
+        sign = np.tile([1.0, -1.0], K)[:, None]
+        _, _, c = endpoint_constraint(z0, zd, T)
+        centre = 0.5 * np.log10(max(abs(c) * 2 * np.pi / T ** 2, 1e-12))
+        half = (st["grid"] - 1) / 4
+        log_a = centre + np.linspace(-half, half, st["grid"])[None, :] + 0 * k
+        J = self._energies(self.coarse, log_a, k, sign, z0, zd, fixed)
+        rows = np.arange(len(k))
+        i = np.argmin(J, axis=1)
+        x, fx, h = log_a[rows, i], J[rows, i], np.full(len(k), 0.5)
+        for _ in range(st["refinements"]):
+            # The best admissible amplitude is often on the boundary of the domain (a smaller
+            # amplitude of v2 means a larger excursion of z2): a 3-point step that keeps the
+            # best admissible point converges to an interior minimum or to that boundary.
+            h = h / 2
+            trial = x[:, None] + h[:, None] * np.array([-1.0, 1.0])
+            Jt = self._energies(self.fine, trial, k, sign, z0, zd, fixed)
+            j = np.argmin(Jt, axis=1)
+            better = Jt[rows, j] < fx
+            x = np.where(better, trial[rows, j], x)
+            fx = np.where(better, Jt[rows, j], fx)
+        order = np.argsort(fx)
+        for r in order:
+            if not np.isfinite(fx[r]):
+                break
+            a0, b0, b, om = amplitudes(z0, zd, T, int(k[r, 0]), sign[r, 0] * 10.0 ** x[r])
+            cand = Sinusoid(a0, float(sign[r, 0] * 10.0 ** x[r]), b0, float(b), om)
+            if self._dense_check(cand, z0):
+                return cand, int(k[r, 0]), float(fx[r])
+        return None
+
+    def _dense_check(self, sinusoid: Sinusoid, z0) -> bool:
+        """The domain function on a dense grid, z(t) evaluated in closed form by numpy."""
+        t = np.linspace(0.0, self.problem.T, self.settings["check_points"])
+        z, _ = path(t, sinusoid.as_vector(), z0, lib=np)
+        dom = np.array(self.chart_check(np.vstack(z))).ravel()
+        return bool(np.all(np.isfinite(dom)) and dom.min() >= self.settings["margin"])
+
+    def plan(self) -> PlanOutcome:
+        pb, s, fb = self.problem, self.settings, self.fb
+        f = fb.functions
+        z0 = np.array(f["phi"](pb.q0)).ravel()
+        zd = np.array(f["phi"](pb.qd)).ravel()
+        c0, cd = fb.chart_of(pb.q0), fb.chart_of(pb.qd)
+        dom0, domd = float(f["domain"](z0)), float(f["domain"](zd))
+        if not np.array_equal(c0, cd) or min(dom0, domd) <= 0:
+            return self._refuse(f"start and goal lie in different charts of the feedback {fb.name}:"
+                                f" every path between them crosses the boundary of "
+                                f"{fb.domain}; split the task or use the lji or ipopt planner")
+        if min(dom0, domd) < s["margin"]:
+            return self._refuse(f"start or goal lies within the margin {s['margin']:g} of the "
+                                f"boundary of {fb.domain}; lower 'margin'")
+        fixed = np.concatenate([z0, c0])
+        best = self._search(z0, zd, fixed)
+        if best is None:
+            return self._refuse(f"every sinusoid with harmonic k <= {s['harmonics']} leaves "
+                                f"{fb.domain} (margin {s['margin']:g}); raise 'harmonics', "
+                                f"lower 'margin', or use the lji or ipopt planner")
+        sinusoid, k, energy = best
+        params = np.concatenate([sinusoid.as_vector(), fixed])
+        control = controls.Control(np.array([0.0, pb.T]), params[None, :], self.signal,
+                                   "sinusoid")
+        tt = np.linspace(0.0, pb.T, 401)
+        z, v, q = (np.array(a) for a in self.sampled(tt, np.repeat(params[:, None], 401, axis=1)))
+        dom = np.array(f["domain"].map(401)(z)).ravel()
+        self.log(f"sinusoid: harmonic k = {k}, a0 = {sinusoid.a0:.4g}, a = {sinusoid.a:.4g}, "
+                 f"b0 = {sinusoid.b0:.4g}, b = {sinusoid.b:.4g}; planned energy {energy:.6e}, "
+                 f"min of the domain function {dom.min():.3e}")
+        extra = {"normal_form": fb.target.name, "feedback": fb.name, "harmonic": k,
+                 "sinusoid": dict(zip(("a0", "a", "b0", "b", "omega"),
+                                      sinusoid.as_vector().tolist())),
+                 "z_start": z0.tolist(), "z_goal": zd.tolist(),
+                 "min_domain_along_path": float(dom.min()),
+                 "planned": {"t": tt.tolist(), "z": z.T.tolist(), "v": v.T.tolist(),
+                             "q": q.T.tolist()}}
+        return PlanOutcome(True, "solved", f"closed-form sinusoid, harmonic {k}", control, 0,
+                           [{"iteration": 0, "control_energy": energy}],
+                           float(np.linalg.norm(q[:, -1] - pb.qd)), extra)
+
+    def _refuse(self, message: str) -> PlanOutcome:
+        self.log(f"sinusoid: {message}")
+        return PlanOutcome(False, "chart_boundary", message, None)
