@@ -75,6 +75,38 @@ def cmd_settings(args) -> int:
     return EXIT_OK
 
 
+def cmd_check(args) -> int:
+    from .equivalence import builtin_equivalence_files, check_equivalence, load_equivalence
+    if args.paper:
+        from . import paper
+        rows = paper.rows()
+        text = paper.markdown(rows)
+        if args.out:
+            from .results import write_atomic
+            write_atomic(Path(args.out), text)
+            print(f"nhplan check --paper: {len(rows)} items, wrote {args.out}")
+        else:
+            print(text, end="")
+        bad = [r for r in rows if not r.as_expected]
+        for r in bad:
+            print(f"nhplan: unexpected verdict on {r.item}: {r.verdict.verdict} "
+                  f"(was {r.expected})", file=sys.stderr)
+        return EXIT_FAILED if bad else EXIT_OK
+    files = [Path(f) for f in args.files] or builtin_equivalence_files()
+    equivalences = [load_equivalence(f) for f in files]       # validate all before work
+    unexpected = 0
+    if not args.files:                  # the built-in identities: (19) -> (21)
+        from .paper import momentum_rows
+        for row in momentum_rows():
+            print(f"lagrangian_to_21: {row.claim}: {row.verdict.verdict} - {row.verdict.evidence}")
+            unexpected += not row.as_expected
+    for eq in equivalences:
+        report = check_equivalence(eq)
+        print(report.line())
+        unexpected += not report.as_expected
+    return EXIT_FAILED if unexpected else EXIT_OK
+
+
 def cmd_bench(args) -> int:
     from .benchmark import run
     run(args.problem, args.repeat, args.solvers)
@@ -99,6 +131,13 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("settings", help="print a planner's settings template")
     p.add_argument("planner")
     p.set_defaults(run=cmd_settings)
+    p = sub.add_parser("check", help="prove or refute feedback equivalences (14); "
+                       "--paper: a verdict on every checkable equation of the paper")
+    p.add_argument("files", nargs="*", help="equivalence files (default: the built-in ones "
+                   "in configs/equivalences)")
+    p.add_argument("--paper", action="store_true", help="the Markdown report on the paper")
+    p.add_argument("--out", help="with --paper: write the report to this file")
+    p.set_defaults(run=cmd_check)
     p = sub.add_parser("bench", help="benchmark build and solve times")
     p.add_argument("problem", nargs="?", default="problems/src_paper.yaml")
     p.add_argument("--repeat", type=int, default=5, help="runs per figure (median is printed)")

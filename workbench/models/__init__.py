@@ -7,13 +7,14 @@ from typing import Callable
 from ..errors import ModelError
 from .base import ControlAffineSystem, from_pfaffian
 from .normal_forms import martinet, pfaff_darboux
-from .src_manipulator import joint_model, reduced_model
+from .src_manipulator import joint_model, printed_model, reduced_model
 
 MODELS: dict[str, Callable[[], ControlAffineSystem]] = {
     "src_manipulator": joint_model,
     "src_reduced": reduced_model,
     "pfaff_darboux": pfaff_darboux,
     "martinet": martinet,
+    "src_printed_21": printed_model,
 }
 
 

@@ -44,6 +44,8 @@ class ControlAffineSystem:
     outputs : dict
         Named scalar expressions of the state and parameters worth reporting
         (e.g. the end-effector position ``x_e``), evaluated by :attr:`output_function`.
+    named : dict
+        Named expressions of the parameters that formulas may use (e.g. D, E, F of (20)).
     """
 
     name: str
@@ -57,6 +59,7 @@ class ControlAffineSystem:
     parameter_values: Mapping[str, float] = field(default_factory=dict)
     description: str = ""
     outputs: Mapping[str, ca.SX] = field(default_factory=dict)
+    named: Mapping[str, ca.SX] = field(default_factory=dict)
 
     def __post_init__(self):
         n, m = self.q.numel(), self.u.numel()
@@ -139,7 +142,7 @@ class ControlAffineSystem:
         values.update({k: float(v) for k, v in overrides.items()})
         return ControlAffineSystem(self.name, self.q, self.u, self.f_sym, self.G_sym,
                                    self.state_names, self.control_names, self.params,
-                                   values, self.description, self.outputs)
+                                   values, self.description, self.outputs, self.named)
 
     def state_index(self, name: str) -> int:
         """Index of a named state coordinate."""
@@ -156,7 +159,8 @@ def from_pfaffian(name: str, q: ca.SX, A: ca.SX, b: ca.SX, actuated: Sequence[in
                   params: ca.SX | None = None,
                   parameter_values: Mapping[str, float] | None = None,
                   description: str = "",
-                  outputs: Mapping[str, ca.SX] | None = None) -> ControlAffineSystem:
+                  outputs: Mapping[str, ca.SX] | None = None,
+                  named: Mapping[str, ca.SX] | None = None) -> ControlAffineSystem:
     """The associated control system of A(q) q' = b(q) (eqs. (1)-(2)).
 
     The actuated coordinates (indices ``actuated``, m = n - l of them) are driven
@@ -197,5 +201,6 @@ def from_pfaffian(name: str, q: ca.SX, A: ca.SX, b: ca.SX, actuated: Sequence[in
     return ControlAffineSystem(name, q, u, ca.simplify(f), ca.simplify(G), tuple(state_names),
                                tuple(control_names),
                                params if params is not None else ca.SX(0, 1),
-                               dict(parameter_values or {}), description, dict(outputs or {}))
+                               dict(parameter_values or {}), description, dict(outputs or {}),
+                               dict(named or {}))
 

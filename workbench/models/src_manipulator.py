@@ -42,6 +42,7 @@ class SRCSymbols:
         self.D = (m1 * m2 * (l1 - d1) ** 2 + M * (m1 * d1 ** 2 + m2 * l1 ** 2)) / mc   # (20)
         self.E = (M + m1) * m2 * d2 ** 2 / mc                                           # (20)
         self.F = (m1 * m2 * (l1 - d1) * d2 + M * m2 * l1 * d2) / mc                     # (20)
+        self.named = {"D": self.D, "E": self.E, "F": self.F, "mc": mc}
 
 
 SYMBOLS = SRCSymbols()
@@ -118,7 +119,22 @@ def joint_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
         control_names=("dtheta1", "dtheta2"), state_names=JOINT_STATES,
         params=P.vector, parameter_values=DEFAULT_PARAMETERS,
         description="SRC free-floating manipulator, joint coordinates (phi, theta1, theta2)",
-        outputs={"x_e": xe, "y_e": ye, "alpha": red[0], "beta": red[1]})
+        outputs={"x_e": xe, "y_e": ye, "alpha": red[0], "beta": red[1]}, named=P.named)
+
+
+def printed_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
+    """The associated system of (21) *as printed* (coefficient of theta1' D + E + F cos theta2).
+
+    It is wrong; it exists so that ``nhplan check`` can show that (22) does not carry it
+    into (23).
+    """
+    q = symbols(JOINT_STATES)
+    return from_pfaffian(
+        "src_printed_21", q, printed_momentum_constraint(q, P), ca.SX(P.p), actuated=[1, 2],
+        control_names=("dtheta1", "dtheta2"), state_names=JOINT_STATES, params=P.vector,
+        parameter_values=DEFAULT_PARAMETERS,
+        description="SRC manipulator with the printed (wrong) constraint (21); for checks only",
+        named=P.named)
 
 
 def reduced_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
@@ -134,7 +150,7 @@ def reduced_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
         "src_reduced", z, u, f, G, REDUCED_STATES, ("dbeta", "dtheta2"), P.vector,
         dict(DEFAULT_PARAMETERS),
         "SRC manipulator in the coordinates (alpha, beta, theta2) of (22), system (23)",
-        {"x_e": xe, "y_e": ye, "phi": q[0], "theta1": q[1]})
+        {"x_e": xe, "y_e": ye, "phi": q[0], "theta1": q[1]}, P.named)
 
 
 def feedback_22(source: ControlAffineSystem, target: ControlAffineSystem, P: SRCSymbols = SYMBOLS):
