@@ -87,5 +87,7 @@ def test_planner_settings_are_validated(write_problem):
         load_problem(write_problem(BASE + "planner_settings: {ljj: {N: 10}}\n"))
     with pytest.raises(ProblemError, match="planner_settings.lji.step: expected a positive number"):
         load_problem(write_problem(BASE + "planner_settings: {lji: {step: -1}}\n"))
+    with pytest.raises(ProblemError, match="planner_settings.ipopt: the settings of ipopt"):
+        load_problem(write_problem(BASE + "planner_settings: {ipopt: {N: 20}}\n"))
     pb = load_problem(write_problem(BASE + "planner_settings: {lji: {N: 20}}\n"))
     assert pb.settings == {"ipopt": {"N": 50}, "lji": {"N": 20}}

@@ -107,5 +107,5 @@ def test_other_models_and_charts(model, start, goal):
 
 def test_a_model_without_feedback_is_an_input_error():
     from workbench.errors import ProblemError
-    with pytest.raises(ProblemError, match="declares none"):
+    with pytest.raises(ProblemError, match="declares no feedback"):
         solve(_task([0, 0, 0.1], "martinet", (0, 0.1, 0)), solver="sinusoid")

@@ -35,6 +35,8 @@ def _print_summary(result) -> None:
 def cmd_solve(args) -> int:
     from .planners import solve
     from .problem import load_problem
+    if args.plot and not args.out:
+        raise InputError("--plot: give --out DIR for the figures")
     problem = load_problem(args.problem)
     log = (lambda line: None) if args.quiet else (lambda line: print(f"  {line}"))
     name = args.solver or problem.solver
@@ -46,7 +48,33 @@ def cmd_solve(args) -> int:
         from .results import save
         for path in save(result, args.out):
             print(f"  wrote {path}")
+        if args.plot:
+            from .report import plots
+            figs = plots.save_figures(plots.figures([result]), Path(args.out) / "figures",
+                                      _formats(args))
+            print(f"  wrote {len(figs)} figures to {Path(args.out) / 'figures'}")
     return EXIT_OK if result.success else EXIT_FAILED
+
+
+def _formats(args) -> tuple:
+    return ("png", "svg", "pdf") if args.pdf else ("png", "svg")
+
+
+def cmd_compare(args) -> int:
+    from .problem import load_problem
+    from .report import compare
+    problem = load_problem(args.problem)
+    solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else None
+    print(f"nhplan compare {args.problem}: model {problem.model.name}, T = {problem.T:g}")
+    entries = compare.run(problem, solvers, log=print)
+    paths = compare.write(problem, entries, args.out, args.problem, _formats(args))
+    print(compare.markdown_table([compare.row(e) for e in entries]))
+    print(f"  wrote {len(paths)} files to {args.out} (report.html, report.md, figures/, one "
+          f"folder per planner)")
+    print(f"  reproduce: {compare.command(args.problem, [e.solver for e in entries], args.out)}")
+    ok = all(e.result is not None and e.result.success for e in entries
+             if e.status != "not_applicable")
+    return EXIT_OK if ok else EXIT_FAILED
 
 
 def cmd_singular(args) -> int:
@@ -122,7 +150,15 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--solver", help="planner to use instead of the problem's")
     p.add_argument("--out", help="folder for result.json and trajectories.csv")
     p.add_argument("--quiet", action="store_true", help="no progress log")
+    p.add_argument("--plot", action="store_true", help="also write the figures to OUT/figures")
+    p.add_argument("--pdf", action="store_true", help="figures also as PDF")
     p.set_defaults(run=cmd_solve)
+    p = sub.add_parser("compare", help="run several planners on one problem and write a report")
+    p.add_argument("problem")
+    p.add_argument("--solvers", help="comma-separated planners (default: all that apply)")
+    p.add_argument("--out", default="report", help="report folder (default: report)")
+    p.add_argument("--pdf", action="store_true", help="figures also as PDF")
+    p.set_defaults(run=cmd_compare)
     p = sub.add_parser("singular", help="Gram-matrix singularity test (12) of a control")
     p.add_argument("problem")
     p.add_argument("--control", help="result.json whose control to test "

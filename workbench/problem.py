@@ -174,6 +174,9 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     solver, settings = _solver(data.get("solver"), base_dir)
     per_planner = _planner_settings(data.get("planner_settings"), base_dir)
     if solver is not None:
+        if solver in per_planner:
+            raise ProblemError(f"planner_settings.{solver}: the settings of {solver} are given "
+                               f"in solver.settings already; keep one of them")
         per_planner[solver] = settings
     from .planners import planner_class            # late: planners depend on this module
     for name, values in per_planner.items():

@@ -37,11 +37,16 @@ def versions() -> dict:
 
 def write_atomic(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` through a temporary file and an atomic rename."""
+    write_atomic_bytes(Path(path), text.encode("utf-8"))
+
+
+def write_atomic_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and an atomic rename."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
             fh.flush()
             os.fsync(fh.fileno())
         umask = os.umask(0)
@@ -54,13 +59,13 @@ def write_atomic(path: Path, text: str) -> None:
         raise
 
 
-def _jsonable(value):
+def jsonable(value):
     if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
+        return jsonable(value.tolist())
     if isinstance(value, (np.floating, float)):
         x = float(value)
         return x if np.isfinite(x) else None
@@ -75,7 +80,7 @@ def result_dict(result: PlanResult) -> dict:
     """Everything about a result that JSON can hold (the trajectories go to the CSV)."""
     pb = result.problem
     model = pb.model
-    return _jsonable({
+    return jsonable({
         "problem": {"name": pb.name, "echo": pb.echo, "model": model.name,
                     "parameters": dict(model.parameter_values), "horizon": pb.T,
                     "start": pb.q0, "goal": pb.qd, "states": list(model.state_names),

@@ -8,9 +8,12 @@ a result come from this re-simulation, never from the planner's own scheme.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
+import casadi as ca
 import numpy as np
 
+from .models import ControlAffineSystem
 from .controls import Control
 from .problem import Problem
 from .simulate import simulate
@@ -30,12 +33,19 @@ class Verification:
         |q(T) - qd|, Euclidean norm.
     energy : float
         int_0^T |u|^2 dt.
+    state_energy : float
+        int_0^T |q'|^2 dt, the energy of the state trajectory.
+    path_length : float or None
+        Length of the end-effector path int |(x_e', y_e')| dt, if the model has outputs
+        ``x_e`` and ``y_e``.
     """
     t: np.ndarray
     q: np.ndarray
     u: np.ndarray
     endpoint_error: float
     energy: float
+    state_energy: float
+    path_length: float | None
 
     @property
     def endpoint(self) -> np.ndarray:
@@ -50,7 +60,25 @@ def verify(problem: Problem, control: Control, samples: int | None = None) -> Ve
     """
     if samples is None:
         samples = max(1, int(np.ceil(400 / control.segments)))
-    t, q = simulate(problem.model.dynamics, control, problem.q0, samples)
+    model = problem.model
+    x0 = np.concatenate([problem.q0, [0.0, 0.0]])
+    t, x = simulate(_augmented(model), control, x0, samples)
+    q = x[:, :model.n]
     u = control(t)
     err = float(np.linalg.norm(q[-1] - problem.qd))
-    return Verification(t, q, u, err, control.energy())
+    has_path = {"x_e", "y_e"} <= set(model.outputs)
+    return Verification(t, q, u, err, control.energy(), float(x[-1, model.n]),
+                        float(x[-1, model.n + 1]) if has_path else None)
+
+
+@lru_cache(maxsize=32)
+def _augmented(model: ControlAffineSystem) -> ca.Function:
+    """(q, E, L)' = (f + G u, |q'|^2, |(x_e', y_e')|): metrics integrated with the state."""
+    qdot = model.rhs
+    rate = ca.SX(0)
+    if {"x_e", "y_e"} <= set(model.outputs):
+        ee = ca.vertcat(*[model.substitute_parameters(model.outputs[k]) for k in ("x_e", "y_e")])
+        v = ca.mtimes(ca.jacobian(ee, model.q), qdot)
+        rate = ca.sqrt(ca.sumsqr(v) + 1e-24)        # smooth where the end effector stops
+    x = ca.vertcat(model.q, ca.SX.sym("E"), ca.SX.sym("L"))
+    return ca.Function("verify_rhs", [x, model.u], [ca.vertcat(qdot, ca.sumsqr(qdot), rate)])

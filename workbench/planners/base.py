@@ -70,6 +70,11 @@ class Planner:
         self.settings = settings
         self.log = log
 
+    @classmethod
+    def applies(cls, problem: Problem) -> str | None:
+        """Why this planner cannot plan ``problem`` (None: it can)."""
+        return None
+
     def build(self) -> None:
         """Construct CasADi functions and solvers."""
 
@@ -113,6 +118,8 @@ class PlanResult:
             "verified_endpoint": None if v is None else v.endpoint.tolist(),
             "planner_endpoint_error": self.planner_endpoint_error,
             "control_energy": None if v is None else v.energy,
+            "state_energy": None if v is None else v.state_energy,
+            "end_effector_path_length": None if v is None else v.path_length,
             "tolerance": self.problem.tolerance,
         }
 

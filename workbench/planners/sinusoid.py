@@ -41,13 +41,20 @@ class SinusoidPlanner(Planner):
 
     schema = SCHEMA
 
+    @classmethod
+    def applies(cls, problem) -> str | None:
+        if feedback_to(problem.model, "pfaff_darboux") is None:
+            return (f"model {problem.model.name!r} declares no feedback to the Pfaff-Darboux "
+                    f"form (25)")
+        return None
+
     def build(self) -> None:
         pb, st = self.problem, self.settings
-        fb = feedback_to(pb.model, "pfaff_darboux")
-        if fb is None:
+        reason = self.applies(pb)
+        if reason:
             raise ProblemError(f"solver: the sinusoid planner needs a feedback to the "
-                               f"Pfaff-Darboux form (25); model {pb.model.name!r} declares none")
-        self.fb = fb
+                               f"Pfaff-Darboux form (25); {reason}")
+        self.fb = fb = feedback_to(pb.model, "pfaff_darboux")
         t = ca.SX.sym("t")
         theta = ca.SX.sym("theta", 5)
         z0 = ca.SX.sym("z0", 3)

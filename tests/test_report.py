@@ -1,0 +1,121 @@
+"""Comparison reports: figures that show what they should, tables equal to the result files."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, SRC_PAPER, paper_text
+from workbench import problem_from_dict, solve
+from workbench.cli import main
+from workbench.report import compare, plots
+
+
+@pytest.fixture(scope="module")
+def results(src_paper):
+    return [solve(src_paper, solver=name) for name in ("ipopt", "lji", "sinusoid")]
+
+
+def _labels(ax):
+    return [line.get_label() for line in ax.get_lines() if not line.get_label().startswith("_")]
+
+
+def test_figures_have_one_labelled_line_per_planner(results):
+    figs = plots.figures(results)
+    assert set(figs) == {"base_orientation", "end_effector_path", "states", "controls",
+                         "energy_history"}
+    colours = {}
+    for name, fig in figs.items():
+        for ax in fig.axes:
+            assert ax.get_xlabel() or name in ("states", "controls")
+            assert ax.get_ylabel()
+            for line in ax.get_lines():
+                label = line.get_label()
+                if label in ("ipopt", "lji", "sinusoid"):
+                    colours.setdefault(label, line.get_color())
+                    assert line.get_color() == colours[label]      # same colour everywhere
+        assert _labels(fig.axes[0])[:3] == ["ipopt", "lji", "sinusoid"]
+    ee = figs["end_effector_path"].axes[0]
+    assert _labels(ee) == ["ipopt", "lji", "sinusoid", "start", "goal"]
+    # the drawn path is the verified trajectory: it ends at the goal marker
+    goal = ee.get_lines()[-1].get_xydata()[0]
+    for line in ee.get_lines()[:3]:
+        np.testing.assert_allclose(line.get_xydata()[-1], goal, atol=1e-8)
+    energy = figs["energy_history"].axes[0]
+    counts = {line.get_label(): len(line.get_xdata()) for line in energy.get_lines()}
+    assert counts["sinusoid"] == 1 and counts["lji"] == results[1].iterations + 1
+    assert len(figs["states"].axes) == 3 and len(figs["controls"].axes) == 2
+
+
+def test_metrics_are_integrals_of_the_verified_trajectory(results, src_paper):
+    """state energy and end-effector path length, integrated with the state by CVODES,
+    against a dense re-simulation summed by the trapezoidal rule and a polyline."""
+    from workbench.simulate import simulate
+    model = src_paper.model
+    for r in results:
+        t, q = simulate(model.dynamics, r.control, src_paper.q0, samples_per_segment=
+                        max(1, 8000 // r.control.segments))
+        u = r.control(t)
+        qdot = np.array([np.array(model.dynamics(a, b)).ravel() for a, b in zip(q, u)])
+        assert r.verification.state_energy == pytest.approx(
+            np.trapezoid(np.sum(qdot ** 2, axis=1), t), rel=1e-4)
+        out = model.output_function.map(len(t))(q.T)
+        xe, ye = np.array(out[0]).ravel(), np.array(out[1]).ravel()
+        polyline = np.sum(np.hypot(np.diff(xe), np.diff(ye)))
+        assert r.verification.path_length == pytest.approx(polyline, rel=1e-5)
+
+
+def test_compare_report_matches_the_result_files(tmp_path):
+    out = tmp_path / "report"
+    assert main(["compare", str(SRC_PAPER), "--out", str(out)]) == 0
+    md = (out / "report.md").read_text()
+    rows = [line for line in md.splitlines() if re.match(r"\| (ipopt|lji|sinusoid) \|", line)]
+    assert len(rows) == 3
+    for line in rows:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        data = json.loads((out / cells[0] / "result.json").read_text())
+        m = data["metrics"]
+        assert cells[1] == data["status"]
+        assert float(cells[2]) == pytest.approx(m["verified_endpoint_error"], rel=1e-4)
+        assert float(cells[3]) == pytest.approx(m["control_energy"], rel=1e-5)
+        assert float(cells[4]) == pytest.approx(m["state_energy"], rel=1e-5)
+        assert float(cells[6]) == pytest.approx(m["end_effector_path_length"], rel=1e-5)
+        assert int(cells[7]) == data["stats"]["iterations"]
+        traj = np.loadtxt(out / cells[0] / "trajectories.csv", delimiter=",", skiprows=1)
+        assert float(cells[5]) == pytest.approx(np.abs(traj[:, 1]).max(), rel=1e-5)
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/png;base64,") == 5
+    assert "http" not in html.replace("http-equiv", "")          # readable offline
+    assert "nhplan compare" in html and "nhplan compare" in md
+    for stem in ("base_orientation", "end_effector_path", "energy_history"):
+        assert (out / "figures" / f"{stem}.png").stat().st_size > 10000
+        assert (out / "figures" / f"{stem}.svg").exists()
+
+
+def test_failures_do_not_stop_the_report(tmp_path, write_problem):
+    text = paper_text().replace(f"settings: {ROOT / 'configs'}/ipopt.yaml", "settings: {N: 4, M: 1}")
+    path = write_problem(text)
+    out = tmp_path / "r"
+    assert main(["compare", str(path), "--solvers", "ipopt,lji", "--out", str(out)]) == 1
+    md = (out / "report.md").read_text()
+    assert "| ipopt | not_verified |" in md and "| lji | converged |" in md
+    assert "re-simulation" in md                             # the failure message is shown
+
+
+def test_a_planner_that_does_not_apply_gets_a_row():
+    pb = problem_from_dict({"model": "martinet", "horizon": 5, "start": [0, 0.2, 0],
+                            "goal": [5.5, 0.1, 0.3], "initial_control": {"constant": [0.1, 0.1]}})
+    entries = compare.run(pb, ["lji", "sinusoid"], log=lambda s: None)
+    assert entries[1].status == "not_applicable" and "Pfaff-Darboux" in entries[1].message
+    assert entries[0].result.success
+    table = compare.markdown_table([compare.row(e) for e in entries])
+    assert "| sinusoid | not_applicable |" in table
+
+
+def test_solve_plot_writes_figures(tmp_path, capsys):
+    assert main(["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out", str(tmp_path),
+                 "--plot", "--quiet"]) == 0
+    assert (tmp_path / "figures" / "end_effector_path.svg").exists()
+    assert main(["solve", str(SRC_PAPER), "--plot"]) == 2
+    assert "--plot: give --out DIR" in capsys.readouterr().err
