@@ -1,5 +1,7 @@
 """Symbolic feedback-equivalence checks (eqs. (13)-(14)) and the verdict on the paper."""
 
+import re
+
 import casadi as ca
 import pytest
 import sympy as sp
@@ -125,3 +127,12 @@ def test_the_paper_report(tmp_path):
     assert any("(26): every control with v2 = 0" in r and "**refuted**" in r for r in rows)
     assert "UNEXPECTED" not in text
     assert "nhplan check --paper" in text
+
+
+def test_the_committed_paper_verdicts_are_current():
+    """docs/paper_verdicts.md is what `nhplan check --paper` prints today (verdict column)."""
+    from conftest import ROOT
+    from workbench import paper
+    committed = (ROOT / "docs" / "paper_verdicts.md").read_text()
+    verdicts = re.findall(r"\| \*\*([a-z ]+)\*\*", committed)
+    assert verdicts == [r.verdict.verdict for r in paper.rows()]
