@@ -1,0 +1,1 @@
+"""Figures and comparison reports: results in, matplotlib figures and HTML/Markdown out."""

@@ -1,0 +1,193 @@
+"""``nhplan compare``: every planner on one problem, one table, one set of figures.
+
+A planner that does not apply, is given bad settings, or fails does not stop the
+report: its row shows the status and the message, and the others still run.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import shlex
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from ..errors import InputError
+from ..planners import PLANNERS, PlanResult, planner_class, solve
+from ..problem import Problem
+from ..results import jsonable, save, versions, write_atomic
+from . import plots
+
+
+@dataclass
+class Entry:
+    """One planner's row: a result, or why there is none."""
+    solver: str
+    result: PlanResult | None
+    status: str
+    message: str
+
+
+def run(problem: Problem, solvers: list[str] | None = None, log=print) -> list[Entry]:
+    """Run the named planners (default: all registered that apply) on ``problem``."""
+    names = solvers or sorted(PLANNERS)
+    for name in names:
+        planner_class(name)                           # unknown names fail before any work
+    entries = []
+    for name in names:
+        reason = planner_class(name).applies(problem)
+        if reason:
+            log(f"  {name}: not applicable - {reason}")
+            entries.append(Entry(name, None, "not_applicable", reason))
+            continue
+        try:
+            result = solve(problem, solver=name)
+        except InputError as exc:
+            log(f"  {name}: bad input - {exc}")
+            entries.append(Entry(name, None, "bad_input", str(exc)))
+            continue
+        err = result.endpoint_error
+        log(f"  {name}: {result.status}, verified error "
+            f"{'-' if err is None else f'{err:.2e}'}, energy "
+            f"{'-' if result.energy is None else f'{result.energy:.4e}'}")
+        entries.append(Entry(name, result, result.status, result.message))
+    return entries
+
+
+COLUMNS = [
+    ("planner", "planner"), ("status", "status"),
+    ("verified_endpoint_error", "verified |q(T) − qd|"),
+    ("control_energy", "control energy ∫|u|² dt"),
+    ("state_energy", "state energy ∫|q̇|² dt"),
+    ("max_base_rotation", "largest |φ| [rad]"),
+    ("end_effector_path_length", "end-effector path [m]"),
+    ("iterations", "iterations"),
+    ("time_build", "build [s]"), ("time_solve", "solve [s]"), ("time_verify", "verify [s]"),
+]
+
+
+def row(entry: Entry) -> dict:
+    """The table row of an entry (None where a metric does not exist)."""
+    out = {key: None for key, _ in COLUMNS}
+    out.update(planner=entry.solver, status=entry.status)
+    r = entry.result
+    if r is None:
+        return out
+    m = r.metrics()
+    out.update({k: m[k] for k in ("verified_endpoint_error", "control_energy", "state_energy",
+                                  "end_effector_path_length")})
+    out["iterations"] = r.iterations
+    for phase in ("build", "solve", "verify"):
+        out[f"time_{phase}"] = r.times.get(phase)
+    if r.verification is not None and plots.has_series(r.problem.model, "phi"):
+        out["max_base_rotation"] = float(np.max(np.abs(plots._series(r, "phi"))))
+    return out
+
+
+def _fmt(key: str, value) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, str):
+        return value
+    if key == "iterations":
+        return str(value)
+    if key.startswith("time_"):
+        return f"{value:.3f}"
+    return f"{value:.4e}" if key in ("verified_endpoint_error",) else f"{value:.6g}"
+
+
+def command(problem_path: str, solvers: list[str], out_dir: str) -> str:
+    return (f"nhplan compare {shlex.quote(str(problem_path))} --solvers {','.join(solvers)} "
+            f"--out {shlex.quote(str(out_dir))}")
+
+
+def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_path: str,
+          formats=("png", "svg")) -> list[Path]:
+    """Write result files, figures, report.md and report.html into ``out_dir``."""
+    out = Path(out_dir)
+    written = []
+    for e in entries:
+        if e.result is not None:
+            written += save(e.result, out / e.solver)
+    results = [e.result for e in entries if e.result is not None]
+    figs = plots.save_figures(plots.figures(results), out / "figures", formats) if results else {}
+    rows = [row(e) for e in entries]
+    cmd = command(problem_path, [e.solver for e in entries], str(out_dir))
+    write_atomic(out / "report.md", markdown(problem, entries, rows, figs, cmd, out))
+    write_atomic(out / "report.html", html_report(problem, entries, rows, figs, cmd))
+    return written + [out / "report.md", out / "report.html"] + [
+        p for f in figs.values() for p in f.values()]
+
+
+def markdown_table(rows: list[dict]) -> str:
+    head = "| " + " | ".join(label for _, label in COLUMNS) + " |"
+    rule = "|" + "---|" * len(COLUMNS)
+    body = ["| " + " | ".join(_fmt(k, r[k]) for k, _ in COLUMNS) + " |" for r in rows]
+    return "\n".join([head, rule, *body])
+
+
+def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
+    lines = [f"# Planner comparison: {problem.name}", "", problem.description, "",
+             f"Reproduce: `{cmd}`", "", markdown_table(rows), ""]
+    for e in entries:
+        if e.status not in ("solved", "converged"):
+            lines.append(f"- **{e.solver}** ({e.status}): {e.message}")
+    lines += ["", "Every number comes from re-simulating the planner's control with CVODES "
+              "(tolerance 1e-13); energies are integrated with the state.", ""]
+    for stem, paths in figs.items():
+        lines.append(f"![{stem}]({paths['png'].relative_to(out).as_posix()})")
+    lines += ["", "## Problem", "", "```yaml", yaml.safe_dump(_plain(problem.echo),
+                                                               sort_keys=False).rstrip(), "```",
+              "", "## Settings", ""]
+    for e in entries:
+        if e.result is not None:
+            lines += [f"- {e.solver}: `{_plain(e.result.settings)}`"]
+    lines += ["", "## Versions", "", f"`{versions()}`", ""]
+    return "\n".join(lines)
+
+
+def html_report(problem, entries, rows, figs, cmd) -> str:
+    esc = html.escape
+    head = "".join(f"<th>{esc(label)}</th>" for _, label in COLUMNS)
+    body = ""
+    for r in rows:
+        cells = "".join(f"<td>{esc(_fmt(k, r[k]))}</td>" for k, _ in COLUMNS)
+        body += f"<tr style='border-left: 6px solid {plots.color(r['planner'])}'>{cells}</tr>"
+    notes = "".join(f"<li><b>{esc(e.solver)}</b> ({esc(e.status)}): {esc(e.message)}</li>"
+                    for e in entries if e.status not in ("solved", "converged"))
+    images = ""
+    for stem, paths in figs.items():
+        data = base64.b64encode(paths["png"].read_bytes()).decode("ascii")
+        images += (f"<figure><img alt='{esc(stem)}' src='data:image/png;base64,{data}'>"
+                   f"<figcaption>{esc(stem.replace('_', ' '))}</figcaption></figure>")
+    settings = "".join(f"<li>{esc(e.solver)}: <code>{esc(str(_plain(e.result.settings)))}</code></li>"
+                       for e in entries if e.result is not None)
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>nhplan comparison: {esc(problem.name)}</title>
+<style>
+body {{ font-family: sans-serif; max-width: 1100px; margin: 2em auto; color: #222; }}
+table {{ border-collapse: collapse; font-size: 0.9em; }}
+th, td {{ border: 1px solid #ccc; padding: 4px 8px; text-align: right; }}
+th {{ background: #f2f2f2; }} td:nth-child(-n+2) {{ text-align: left; }}
+figure {{ display: inline-block; margin: 1em; }} img {{ max-width: 520px; }}
+pre, code {{ background: #f7f7f7; }}
+</style></head><body>
+<h1>Planner comparison: {esc(problem.name)}</h1>
+<p>{esc(problem.description)}</p>
+<p>Reproduce: <code>{esc(cmd)}</code></p>
+<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>
+<ul>{notes}</ul>
+<p>Every number comes from re-simulating the planner's control with CVODES (tolerance 1e-13);
+energies are integrated with the state.</p>
+{images}
+<h2>Problem</h2><pre>{esc(yaml.safe_dump(_plain(problem.echo), sort_keys=False))}</pre>
+<h2>Settings</h2><ul>{settings}</ul>
+<h2>Versions</h2><pre>{esc(str(versions()))}</pre>
+</body></html>
+"""
+
+
+_plain = jsonable

@@ -1,0 +1,190 @@
+"""Figures in the spirit of the paper's Fig. 2-3, one planner per line, overlaid.
+
+Every function takes a list of :class:`~workbench.planners.PlanResult` (those without a
+verified trajectory are skipped), draws on given axes or a new figure, and returns the
+figure, so results can be overlaid and saved by the caller.  Colours are fixed per
+planner name (:func:`color`), the same in every figure.  Failed plans that still have a
+re-simulated trajectory are drawn dashed and labelled with their status.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")          # headless: reports are written, not shown
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+PALETTE = {"lji": "#1f77b4", "ipopt": "#d62728", "sinusoid": "#2ca02c"}
+_EXTRA = ["#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
+STYLE = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 9,
+         "axes.grid": True, "grid.alpha": 0.3}
+
+
+def color(name: str) -> str:
+    """The colour of a planner, identical in every figure of every report."""
+    if name in PALETTE:
+        return PALETTE[name]
+    return _EXTRA[sum(map(ord, name)) % len(_EXTRA)]
+
+
+def _label(result) -> str:
+    return result.solver if result.success else f"{result.solver} ({result.status})"
+
+
+def _line(result) -> dict:
+    return {"color": color(result.solver), "label": _label(result),
+            "linestyle": "-" if result.success else "--", "linewidth": 1.6}
+
+
+def _plotted(results):
+    return [r for r in results if r.verification is not None]
+
+
+def _new(nrows=1, ncols=1, size=(6.4, 3.6)):
+    with plt.rc_context(STYLE):
+        fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False, layout="constrained")
+    return fig, axes.ravel()
+
+
+def _axes(ax, size=(6.4, 3.6)):
+    """The given axes and their figure, or a new single-panel figure."""
+    if ax is not None:
+        return ax.figure, ax
+    fig, axes = _new(size=size)
+    return fig, axes[0]
+
+
+def _series(result, name: str):
+    """A state or model output of the verified trajectory, by name (e.g. phi, x_e)."""
+    model, v = result.problem.model, result.verification
+    if name in model.state_names:
+        return v.q[:, model.state_index(name)]
+    out = model.output_function.map(len(v.t))(v.q.T)
+    out = [out] if len(model.outputs) == 1 else list(out)
+    return np.array(out[list(model.outputs).index(name)]).ravel()
+
+
+def has_series(model, name: str) -> bool:
+    return name in model.state_names or name in model.outputs
+
+
+def base_orientation(results, ax=None):
+    """phi(t), the orientation of the base (paper Fig. 2, top)."""
+    fig, ax = _axes(ax)
+    for r in _plotted(results):
+        ax.plot(r.verification.t, _series(r, "phi"), **_line(r))
+    ax.set(xlabel="time t [s]", ylabel="base orientation φ [rad]",
+           title="Base orientation")
+    ax.legend(loc="best")
+    return fig
+
+
+def end_effector_path(results, ax=None):
+    """(x_e, y_e) in the base frame, start and goal marked (paper Fig. 2, middle)."""
+    fig, ax = _axes(ax, size=(5.2, 4.6))
+    shown = _plotted(results)
+    for r in shown:
+        ax.plot(_series(r, "x_e"), _series(r, "y_e"), **_line(r))
+    if shown:
+        r = shown[0]
+        xe, ye = _series(r, "x_e"), _series(r, "y_e")
+        goal = r.problem.model.output_function(q=r.problem.qd)
+        ax.plot(xe[0], ye[0], "ko", markersize=6, label="start")
+        ax.plot(float(goal["x_e"]), float(goal["y_e"]), "k*", markersize=11, label="goal")
+    ax.set(xlabel="x_e [m]", ylabel="y_e [m]", title="End-effector path in the base frame")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best")
+    return fig
+
+
+def states(results, axes=None):
+    """Every state coordinate over time, one panel each."""
+    shown = _plotted(results)
+    model = (shown or results)[0].problem.model
+    if axes is None:
+        fig, axes = _new(model.n, 1, size=(6.4, 2.2 * model.n))
+    fig = axes[0].figure
+    for i, (ax, name) in enumerate(zip(axes, model.state_names)):
+        for r in shown:
+            ax.plot(r.verification.t, r.verification.q[:, i], **_line(r))
+        ax.set(ylabel=f"{name} [rad]" if "theta" in name or name == "phi" else name)
+    axes[-1].set(xlabel="time t [s]")
+    axes[0].set_title("States over time")
+    axes[0].legend(loc="best")
+    return fig
+
+
+def control_signals(results, axes=None):
+    """Every control over time, one panel each (piecewise signals drawn as sampled)."""
+    shown = _plotted(results)
+    model = (shown or results)[0].problem.model
+    if axes is None:
+        fig, axes = _new(model.m, 1, size=(6.4, 2.4 * model.m))
+    fig = axes[0].figure
+    for i, (ax, name) in enumerate(zip(axes, model.control_names)):
+        for r in shown:
+            steps = r.control is not None and r.control.kind == "piecewise_polynomial" \
+                and r.control.params.shape[1] == 2 + model.m      # degree 0: a staircase
+            ax.plot(r.verification.t, r.verification.u[:, i],
+                    drawstyle="steps-post" if steps else "default", **_line(r))
+        ax.set(ylabel=f"{name} [rad/s]" if name.startswith("d") else name)
+    axes[-1].set(xlabel="time t [s]")
+    axes[0].set_title("Controls over time")
+    axes[0].legend(loc="best")
+    return fig
+
+
+def energy_history(results, ax=None):
+    """Control energy int |u|^2 at consecutive iterations (paper Fig. 3); one marker for
+    planners without iterations (the sinusoid)."""
+    fig, ax = _axes(ax)
+    for r in results:
+        energies = [h.get("control_energy", h.get("objective")) for h in r.history]
+        energies = [e for e in energies if e is not None]
+        if not energies:
+            continue
+        style = _line(r)
+        if len(energies) == 1:
+            ax.plot([0], energies, marker="D", linestyle="none", color=style["color"],
+                    label=style["label"], markersize=7)
+        else:
+            ax.plot(range(len(energies)), energies, marker="o", markersize=3.5, **style)
+    ax.set(xlabel="iteration", ylabel="control energy ∫|u|² dt", title="Control energy at "
+           "consecutive iterations", yscale="log")
+    ax.legend(loc="best")
+    return fig
+
+
+def figures(results) -> dict:
+    """All figures that apply to the results' model, by file stem."""
+    model = results[0].problem.model
+    out = {}
+    if has_series(model, "phi"):
+        out["base_orientation"] = base_orientation(results)
+    if has_series(model, "x_e") and has_series(model, "y_e"):
+        out["end_effector_path"] = end_effector_path(results)
+    out["states"] = states(results)
+    out["controls"] = control_signals(results)
+    out["energy_history"] = energy_history(results)
+    return out
+
+
+def save_figures(figs: dict, folder, formats=("png", "svg")) -> dict:
+    """Write each figure in each format, atomically; returns {stem: {format: path}}."""
+    import io
+    from pathlib import Path
+    from ..results import write_atomic_bytes
+    folder = Path(folder)
+    written = {}
+    for stem, fig in figs.items():
+        written[stem] = {}
+        for fmt in formats:
+            buf = io.BytesIO()
+            fig.savefig(buf, format=fmt, dpi=150)
+            path = folder / f"{stem}.{fmt}"
+            write_atomic_bytes(path, buf.getvalue())
+            written[stem][fmt] = path
+        plt.close(fig)
+    return written
