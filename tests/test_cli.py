@@ -91,3 +91,27 @@ def test_settings_template_is_valid_yaml(capsys):
     assert main(["settings", "ipopt"]) == 0
     template = yaml.safe_load(capsys.readouterr().out)
     assert planner_class("ipopt").schema.validate(template, "t")["N"] == 100
+
+
+def test_warm_start_from_a_sinusoid_result(tmp_path, write_problem):
+    """A closed-form plan is stored with its piecewise-cubic projection, which warm-starts LJI."""
+    assert main(["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out",
+                 str(tmp_path / "s"), "--quiet"]) == 0
+    text = paper_text().replace("  constant: [(pi/6)/20, (pi/2 - pi/8)/20]",
+                                f"  result: {tmp_path / 's' / 'result.json'}")
+    from workbench import load_problem, solve
+    pb = load_problem(write_problem(text))
+    assert np.abs(pb.initial_control(np.linspace(0, 20, 7)) -
+                  json_control_values(tmp_path / "s" / "result.json")).max() < 1e-6
+    r = solve(pb, solver="lji", settings={"verbose": False})
+    assert r.success and r.history[0]["error"] < 1e-5      # the projection nearly reaches qd
+
+
+def json_control_values(path):
+    """The sinusoid control re-evaluated from its closed form (planner rebuilt from the file)."""
+    from workbench import load_problem, solve
+    data = json.loads(path.read_text())
+    assert data["control"]["kind"] == "sinusoid" and "projection" in data["control"]
+    r = solve(load_problem(SRC_PAPER), solver="sinusoid")
+    np.testing.assert_allclose(r.control.params.ravel(), np.array(data["control"]["params"]).ravel())
+    return r.control(np.linspace(0, 20, 7))

@@ -65,8 +65,8 @@ def test_paper_task_is_reached_and_the_plan_is_tracked(src_paper):
     np.testing.assert_allclose(r.verification.t, r.extra["planned"]["t"], rtol=1e-15)
     assert np.abs(planned - r.verification.q).max() < 1e-8
     assert np.sin(r.verification.q[:, 2]).min() ** 2 >= 0.01 * (1 - 1e-6)
-    # the energy the planner minimised is the energy of the verified control
-    assert r.history[0]["control_energy"] == pytest.approx(r.energy, rel=2e-3)
+    # the energy the planner minimised (24-point quadrature) is that of the verified control
+    assert r.history[0]["planned_energy"] == pytest.approx(r.energy, rel=2e-3)
 
 
 def test_a_tighter_margin_is_respected_and_costs_energy(src_paper):

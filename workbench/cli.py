@@ -40,6 +40,9 @@ def cmd_solve(args) -> int:
     problem = load_problem(args.problem)
     log = (lambda line: None) if args.quiet else (lambda line: print(f"  {line}"))
     name = args.solver or problem.solver
+    if name:
+        from .planners import planner_class
+        planner_class(name)                       # an unknown name fails before any output
     print(f"nhplan solve {args.problem}: model {problem.model.name}, planner {name}, "
           f"T = {problem.T:g}")
     result = solve(problem, solver=args.solver, log=log)

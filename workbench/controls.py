@@ -11,7 +11,7 @@ breakpoint, so discontinuities between segments cost no accuracy.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import casadi as ca
 import numpy as np
@@ -84,18 +84,27 @@ class Control:
         return float(np.sum((h[:, None] / 2) * w[None, :] * np.sum(u ** 2, axis=2)))
 
     def to_dict(self) -> dict:
-        """JSON-ready description; piecewise polynomials are stored exactly."""
+        """JSON-ready description.
+
+        Piecewise polynomials are stored exactly.  Other kinds store their parameters and,
+        for warm starts, ``projection``: their L2 projection onto cubics on 200 intervals.
+        """
         if self.kind == "piecewise_polynomial":
             m = self.m
             coeffs = self.params[:, 2:].reshape(self.segments, -1, m)
             return {"kind": self.kind, "breakpoints": self.breakpoints.tolist(),
                     "coefficients": coeffs.tolist(),
                     "basis": "monomials in tau = (t - t_k)/(t_{k+1} - t_k), shape (N, degree+1, m)"}
+        approx = project(self, np.linspace(0.0, self.T, 201), 3).to_dict()
+        approx["note"] = "L2 projection onto piecewise cubics, for warm starts"
         return {"kind": self.kind, "breakpoints": self.breakpoints.tolist(),
-                "params": self.params.tolist()}
+                "params": self.params.tolist(), "projection": approx}
 
 
+@lru_cache(maxsize=None)
 def _tau_function(degree: int, m: int) -> ca.Function:
+    """Shared by every piecewise polynomial of this degree and size, so integrators built
+    for one are reused for all."""
     t = ca.SX.sym("t")
     p = ca.SX.sym("p", 2 + (degree + 1) * m)
     t0, h = p[0], p[1]
@@ -180,9 +189,12 @@ def project(control: Control, breakpoints, degree: int = 0, points: int = 8) -> 
 
 
 def from_dict(data: dict) -> Control:
-    """Rebuild a piecewise polynomial control written by :meth:`Control.to_dict`."""
+    """Rebuild a control written by :meth:`Control.to_dict` (for closed-form kinds: its
+    piecewise-cubic projection)."""
     if data.get("kind") != "piecewise_polynomial":
-        raise ValueError("only piecewise polynomial controls can be read back")
+        if "projection" not in data:
+            raise ValueError(f"a control of kind {data.get('kind')!r} cannot be read back")
+        data = data["projection"]
     return piecewise_polynomial(data["breakpoints"], data["coefficients"])
 
 

@@ -15,13 +15,17 @@ from .controls import Control
 
 DEFAULT_TOLERANCE = 1e-13
 _CACHE: dict = {}
+_CACHE_SIZE = 64
 
 
 def _segment_integrator(rhs: ca.Function, control: Control, samples: int, tol: float):
     """Integrator over one segment in normalised time s in [0, 1], t = t_k + s h_k."""
     key = (id(rhs), id(control.function), samples, tol)
     if key in _CACHE:
+        _CACHE[key] = _CACHE.pop(key)                 # most recently used last
         return _CACHE[key][0]
+    if len(_CACHE) >= _CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
     nx = rhs.size1_in(0)
     x = ca.SX.sym("x", nx)
     s = ca.SX.sym("s")

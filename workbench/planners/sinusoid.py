@@ -172,7 +172,7 @@ class SinusoidPlanner(Planner):
                  "planned": {"t": tt.tolist(), "z": z.T.tolist(), "v": v.T.tolist(),
                              "q": q.T.tolist()}}
         return PlanOutcome(True, "solved", f"closed-form sinusoid, harmonic {k}", control, 0,
-                           [{"iteration": 0, "control_energy": energy}],
+                           [{"iteration": 0, "planned_energy": energy}],
                            float(np.linalg.norm(q[:, -1] - pb.qd)), extra)
 
     def _refuse(self, message: str) -> PlanOutcome:

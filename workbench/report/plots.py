@@ -99,50 +99,54 @@ def end_effector_path(results, ax=None):
     return fig
 
 
+def _panels(results, names, values, unit, title, axes=None, staircase=lambda r: False):
+    """One panel per name, ``values(result)[:, i]`` over time for every plotted result."""
+    shown = _plotted(results)
+    if axes is None:
+        _, axes = _new(len(names), 1, size=(6.4, 2.3 * len(names)))
+    for i, (ax, name) in enumerate(zip(axes, names)):
+        for r in shown:
+            ax.plot(r.verification.t, values(r)[:, i], **_line(r),
+                    drawstyle="steps-post" if staircase(r) else "default")
+        ax.set(ylabel=f"{name} [{unit(name)}]" if unit(name) else name)
+    axes[-1].set(xlabel="time t [s]")
+    axes[0].set_title(title)
+    axes[0].legend(loc="best")
+    return axes[0].figure
+
+
 def states(results, axes=None):
     """Every state coordinate over time, one panel each."""
-    shown = _plotted(results)
-    model = (shown or results)[0].problem.model
-    if axes is None:
-        fig, axes = _new(model.n, 1, size=(6.4, 2.2 * model.n))
-    fig = axes[0].figure
-    for i, (ax, name) in enumerate(zip(axes, model.state_names)):
-        for r in shown:
-            ax.plot(r.verification.t, r.verification.q[:, i], **_line(r))
-        ax.set(ylabel=f"{name} [rad]" if "theta" in name or name == "phi" else name)
-    axes[-1].set(xlabel="time t [s]")
-    axes[0].set_title("States over time")
-    axes[0].legend(loc="best")
-    return fig
+    model = results[0].problem.model
+    return _panels(results, model.state_names, lambda r: r.verification.q,
+                   lambda n: "rad" if "theta" in n or n == "phi" else "",
+                   "States over time", axes)
 
 
 def control_signals(results, axes=None):
-    """Every control over time, one panel each (piecewise signals drawn as sampled)."""
-    shown = _plotted(results)
-    model = (shown or results)[0].problem.model
-    if axes is None:
-        fig, axes = _new(model.m, 1, size=(6.4, 2.4 * model.m))
-    fig = axes[0].figure
-    for i, (ax, name) in enumerate(zip(axes, model.control_names)):
-        for r in shown:
-            steps = r.control is not None and r.control.kind == "piecewise_polynomial" \
-                and r.control.params.shape[1] == 2 + model.m      # degree 0: a staircase
-            ax.plot(r.verification.t, r.verification.u[:, i],
-                    drawstyle="steps-post" if steps else "default", **_line(r))
-        ax.set(ylabel=f"{name} [rad/s]" if name.startswith("d") else name)
-    axes[-1].set(xlabel="time t [s]")
-    axes[0].set_title("Controls over time")
-    axes[0].legend(loc="best")
-    return fig
+    """Every control over time, one panel each; piecewise-constant controls as staircases."""
+    model = results[0].problem.model
+
+    def piecewise_constant(r):
+        return (r.control is not None and r.control.kind == "piecewise_polynomial"
+                and r.control.params.shape[1] == 2 + model.m)
+
+    return _panels(results, model.control_names, lambda r: r.verification.u,
+                   lambda n: "rad/s" if n.startswith("dtheta") or n == "dbeta" else "",
+                   "Controls over time", axes, piecewise_constant)
 
 
 def energy_history(results, ax=None):
-    """Control energy int |u|^2 at consecutive iterations (paper Fig. 3); one marker for
+    """Control energy int |u|^2 at consecutive iterations (paper Fig. 3): the LJI's
+    iterates, IPOPT's objective at its iterates; one marker, the verified energy, for
     planners without iterations (the sinusoid)."""
     fig, ax = _axes(ax)
     for r in results:
-        energies = [h.get("control_energy", h.get("objective")) for h in r.history]
-        energies = [e for e in energies if e is not None]
+        if r.iterations == 0:
+            energies = [] if r.energy is None else [r.energy]
+        else:
+            energies = [h.get("control_energy", h.get("objective")) for h in r.history]
+            energies = [e for e in energies if e is not None]
         if not energies:
             continue
         style = _line(r)
