@@ -94,3 +94,20 @@ def test_gram_matrix_is_the_integral_of_its_definition():
     quad = np.trapezoid(integrand, t, axis=0)
     W = gram_matrix(model, controls.project(u, np.linspace(0, T, 201), 3), Q0_SRC)
     np.testing.assert_allclose(quad, W, rtol=1e-5, atol=1e-7)
+
+
+def test_variational_system_along_a_control():
+    """A(t), B(t) of (7) along the trajectory, and Phi(T, t) solving (9) backwards:
+    d/dt Phi(T, t) = -Phi(T, t) A(t), checked by central differences of the samples."""
+    from workbench.jacobian import variational_system
+    model = build_model("src_manipulator")
+    u = controls.fourier(T, [0.03, 0.05], [[0.01], [0.02]])
+    d = variational_system(model, u, Q0_SRC)
+    for k in (3, 100, 250):
+        A, B = model.linearization(d["q"][k], d["u"][k])
+        np.testing.assert_allclose(d["A"][k], np.array(A), rtol=1e-14, atol=1e-16)
+        np.testing.assert_allclose(d["B"][k], np.array(B), rtol=1e-14, atol=1e-16)
+        dt = d["t"][k + 1] - d["t"][k - 1]
+        dPhi = (d["Phi_T"][k + 1] - d["Phi_T"][k - 1]) / dt
+        np.testing.assert_allclose(dPhi, -d["Phi_T"][k] @ d["A"][k], atol=1e-5)
+    np.testing.assert_allclose(d["Phi_T"][-1], np.eye(3), atol=1e-12)

@@ -78,6 +78,23 @@ def transition_matrices(model: ControlAffineSystem, control: Control, q0,
     return t, x[:, :n], Phi_T
 
 
+def variational_system(model: ControlAffineSystem, control: Control, q0,
+                       samples_per_segment: int | None = None) -> dict:
+    """Everything (6)-(9) needs along a control: t, q(t), u(t), A(t), B(t) and Phi(T, t).
+
+    Returns arrays over K sample times: ``t`` (K,), ``q`` (K, n), ``u`` (K, m),
+    ``A`` (K, n, n), ``B`` (K, n, m), ``Phi_T`` (K, n, n).
+    """
+    if samples_per_segment is None:
+        samples_per_segment = max(1, int(np.ceil(400 / control.segments)))
+    t, q, Phi_T = transition_matrices(model, control, q0, samples_per_segment)
+    u = control(t)
+    lin = model.linearization.map(len(t))(q.T, u.T)   # blocks side by side, one per time
+    A = np.array(lin[0]).reshape(model.n, len(t), model.n).transpose(1, 0, 2)
+    B = np.array(lin[1]).reshape(model.n, len(t), model.m).transpose(1, 0, 2)
+    return {"t": t, "q": q, "u": u, "A": A, "B": B, "Phi_T": Phi_T}
+
+
 def jacobian_apply(model: ControlAffineSystem, control: Control, q0, variation: Control) -> np.ndarray:
     """J_{q0,T}(u) v of eq. (8): the end value xi(T) of the variational system (6)."""
     n = model.n
