@@ -50,7 +50,6 @@ def test_associated_system_satisfies_the_constraint():
 
 def _pushforward_residual(model, reduced):
     """max |dphi22/dq (f + G u) - (f23 + G23 u23)| with u23 = (beta', theta2'), random points."""
-    P = src.SYMBOLS
     qdot = model.rhs
     J = ca.jacobian(model.substitute_parameters(src.to_reduced(model.q)), model.q)
     pushed = ca.mtimes(J, qdot)
@@ -82,7 +81,6 @@ def test_the_printed_constraint_21_does_not_give_23():
 
 
 def test_coordinate_change_22_is_inverted():
-    P = src.SYMBOLS
     q = symbols(src.JOINT_STATES)
     model = build_model("src_manipulator")
     fn = ca.Function("id", [q], [model.substitute_parameters(src.to_joint(src.to_reduced(q)))])

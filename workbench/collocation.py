@@ -16,7 +16,6 @@ interval, so one iteration costs O(N): nothing of size N x N is ever formed.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import casadi as ca
 import numpy as np

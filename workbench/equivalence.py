@@ -15,7 +15,7 @@ two systems, z = phi(q) and u = alpha(q) + beta(q) v as formulas, and the domain
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
@@ -29,7 +29,7 @@ from .feedback import Feedback
 from .models import ControlAffineSystem, build_model
 from .problem import read_yaml
 from .symbolic import is_zero, to_sympy
-from .validation import check_keys, choice, positive_int, vector
+from .validation import check_keys, choice, vector
 
 CASADI_FUNCTIONS = {name: getattr(ca, name) for name in
                     ("sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh",

@@ -119,7 +119,7 @@ class DiscreteKKT:
 
     def solve(self, W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, w: np.ndarray,
               damping: float) -> np.ndarray:
-        n, dm = self.n, self.dm
+        n = self.n
         eye = np.broadcast_to(np.eye(n), (self.N, n, n))
         values = [W[:, n:, n:], -np.swapaxes(Bu, 1, 2), eye, W[1:, :n, :n], W[1:, n:, :n],
                   -np.swapaxes(Ax[1:], 1, 2), np.eye(n)[None], -damping * np.eye(n)[None]]
@@ -178,7 +178,7 @@ class PmpInverse:
 
 
 def _pmp(cs, lin, Qn, Sn, Rn, w, damping) -> Variation:
-    N, d, n, m = cs.N, cs.scheme.degree, cs.model.n, cs.model.m
+    N, d, n = cs.N, cs.scheme.degree, cs.model.n
     A, B = lin["A"], lin["B"]
     Rinv = np.linalg.inv(Rn)
     Bt, St = np.swapaxes(B, -1, -2), np.swapaxes(Sn, -1, -2)

@@ -9,7 +9,6 @@ that ``nhplan check --paper`` fails (exit 1) when a result changes.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import casadi as ca
 import numpy as np

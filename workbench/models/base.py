@@ -14,7 +14,6 @@ from functools import cached_property
 from typing import Mapping, Sequence
 
 import casadi as ca
-import numpy as np
 
 from ..errors import ModelError
 

@@ -160,7 +160,7 @@ class IpoptPlanner(Planner):
 
     def initial_guess(self):
         """Project u0 onto the grid and simulate it with the planner's own step."""
-        s, pb, model = self.settings, self.problem, self.problem.model
+        s, pb = self.settings, self.problem
         N, d = s["N"], s["degree"]
         u0 = controls.project(pb.initial_control, self.grid, d)
         coeffs = u0.params[:, 2:].T                          # (m (d+1), N)
