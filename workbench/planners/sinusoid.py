@@ -35,6 +35,7 @@ SCHEMA = Schema(
     Field("check_points", positive_int, 2001, "points of the final dense chart check"),
 )
 
+
 @register("sinusoid")
 class SinusoidPlanner(Planner):
     """Closed-form sinusoids on (25), mapped back through the model's feedback."""
@@ -76,8 +77,8 @@ class SinusoidPlanner(Planner):
         self.nodes, self.weights = pb.T * (x + 1) / 2, pb.T * w / 2
 
     def _energies(self, fn, log_a, k, sign, z0, zd, fixed):
-        """int |u|^2 (Gauss-Legendre) and the smallest domain value on the nodes, for
-        candidate amplitudes a = sign 10^log_a; arrays of equal shape (series, points)."""
+        """int |u|^2 by Gauss-Legendre for candidate amplitudes a = sign 10^log_a, shape
+        (series, points); inf where the path leaves the domain (margin) on the nodes."""
         T, S = self.problem.T, len(self.nodes)
         a = sign * 10.0 ** log_a
         a0, b0, b, om = amplitudes(z0, zd, T, k, a)
