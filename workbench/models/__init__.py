@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Callable
 
 from ..errors import ModelError
@@ -18,6 +19,7 @@ MODELS: dict[str, Callable[[], ControlAffineSystem]] = {
 }
 
 
+@lru_cache(maxsize=32)
 def feedback_to(model: ControlAffineSystem, normal_form: str):
     """The feedback a model declares to a normal form, or None.
 

@@ -20,6 +20,7 @@ from ..errors import ProblemError
 from ..models import feedback_to
 from ..sinusoids import Sinusoid, amplitudes, endpoint_constraint, path
 from ..validation import Field, Schema, positive_int, positive_number
+from ..vectorized import NumpyFunction
 from .base import PlanOutcome, Planner, register
 
 SCHEMA = Schema(
@@ -66,17 +67,14 @@ class SinusoidPlanner(Planner):
         domain = ca.substitute(fb.numeric(fb.domain_z), fb.target.q, z)
         params = ca.vertcat(theta, z0, fb.chart)
         self.signal = ca.Function("sinusoid_u", [t, params], [u], ["t", "p"], ["u"])
-        series = 2 * st["harmonics"]
-        batch = ca.Function("energy_density", [t, params], [ca.sumsqr(u), domain])
-        S = st["samples"]
-        self.coarse = batch.map(S * series * st["grid"])
-        self.fine = batch.map(S * series * 2)
-        self.chart_check = fb.functions["domain"].map(st["check_points"])
-        self.sampled = ca.Function("path", [t, params], [z, v, q]).map(401)
-        x, w = np.polynomial.legendre.leggauss(S)
+        self.density = _batched(ca.Function("energy_density", [t, params],
+                                            [ca.sumsqr(u), domain]))
+        self.chart_check = _batched(fb.functions["domain"])
+        self.sampled = _batched(ca.Function("path", [t, params], [z, v, q]))
+        x, w = np.polynomial.legendre.leggauss(st["samples"])
         self.nodes, self.weights = pb.T * (x + 1) / 2, pb.T * w / 2
 
-    def _energies(self, fn, log_a, k, sign, z0, zd, fixed):
+    def _energies(self, log_a, k, sign, z0, zd, fixed):
         """int |u|^2 by Gauss-Legendre for candidate amplitudes a = sign 10^log_a, shape
         (series, points); inf where the path leaves the domain (margin) on the nodes."""
         T, S = self.problem.T, len(self.nodes)
@@ -86,7 +84,7 @@ class SinusoidPlanner(Planner):
         P = np.concatenate([theta, np.broadcast_to(fixed[:, None, None], (len(fixed),) + a.shape)])
         P = np.repeat(P.reshape(P.shape[0], -1), S, axis=1)
         tt = np.tile(self.nodes, a.size)
-        usq, dom = (np.array(r).reshape(a.shape + (S,)) for r in fn(tt, P))
+        usq, dom = (np.asarray(r).reshape(a.shape + (S,)) for r in self.density(tt, P))
         energy = usq @ self.weights
         dom = np.where(np.isfinite(dom), dom, -np.inf).min(axis=-1)
         bad = ~np.isfinite(energy) | (dom < self.settings["margin"])
@@ -103,7 +101,7 @@ class SinusoidPlanner(Planner):
         centre = 0.5 * np.log10(max(abs(c) * 2 * np.pi / T ** 2, 1e-12))
         half = (st["grid"] - 1) / 4
         log_a = centre + np.linspace(-half, half, st["grid"])[None, :] + 0 * k
-        J = self._energies(self.coarse, log_a, k, sign, z0, zd, fixed)
+        J = self._energies(log_a, k, sign, z0, zd, fixed)
         rows = np.arange(len(k))
         i = np.argmin(J, axis=1)
         x, fx, h = log_a[rows, i], J[rows, i], np.full(len(k), 0.5)
@@ -113,7 +111,7 @@ class SinusoidPlanner(Planner):
             # best admissible point converges to an interior minimum or to that boundary.
             h = h / 2
             trial = x[:, None] + h[:, None] * np.array([-1.0, 1.0])
-            Jt = self._energies(self.fine, trial, k, sign, z0, zd, fixed)
+            Jt = self._energies(trial, k, sign, z0, zd, fixed)
             j = np.argmin(Jt, axis=1)
             better = Jt[rows, j] < fx
             x = np.where(better, trial[rows, j], x)
@@ -132,7 +130,7 @@ class SinusoidPlanner(Planner):
         """The domain function on a dense grid, z(t) evaluated in closed form by numpy."""
         t = np.linspace(0.0, self.problem.T, self.settings["check_points"])
         z, _ = path(t, sinusoid.as_vector(), z0, lib=np)
-        dom = np.array(self.chart_check(np.vstack(z))).ravel()
+        dom = np.asarray(self.chart_check(np.vstack(z))[0]).ravel()
         return bool(np.all(np.isfinite(dom)) and dom.min() >= self.settings["margin"])
 
     def plan(self) -> PlanOutcome:
@@ -160,8 +158,9 @@ class SinusoidPlanner(Planner):
         control = controls.Control(np.array([0.0, pb.T]), params[None, :], self.signal,
                                    "sinusoid")
         tt = np.linspace(0.0, pb.T, 401)
-        z, v, q = (np.array(a) for a in self.sampled(tt, np.repeat(params[:, None], 401, axis=1)))
-        dom = np.array(f["domain"].map(401)(z)).ravel()
+        z, v, q = (np.asarray(a) for a in self.sampled(tt[None, :], np.repeat(params[:, None], 401,
+                                                                            axis=1)))
+        dom = np.asarray(self.chart_check(z)[0]).ravel()
         self.log(f"sinusoid: harmonic k = {k}, a0 = {sinusoid.a0:.4g}, a = {sinusoid.a:.4g}, "
                  f"b0 = {sinusoid.b0:.4g}, b = {sinusoid.b:.4g}; planned energy {energy:.6e}, "
                  f"min of the domain function {dom.min():.3e}")
@@ -179,3 +178,16 @@ class SinusoidPlanner(Planner):
     def _refuse(self, message: str) -> PlanOutcome:
         self.log(f"sinusoid: {message}")
         return PlanOutcome(False, "chart_boundary", message, None)
+
+
+def _batched(f: ca.Function):
+    """``f`` on many points at once: replayed with numpy where possible (several times
+    faster than CasADi's point-by-point virtual machine), else ``f.map``."""
+    try:
+        return NumpyFunction(f)
+    except ValueError:
+        def mapped(*args):
+            points = max(np.atleast_2d(a).shape[1] for a in args)
+            out = f.map(points)(*args)
+            return [np.array(o) for o in (out if isinstance(out, tuple) else [out])]
+        return mapped
