@@ -147,3 +147,17 @@ def test_history_is_written_to_result_json(src_paper, tmp_path):
     assert [h["iteration"] for h in data["history"]] == list(range(r.iterations + 1))
     assert data["history"][0]["control_energy"] == pytest.approx(r.history[0]["control_energy"])
     assert data["status"] == "converged"
+
+
+def test_a_coarse_grid_is_caught_by_the_verification():
+    """A large motion: the collocated map is met to 1e-10 on N = 100, but the independent
+    re-simulation misses the goal; the status says so and how to refine, and N = 400 passes."""
+    pb = problem_from_dict({"model": "src_manipulator", "horizon": 20, "start": [0, 0, "pi/8"],
+                            "goal": [1.5, "-pi/2", 0.5],
+                            "initial_control": {"constant": [0.01, 0.02]}})
+    coarse = solve(pb, solver="lji", settings=QUIET)
+    assert coarse.planner_endpoint_error <= 1e-10
+    assert coarse.status == "not_verified" and coarse.endpoint_error > 1e-8
+    assert "raise N or degree" in coarse.message
+    fine = solve(pb, solver="lji", settings={**QUIET, "N": 400})
+    assert fine.success and fine.endpoint_error <= 1e-8

@@ -64,6 +64,7 @@ class Planner:
 
     name: ClassVar[str] = ""
     schema: ClassVar[Schema] = Schema()
+    refine_hint: ClassVar[str] = "refine the planner's discretisation"
 
     def __init__(self, problem: Problem, settings: dict, log: Callable[[str], None]):
         self.problem = problem
@@ -172,7 +173,7 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
             success, status = False, "not_verified"
             message = (f"the planner reported convergence but the independent re-simulation "
                        f"ends {err:.3e} from the goal (tolerance {problem.tolerance:g}); "
-                       f"refine the discretisation (N, M) or loosen 'tolerance'")
+                       f"{cls.refine_hint}, or loosen 'tolerance'")
     return PlanResult(success, status, message, problem, name, checked, outcome.control,
                       verification, outcome.iterations, times, outcome.history,
                       outcome.planner_endpoint_error, outcome.extra)

@@ -103,6 +103,7 @@ class IpoptPlanner(Planner):
     """Direct multiple shooting, minimum control energy, IPOPT."""
 
     schema = SCHEMA
+    refine_hint = "raise N or M, or use integrator: cvodes"
 
     def build(self) -> None:
         s, model, pb = self.settings, self.problem.model, self.problem

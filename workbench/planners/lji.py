@@ -83,6 +83,7 @@ class LJIPlanner(Planner):
     """Lagrangian Jacobian inverse homotopy on a collocation grid."""
 
     schema = SCHEMA
+    refine_hint = "raise N or degree (the collocation grid)"
 
     def build(self) -> None:
         s, pb = self.settings, self.problem
