@@ -83,7 +83,7 @@ def row(entry: Entry) -> dict:
     for phase in ("build", "solve", "verify"):
         out[f"time_{phase}"] = r.times.get(phase)
     if r.verification is not None and plots.has_series(r.problem.model, "phi"):
-        out["max_base_rotation"] = float(np.max(np.abs(plots._series(r, "phi"))))
+        out["max_base_rotation"] = float(np.max(np.abs(plots.series(r, "phi"))))
     return out
 
 

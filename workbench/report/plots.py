@@ -56,7 +56,7 @@ def _axes(ax, size=(6.4, 3.6)):
     return fig, axes[0]
 
 
-def _series(result, name: str):
+def series(result, name: str):
     """A state or model output of the verified trajectory, by name (e.g. phi, x_e)."""
     model, v = result.problem.model, result.verification
     if name in model.state_names:
@@ -74,7 +74,7 @@ def base_orientation(results, ax=None):
     """phi(t), the orientation of the base (paper Fig. 2, top)."""
     fig, ax = _axes(ax)
     for r in _plotted(results):
-        ax.plot(r.verification.t, _series(r, "phi"), **_line(r))
+        ax.plot(r.verification.t, series(r, "phi"), **_line(r))
     ax.set(xlabel="time t [s]", ylabel="base orientation φ [rad]",
            title="Base orientation")
     ax.legend(loc="best")
@@ -86,10 +86,10 @@ def end_effector_path(results, ax=None):
     fig, ax = _axes(ax, size=(5.2, 4.6))
     shown = _plotted(results)
     for r in shown:
-        ax.plot(_series(r, "x_e"), _series(r, "y_e"), **_line(r))
+        ax.plot(series(r, "x_e"), series(r, "y_e"), **_line(r))
     if shown:
         r = shown[0]
-        xe, ye = _series(r, "x_e"), _series(r, "y_e")
+        xe, ye = series(r, "x_e"), series(r, "y_e")
         goal = r.problem.model.output_function(q=r.problem.qd)
         ax.plot(xe[0], ye[0], "ko", markersize=6, label="start")
         ax.plot(float(goal["x_e"]), float(goal["y_e"]), "k*", markersize=11, label="goal")
