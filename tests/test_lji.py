@@ -161,3 +161,16 @@ def test_a_coarse_grid_is_caught_by_the_verification():
     assert "raise N or degree" in coarse.message
     fine = solve(pb, solver="lji", settings={**QUIET, "N": 400})
     assert fine.success and fine.endpoint_error <= 1e-8
+
+
+def test_adaptive_steps_converge_and_report_their_length(src_paper):
+    """A step of 2.5 overshoots (|1 - 2.5| > 1 would let e grow): the adaptive rule halves it."""
+    r = solve(src_paper, solver="lji", settings={**QUIET, "step": 2.5, "adaptive": True})
+    assert r.success and r.endpoint_error <= 1e-8
+    steps = np.array([h["step"] for h in r.history if "step" in h])
+    halvings = np.log2(2.5 / steps)
+    np.testing.assert_allclose(halvings, np.round(halvings), atol=1e-12)   # 2.5 / 2^k
+    assert halvings.max() >= 1
+    errors = np.array([h["error"] for h in r.history])
+    assert np.all(np.diff(errors) < 0)          # adaptive steps never let the error grow
+    assert r.extra["initial_control"]["kind"] == "fourier"

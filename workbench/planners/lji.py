@@ -153,13 +153,14 @@ class LJIPlanner(Planner):
                 step /= 2
             row["step"] = step
             history.append(row)
+            if s["adaptive"] and not np.linalg.norm(e_new) < err:
+                status, message = "stalled", (f"no step down to {step:.1e} reduces |e| = "
+                                              f"{err:.3e}; try another initial_control or damping")
+                break
             log(f"{it:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>14.6e} "
                 f"{var.condition:>10.3e} {step:>6.3g}")
             U, x, Z, e = U_new, x_new, Z_new, e_new
         control = cs.control(U)
         ok = status == "converged"
         return PlanOutcome(ok, status, message, control, it, history,
-                           float(np.linalg.norm(e)),
-                           {"initial_control": self.u0.to_dict() if self.u0.kind ==
-                            "piecewise_polynomial" else {"kind": self.u0.kind,
-                                                          "params": self.u0.params.tolist()}})
+                           float(np.linalg.norm(e)), {"initial_control": self.u0.to_dict()})
