@@ -9,7 +9,7 @@ from workbench import controls, problem_from_dict, solve
 from workbench.collocation import CollocatedSystem, scheme
 from workbench.errors import ProblemError
 from workbench.inverses import DiscreteInverse, PmpInverse, weights
-from workbench.jacobian import gram_matrix, transition_matrices
+from workbench.jacobian import minimum_norm_variation
 
 QUIET = {"verbose": False}
 
@@ -73,14 +73,10 @@ def test_pmp_moore_penrose_is_the_gramian_formula(src_paper):
     cs, lin, (Q, S, R), e = _linearised(src_paper, 50, 3, "legendre", "moore-penrose")
     V = PmpInverse(cs)(lin, Q, S, R, e).V
     control = cs.control(cs.node_values(src_paper.initial_control))
-    G = gram_matrix(src_paper.model, control, src_paper.q0)
     nodes = cs.node_times.ravel()
-    t, q, Phi_T = transition_matrices(src_paper.model, controls.refine(control, nodes),
-                                      src_paper.q0)
-    at = np.searchsorted(t, nodes)
-    np.testing.assert_allclose(t[at], nodes, rtol=1e-15)
-    B = np.array([np.array(src_paper.model.fields(qk)[1]) for qk in q[at]])
-    expected = np.einsum("kba,kcb,c->ka", B, Phi_T[at], np.linalg.solve(G, e))
+    bp = controls.refine(control, nodes).breakpoints      # the integrator stops at the nodes
+    np.testing.assert_allclose(bp[np.searchsorted(bp, nodes)], nodes, rtol=1e-15)
+    expected = minimum_norm_variation(src_paper.model, control, src_paper.q0, e, nodes)
     np.testing.assert_allclose(V.reshape(-1, 2), expected, rtol=1e-6, atol=1e-8)
 
 

@@ -207,7 +207,7 @@ def load_equivalence(path: str | Path) -> Equivalence:
                                f"{', '.join(source.state_names)})")
         box[k] = vector(b, 2, f"{where}.box.{k}", "[lo, hi]")
     expect = choice(VERDICTS)(data["expect"], f"{where}.expect") if "expect" in data else None
-    fb = Feedback(str(data.get("name", path.stem)), source, target, phi, alpha, beta, source.q)
+    fb = Feedback(str(data.get("name", path.stem)), source, target, phi, alpha, beta, None)
     domain_text = f"{text} != 0" if kind == "nonzero" else f"{text} > 0"
     return Equivalence(fb.name, str(data.get("description", "")), fb, dexpr, kind, domain_text,
                        box, expect, path, str(data.get("paper", "")))

@@ -33,7 +33,8 @@ class Feedback:
     phi : casadi.SX, shape (n, 1)         in source.q and the source parameters
     alpha : casadi.SX, shape (m, 1)       in source.q
     beta : casadi.SX, shape (m, m)        in source.q
-    inverse : casadi.SX, shape (n, 1)     q as a function of target.q and ``chart``
+    inverse : casadi.SX, shape (n, 1)     q as a function of target.q and ``chart``;
+                                          None where none is declared (equivalence files)
     chart : casadi.SX, shape (c, 1)       chart parameters (branch of the inverse)
     chart_of : callable                   q (ndarray) -> chart parameters (ndarray)
     domain_z : casadi.SX, scalar          > 0 exactly on the domain, in target.q
@@ -45,7 +46,7 @@ class Feedback:
     phi: ca.SX
     alpha: ca.SX
     beta: ca.SX
-    inverse: ca.SX
+    inverse: ca.SX | None
     chart: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
     chart_of: Callable[[np.ndarray], np.ndarray] = lambda q: np.zeros(0)
     domain_z: ca.SX = field(default_factory=lambda: ca.SX(1))
@@ -59,13 +60,15 @@ class Feedback:
     def functions(self) -> dict[str, ca.Function]:
         """Compiled maps: phi(q), inverse(z, c), alpha(q), beta(q), domain(z)."""
         q, z, c = self.source.q, self.target.q, self.chart
-        return {
+        out = {
             "phi": ca.Function("phi", [q], [self.numeric(self.phi)]),
-            "inverse": ca.Function("inverse", [z, c], [self.numeric(self.inverse)]),
             "alpha": ca.Function("alpha", [q], [self.numeric(self.alpha)]),
             "beta": ca.Function("beta", [q], [self.numeric(self.beta)]),
             "domain": ca.Function("domain", [z], [self.numeric(self.domain_z)]),
         }
+        if self.inverse is not None:
+            out["inverse"] = ca.Function("inverse", [z, c], [self.numeric(self.inverse)])
+        return out
 
     def residuals(self) -> tuple[ca.SX, ca.SX]:
         """The two residuals of (14), symbolic in q and the parameters."""
@@ -102,7 +105,8 @@ def compose(first: Feedback, second: Feedback, name: str | None = None) -> Feedb
     phi = at(second.phi)
     alpha = first.alpha + ca.mtimes(first.beta, at(second.alpha))
     beta = ca.mtimes(first.beta, at(second.beta))
-    inverse = ca.substitute(first.inverse, z, second.inverse)
+    inverse = (None if first.inverse is None or second.inverse is None
+               else ca.substitute(first.inverse, z, second.inverse))
     chart = ca.vertcat(first.chart, second.chart)
     phi1 = first.functions["phi"]
 

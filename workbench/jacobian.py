@@ -20,7 +20,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .controls import Control, stack
+from .controls import Control, refine, stack
 from .models import ControlAffineSystem
 from .simulate import simulate
 
@@ -101,6 +101,19 @@ def jacobian_apply(model: ControlAffineSystem, control: Control, q0, variation: 
     x0 = np.concatenate([np.asarray(q0, float), np.zeros(n)])
     _, x = simulate(_variation_rhs(model), stack(control, variation), x0)
     return x[-1, n:]
+
+
+def minimum_norm_variation(model: ControlAffineSystem, control: Control, q0, w,
+                           times) -> np.ndarray:
+    """The minimum-norm control variation v(t) = B^T(t) Phi(T,t)^T G^-1 w with J v = w,
+    G the Gram matrix (12), at ``times``: shape (len(times), m).  The integrator stops
+    exactly at ``times`` (they become breakpoints)."""
+    times = np.asarray(times, float)
+    G = gram_matrix(model, control, q0)
+    t, q, Phi_T = transition_matrices(model, refine(control, times), q0)
+    at = np.searchsorted(t, times)
+    B = np.array([np.array(model.fields(qk)[1]) for qk in q[at]])
+    return np.einsum("kba,kcb,c->ka", B, Phi_T[at], np.linalg.solve(G, np.asarray(w, float)))
 
 
 @dataclass(frozen=True)

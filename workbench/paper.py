@@ -150,7 +150,7 @@ def lji_rows() -> list[Row]:
     """(16)-(17) with Q = S = 0, R = I against the Gramian formula v = B^T Phi(T,t)^T G^-1 w."""
     from .collocation import CollocatedSystem, scheme
     from .inverses import PmpInverse, weights
-    from .jacobian import gram_matrix, transition_matrices
+    from .jacobian import minimum_norm_variation
     model = build_model("src_manipulator")
     u0 = controls.fourier(T, [np.pi / 120, (np.pi / 2 - np.pi / 8) / 20])
     cs = CollocatedSystem(model, T, 50, scheme(3))
@@ -159,13 +159,8 @@ def lji_rows() -> list[Row]:
     lin = cs.linearise(x, Z, U)
     w = np.array([0.1, -0.2, 0.3])
     V = PmpInverse(cs)(lin, *weights("moore-penrose", lin["A"], lin["B"]), w).V.reshape(-1, 2)
-    control = cs.control(U)
-    G = gram_matrix(model, control, Q0)
     nodes = cs.node_times.ravel()
-    t, q, Phi_T = transition_matrices(model, controls.refine(control, nodes), Q0)
-    at = np.searchsorted(t, nodes)
-    B = np.array([np.array(model.fields(qk)[1]) for qk in q[at]])
-    expected = np.einsum("kba,kcb,c->ka", B, Phi_T[at], np.linalg.solve(G, w))
+    expected = minimum_norm_variation(model, cs.control(U), Q0, w, nodes)
     dev = float(np.abs(V - expected).max() / np.abs(expected).max())
     ok = dev < 1e-6
     return [Row("(16)-(17)", "with Q = S = 0, R = I the Lagrangian Jacobian inverse is the "

@@ -178,14 +178,12 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
             raise ProblemError(f"planner_settings.{solver}: the settings of {solver} are given "
                                f"in solver.settings already; keep one of them")
         per_planner[solver] = settings
-    from .planners import planner_class            # late: planners depend on this module
+    from .planners import PLANNERS, planner_class  # late: planners depend on this module
     for name, values in per_planner.items():
         where = "solver.settings" if name == solver else f"planner_settings.{name}"
-        if name != solver:
-            try:
-                planner_class(name)
-            except ProblemError as exc:
-                raise ProblemError(f"planner_settings.{name}: {str(exc).split(': ', 1)[1]}") from None
+        if name != solver and name not in PLANNERS:
+            raise ProblemError(f"{where}: unknown planner {name!r} (known: "
+                               f"{', '.join(sorted(PLANNERS))}){did_you_mean(name, PLANNERS)}")
         planner_class(name).schema.validate(values, where)
     return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
                    model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data), base_dir)

@@ -66,9 +66,12 @@ def verify(problem: Problem, control: Control, samples: int | None = None) -> Ve
     q = x[:, :model.n]
     u = control(t)
     err = float(np.linalg.norm(q[-1] - problem.qd))
-    has_path = {"x_e", "y_e"} <= set(model.outputs)
     return Verification(t, q, u, err, control.energy(), float(x[-1, model.n]),
-                        float(x[-1, model.n + 1]) if has_path else None)
+                        float(x[-1, model.n + 1]) if _has_end_effector(model) else None)
+
+
+def _has_end_effector(model: ControlAffineSystem) -> bool:
+    return {"x_e", "y_e"} <= set(model.outputs)
 
 
 @lru_cache(maxsize=32)
@@ -76,7 +79,7 @@ def _augmented(model: ControlAffineSystem) -> ca.Function:
     """(q, E, L)' = (f + G u, |q'|^2, |(x_e', y_e')|): metrics integrated with the state."""
     qdot = model.rhs
     rate = ca.SX(0)
-    if {"x_e", "y_e"} <= set(model.outputs):
+    if _has_end_effector(model):
         ee = ca.vertcat(*[model.substitute_parameters(model.outputs[k]) for k in ("x_e", "y_e")])
         v = ca.mtimes(ca.jacobian(ee, model.q), qdot)
         rate = ca.sqrt(ca.sumsqr(v) + 1e-24)        # smooth where the end effector stops

@@ -127,8 +127,9 @@ class IpoptPlanner(Planner):
         nlp = {"x": w, "f": energy, "g": ca.vec(gaps)}
         opts = dict(DEFAULT_IPOPT_OPTIONS)
         opts.update(s["ipopt"])
-        self.solver = ca.nlpsol("ms", "ipopt", nlp, {"ipopt": opts, "print_time": False, "show_eval_warnings": False,
-                                                      "expand": s["expand"] and s["integrator"] == "rk4"})
+        self.solver = ca.nlpsol("ms", "ipopt", nlp, {
+            "ipopt": opts, "print_time": False, "show_eval_warnings": False,
+            "expand": s["expand"] and s["integrator"] == "rk4"})
         self._bounds(N, d)
 
     def _bounds(self, N, d):

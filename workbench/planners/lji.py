@@ -153,12 +153,12 @@ class LJIPlanner(Planner):
                 step /= 2
             row["step"] = step
             history.append(row)
+            log(f"{it:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>14.6e} "
+                f"{var.condition:>10.3e} {step:>6.3g}")
             if s["adaptive"] and not np.linalg.norm(e_new) < err:
                 status, message = "stalled", (f"no step down to {step:.1e} reduces |e| = "
                                               f"{err:.3e}; try another initial_control or damping")
                 break
-            log(f"{it:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>14.6e} "
-                f"{var.condition:>10.3e} {step:>6.3g}")
             U, x, Z, e = U_new, x_new, Z_new, e_new
         control = cs.control(U)
         ok = status == "converged"
