@@ -25,7 +25,7 @@ import sympy as sp
 
 from .errors import ProblemError
 from .expressions import evaluate
-from .feedback import Feedback
+from .models.feedback import Feedback
 from .models import ControlAffineSystem, build_model
 from .problem import read_yaml
 from .symbolic import is_zero, to_sympy

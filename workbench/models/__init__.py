@@ -26,7 +26,7 @@ def feedback_to(model: ControlAffineSystem, normal_form: str):
     Declared: src_reduced -> pfaff_darboux by (27); src_manipulator -> pfaff_darboux by
     (22) then (27); every normal form to itself.
     """
-    from ..feedback import compose, identity
+    from .feedback import compose, identity
     from . import src_manipulator as src
     if model.name == normal_form:
         return identity(model)

@@ -159,7 +159,7 @@ def feedback_22(source: ControlAffineSystem, target: ControlAffineSystem, P: SRC
     The input transformation is the one (22) induces (joint velocities from u1 = beta',
     u2 = theta2'); (22) is a global diffeomorphism, so there is a single chart.
     """
-    from ..feedback import Feedback, induced_inputs
+    from .feedback import Feedback, induced_inputs
     phi = to_reduced(source.q, P)
     alpha, beta = induced_inputs(source, target, phi)
     return Feedback("(22)", source, target, phi, alpha, beta, to_joint(target.q, P))
@@ -171,7 +171,7 @@ def feedback_27(source: ControlAffineSystem, target: ControlAffineSystem, P: SRC
     z1 = alpha/p, z2 = 2F cos theta2, z3 = -beta/p, u1 = -p v2, u2 = -v1 / (2F sin theta2).
     Its inverse needs a chart: theta2 = 2 pi j + s arccos(z2 / 2F) with s = sign(sin theta2).
     """
-    from ..feedback import Feedback
+    from .feedback import Feedback
     alpha, beta, th2 = source.q[0], source.q[1], source.q[2]
     z = target.q
     phi = ca.vertcat(alpha / P.p, 2 * P.F * ca.cos(th2), -beta / P.p)

@@ -21,7 +21,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .models import ControlAffineSystem
+from .base import ControlAffineSystem
 
 
 @dataclass(frozen=True, eq=False)
