@@ -23,7 +23,7 @@ def _labels(ax):
 
 def test_figures_have_one_labelled_line_per_planner(results):
     figs = plots.figures(results)
-    assert set(figs) == {"base_orientation", "end_effector_path", "states", "controls",
+    assert set(figs) == {"orientation", "path", "states", "controls",
                          "energy_history"}
     colours = {}
     for name, fig in figs.items():
@@ -36,7 +36,7 @@ def test_figures_have_one_labelled_line_per_planner(results):
                     colours.setdefault(label, line.get_color())
                     assert line.get_color() == colours[label]      # same colour everywhere
         assert _labels(fig.axes[0])[:3] == ["ipopt", "lji", "sinusoid"]
-    ee = figs["end_effector_path"].axes[0]
+    ee = figs["path"].axes[0]
     assert _labels(ee) == ["ipopt", "lji", "sinusoid", "start", "goal"]
     # the drawn path is the verified trajectory: it ends at the goal marker
     goal = ee.get_lines()[-1].get_xydata()[0]
@@ -80,7 +80,7 @@ def test_compare_report_matches_the_result_files(tmp_path):
         assert float(cells[2]) == pytest.approx(m["verified_endpoint_error"], rel=1e-4)
         assert float(cells[3]) == pytest.approx(m["control_energy"], rel=1e-5)
         assert float(cells[4]) == pytest.approx(m["state_energy"], rel=1e-5)
-        assert float(cells[6]) == pytest.approx(m["end_effector_path_length"], rel=1e-5)
+        assert float(cells[6]) == pytest.approx(m["path_length"], rel=1e-5)
         assert int(cells[7]) == data["stats"]["iterations"]
         traj = np.loadtxt(out / cells[0] / "trajectories.csv", delimiter=",", skiprows=1)
         assert float(cells[5]) == pytest.approx(np.abs(traj[:, 1]).max(), rel=1e-5)
@@ -88,7 +88,7 @@ def test_compare_report_matches_the_result_files(tmp_path):
     assert html.count("data:image/png;base64,") == 5
     assert "http" not in html.replace("http-equiv", "")          # readable offline
     assert "nhplan compare" in html and "nhplan compare" in md
-    for stem in ("base_orientation", "end_effector_path", "energy_history"):
+    for stem in ("orientation", "path", "energy_history"):
         assert (out / "figures" / f"{stem}.png").stat().st_size > 10000
         assert (out / "figures" / f"{stem}.svg").exists()
 
@@ -107,15 +107,15 @@ def test_a_planner_that_does_not_apply_gets_a_row():
     pb = problem_from_dict({"model": "martinet", "horizon": 5, "start": [0, 0.2, 0],
                             "goal": [5.5, 0.1, 0.3], "initial_control": {"constant": [0.1, 0.1]}})
     entries = compare.run(pb, ["lji", "sinusoid"], log=lambda s: None)
-    assert entries[1].status == "not_applicable" and "Pfaff-Darboux" in entries[1].message
+    assert entries[1].status == "not_applicable" and "pfaff_darboux" in entries[1].message
     assert entries[0].result.success
-    table = compare.markdown_table([compare.row(e) for e in entries])
+    table = compare.markdown_table([compare.row(e, pb.model) for e in entries], pb.model)
     assert "| sinusoid | not_applicable |" in table
 
 
 def test_solve_plot_writes_figures(tmp_path, capsys):
     assert main(["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out", str(tmp_path),
                  "--plot", "--quiet"]) == 0
-    assert (tmp_path / "figures" / "end_effector_path.svg").exists()
+    assert (tmp_path / "figures" / "path.svg").exists()
     assert main(["solve", str(SRC_PAPER), "--plot"]) == 2
     assert "--plot: give --out DIR" in capsys.readouterr().err

@@ -50,7 +50,7 @@ def test_feedback_is_invertible_and_satisfies_14_on_its_domain(name):
                                    atol=1e-12)
         assert abs(np.linalg.det(np.array(jac(q)))) > 1e-6
         assert abs(np.linalg.det(np.array(f["beta"](q)))) > 1e-6
-        assert float(f["domain"](z)) == pytest.approx(np.sin(q[2]) ** 2, rel=1e-9)
+        assert float(f["domain"](z, fb.chart_of(q))) == pytest.approx(np.sin(q[2]) ** 2, rel=1e-9)
         assert np.abs(np.array(residual(q))).max() < 1e-10 * max(1.0, np.abs(z).max())
     # ... and beta degenerates on the boundary sin(theta2) = 0, where (27) is not defined
     assert not np.all(np.isfinite(np.array(f["beta"]([0.1, 0.2, 0.0]))))

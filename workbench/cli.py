@@ -71,7 +71,8 @@ def cmd_compare(args) -> int:
     print(f"nhplan compare {args.problem}: model {problem.model.name}, T = {problem.T:g}")
     entries = compare.run(problem, solvers, log=print)
     paths = compare.write(problem, entries, args.out, args.problem, _formats(args))
-    print(compare.markdown_table([compare.row(e) for e in entries]))
+    print(compare.markdown_table([compare.row(e, problem.model) for e in entries],
+                                problem.model))
     print(f"  wrote {len(paths)} files to {args.out} (report.html, report.md, figures/, one "
           f"folder per planner)")
     print(f"  reproduce: {compare.command(args.problem, [e.solver for e in entries], args.out)}")

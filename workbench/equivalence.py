@@ -4,13 +4,15 @@
 :class:`Verdict`:
 
 * **proved** - SymPy reduces every entry to 0, with the parameters kept symbolic
-  (masses, lengths and inertias positive, p non-zero);
+  under the signs the model declares (for the SRC: masses, lengths and inertias
+  positive, p non-zero);
 * **numerically verified** - no proof was found, but the largest residual over many
   random points of the domain is at round-off level (points and scale reported);
 * **refuted** - a point where the residual is far from zero (the counterexample).
 
-Equivalences are declared in YAML files (``configs/equivalences/*.yaml``) naming the
-two systems, z = phi(q) and u = alpha(q) + beta(q) v as formulas, and the domain.
+Equivalences are declared in YAML files (``workbench/library/equivalences/*.yaml``)
+naming the two systems, z = phi(q) and u = alpha(q) + beta(q) v as formulas, and the
+domain; a model file's ``feedbacks`` are checked the same way (:func:`declared`).
 """
 
 from __future__ import annotations
@@ -26,16 +28,15 @@ import sympy as sp
 from .errors import ProblemError
 from .expressions import evaluate
 from .models.feedback import Feedback
-from .models import ControlAffineSystem, build_model
-from .problem import read_yaml
+from .models import ControlAffineSystem, build_model, library
+from .models.files import CASADI_FUNCTIONS
+from .reading import read_yaml
 from .symbolic import is_zero, to_sympy
 from .validation import check_keys, choice, vector
 
-CASADI_FUNCTIONS = {name: getattr(ca, name) for name in
-                    ("sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh",
-                     "exp", "log", "sqrt")}
 VERDICTS = ("proved", "numerically verified", "refuted")
-NONZERO_PARAMETERS = ("p",)       # may take either sign; all other parameters are positive
+ASSUMPTIONS = {"positive": {"positive": True}, "nonzero": {"real": True, "nonzero": True},
+               "real": {"real": True}}
 
 
 @dataclass
@@ -55,9 +56,9 @@ class Verdict:
 
 def sympy_symbols(model: ControlAffineSystem, extra: ca.SX | None = None) -> dict:
     """SymPy symbols for the model's parameters, named coefficients, states and any extra
-    SX symbols.  Parameters and named coefficients are positive, except p (non-zero)."""
-    out = {n: (sp.Symbol(n, real=True, nonzero=True) if n in NONZERO_PARAMETERS else
-               sp.Symbol(n, positive=True)) for n in (*model.parameter_values, *model.named)}
+    SX symbols.  Parameters and named coefficients carry the signs the model declares."""
+    out = {n: sp.Symbol(n, **ASSUMPTIONS[model.signs.get(n, "real")])
+           for n in (*model.parameter_values, *model.named)}
     names = list(model.state_names) + list(model.control_names)
     if extra is not None:
         names += [extra[i].name() for i in range(extra.numel())]
@@ -168,7 +169,7 @@ def load_equivalence(path: str | Path) -> Equivalence:
                       "inputs", "domain", "box", "expect"), where,
                required=("source", "target", "coordinates", "inputs"))
     try:
-        source, target = build_model(data["source"]), build_model(data["target"])
+        source, target = (build_model(data[k]) for k in ("source", "target"))
     except ValueError as exc:
         raise ProblemError(f"{where}: {exc}") from None
     names = {n: source.q[i] for i, n in enumerate(source.state_names)}
@@ -286,8 +287,26 @@ def _vanishes(factor: sp.Expr, model: ControlAffineSystem, symbols: dict) -> boo
 
 
 def builtin_equivalence_files() -> list[Path]:
-    folder = Path(__file__).resolve().parent.parent / "configs" / "equivalences"
+    """The equivalence files shipped with nhplan (package data)."""
+    folder = Path(__file__).resolve().parent / "library" / "equivalences"
     if not folder.is_dir():
         raise ProblemError(f"built-in equivalence files not found in {folder}; pass the files "
                            f"to check explicitly")
     return sorted(folder.glob("*.yaml"))
+
+
+def declared(model: ControlAffineSystem) -> list[Equivalence]:
+    """The feedbacks a model declares (its file's ``feedbacks``), as equivalences to check;
+    a declared feedback is expected to be proved."""
+    out = []
+    for target, fb in model.feedbacks.items():
+        kind = fb.domain_kind
+        expr = fb.domain_q if fb.domain_q is not None else ca.SX(1)
+        out.append(Equivalence(f"{model.name}_to_{target}", f"{model.name} -> {target}", fb,
+                               expr, kind, fb.domain, {}, "proved", None))
+    return out
+
+
+def library_declared() -> list[Equivalence]:
+    """Every feedback declared by a library model."""
+    return [eq for name in library() for eq in declared(build_model(name))]

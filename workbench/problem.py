@@ -27,7 +27,8 @@ import yaml
 
 from . import controls
 from .errors import ModelError, ProblemError
-from .models import MODELS, ControlAffineSystem, build_model
+from .reading import read_yaml
+from .models import ControlAffineSystem, build_model, library, load_model
 from .validation import check_keys, did_you_mean, matrix, number, positive_number, vector
 
 TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
@@ -74,21 +75,6 @@ class Problem:
     base_dir: Path = Path(".")
 
 
-def read_yaml(path: str | Path, where: str = "") -> Any:
-    """Read a YAML file safely; errors name the file."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ProblemError(f"{where or path}: cannot read {path}: {exc.strerror}") from None
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        raise ProblemError(f"{path}: not valid YAML{at}: {getattr(exc, 'problem', exc)}") from None
-
-
 def load_problem(path: str | Path) -> Problem:
     """Read and validate a problem file."""
     path = Path(path)
@@ -98,18 +84,42 @@ def load_problem(path: str | Path) -> Problem:
     return problem_from_dict(data, base_dir=path.parent, default_name=path.stem)
 
 
-def _model(data: Any) -> ControlAffineSystem:
+def _model(data: Any, base_dir: Path) -> ControlAffineSystem:
+    """``model: NAME``, ``{name: NAME, parameters: {...}}`` (the library) or
+    ``{file: path/to/model.yaml, parameters: {...}}`` (relative to the problem file)."""
     if isinstance(data, str):
         data = {"name": data}
-    check_keys(data, ("name", "parameters"), "model", required=("name",))
-    name = data["name"]
-    if name not in MODELS:
-        raise ProblemError(f"model.name: unknown model {name!r} (known: {', '.join(MODELS)})"
-                           f"{did_you_mean(name, MODELS)}")
-    model = build_model(name)
-    params = data.get("parameters") or {}
+    check_keys(data, ("name", "file", "parameters"), "model")
+    if ("name" in data) == ("file" in data):
+        raise ProblemError("model: give either name (a library model: "
+                           f"{', '.join(library())}) or file (a model file)")
+    try:
+        if "name" in data:
+            name = data["name"]
+            if not isinstance(name, str) or name not in library():
+                raise ProblemError(f"model.name: unknown model {name!r} (known: "
+                                   f"{', '.join(library())}){did_you_mean(name, library())}"
+                                   f"; or give model.file")
+            model = build_model(name)
+        else:
+            if not isinstance(data["file"], str) or not data["file"]:
+                raise ProblemError("model.file: expected the path of a model file")
+            path = Path(data["file"])
+            model = load_model(path if path.is_absolute() else base_dir / path)
+    except ModelError as exc:
+        raise ProblemError(f"model: {exc}") from None
+    params = data.get("parameters", {})
+    if params is None:
+        params = {}
+    if not isinstance(params, Mapping):
+        raise ProblemError(f"model.parameters: expected a mapping parameter -> value (known: "
+                           f"{', '.join(model.parameter_values) or 'none'}), got {params!r}")
     check_keys(params, model.parameter_values, "model.parameters")
     values = {k: number(v, f"model.parameters.{k}") for k, v in params.items()}
+    for k, v in values.items():
+        sign = model.signs.get(k, "real")
+        if (sign == "positive" and v <= 0) or (sign == "nonzero" and v == 0):
+            raise ProblemError(f"model.parameters.{k}: the model declares it {sign}, got {v:g}")
     try:
         return model.with_parameters(values)
     except ModelError as exc:
@@ -163,7 +173,7 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     """Validate a problem given as a mapping (the parsed YAML)."""
     base_dir = Path(base_dir)
     check_keys(data, TOP_KEYS, "", required=("model", "horizon", "start", "goal"))
-    model = _model(data["model"])
+    model = _model(data["model"], base_dir)
     T = positive_number(data["horizon"], "horizon")
     q0 = np.array(vector(data["start"], model.n, "start", f"({', '.join(model.state_names)})"))
     qd = np.array(vector(data["goal"], model.n, "goal", f"({', '.join(model.state_names)})"))

@@ -21,7 +21,8 @@ _OPS = {
     ca.OP_ACOS: np.arccos, ca.OP_ATAN: np.arctan, ca.OP_ATAN2: np.arctan2,
     ca.OP_SINH: np.sinh, ca.OP_COSH: np.cosh, ca.OP_TANH: np.tanh, ca.OP_FABS: np.abs,
     ca.OP_SIGN: np.sign, ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power,
-    ca.OP_FMIN: np.minimum, ca.OP_FMAX: np.maximum,
+    ca.OP_FMIN: np.minimum, ca.OP_FMAX: np.maximum, ca.OP_FLOOR: np.floor,
+    ca.OP_CEIL: np.ceil,
 }
 
 

@@ -36,8 +36,8 @@ class Verification:
     state_energy : float
         int_0^T |q'|^2 dt, the energy of the state trajectory.
     path_length : float or None
-        Length of the end-effector path int |(x_e', y_e')| dt, if the model has outputs
-        ``x_e`` and ``y_e``.
+        Length int |(x', y')| dt of the planar point the model declares as its ``path``
+        role (for the SRC the end effector (x_e, y_e)); None if it declares none.
     """
     t: np.ndarray
     q: np.ndarray
@@ -67,21 +67,25 @@ def verify(problem: Problem, control: Control, samples: int | None = None) -> Ve
     u = control(t)
     err = float(np.linalg.norm(q[-1] - problem.qd))
     return Verification(t, q, u, err, control.energy(), float(x[-1, model.n]),
-                        float(x[-1, model.n + 1]) if _has_end_effector(model) else None)
+                        float(x[-1, model.n + 1]) if "path" in model.roles else None)
 
 
-def _has_end_effector(model: ControlAffineSystem) -> bool:
-    return {"x_e", "y_e"} <= set(model.outputs)
+def named_expression(model: ControlAffineSystem, name: str) -> ca.SX:
+    """A state or output of the model by name, with numerical parameters."""
+    if name in model.state_names:
+        return model.q[model.state_index(name)]
+    return model.substitute_parameters(model.outputs[name])
 
 
 @lru_cache(maxsize=32)
 def _augmented(model: ControlAffineSystem) -> ca.Function:
-    """(q, E, L)' = (f + G u, |q'|^2, |(x_e', y_e')|): metrics integrated with the state."""
+    """(q, E, L)' = (f + G u, |q'|^2, |(x', y')|): metrics integrated with the state,
+    (x, y) the point the model declares as its ``path``."""
     qdot = model.rhs
     rate = ca.SX(0)
-    if _has_end_effector(model):
-        ee = ca.vertcat(*[model.substitute_parameters(model.outputs[k]) for k in ("x_e", "y_e")])
-        v = ca.mtimes(ca.jacobian(ee, model.q), qdot)
-        rate = ca.sqrt(ca.sumsqr(v) + 1e-24)        # smooth where the end effector stops
+    if "path" in model.roles:
+        point = ca.vertcat(*[named_expression(model, k) for k in model.roles["path"]])
+        v = ca.mtimes(ca.jacobian(point, model.q), qdot)
+        rate = ca.sqrt(ca.sumsqr(v) + 1e-24)        # smooth where the point stops
     x = ca.vertcat(model.q, ca.SX.sym("E"), ca.SX.sym("L"))
     return ca.Function("verify_rhs", [x, model.u], [ca.vertcat(qdot, ca.sumsqr(qdot), rate)])

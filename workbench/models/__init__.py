@@ -1,53 +1,61 @@
-"""Model registry: the names a problem file may give under ``model.name``."""
+"""The model library and model files: the systems a problem file may name.
+
+A problem names a library model (``model: {name: unicycle}``) or a model file of its own
+(``model: {file: my_robot.yaml}``); both are read by :mod:`workbench.models.files`.  The
+library is the folder ``workbench/library/models`` (package data), one file per model.
+"""
 
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Callable
+from pathlib import Path
 
 from ..errors import ModelError
+from ..validation import did_you_mean
 from .base import ControlAffineSystem, from_pfaffian
-from .normal_forms import martinet, pfaff_darboux
-from .src_manipulator import joint_model, printed_model, reduced_model
+from .feedback import Feedback, identity
+from .files import load_model_file
 
-MODELS: dict[str, Callable[[], ControlAffineSystem]] = {
-    "src_manipulator": joint_model,
-    "src_reduced": reduced_model,
-    "pfaff_darboux": pfaff_darboux,
-    "martinet": martinet,
-    "src_printed_21": printed_model,
-}
+LIBRARY = Path(__file__).resolve().parent.parent / "library" / "models"
 
 
-@lru_cache(maxsize=32)
-def feedback_to(model: ControlAffineSystem, normal_form: str):
-    """The feedback a model declares to a normal form, or None.
+def library() -> dict[str, Path]:
+    """Library model name -> its file."""
+    return {p.stem: p for p in sorted(LIBRARY.glob("*.yaml"))}
 
-    Declared: src_reduced -> pfaff_darboux by (27); src_manipulator -> pfaff_darboux by
-    (22) then (27); every normal form to itself.
-    """
-    from .feedback import compose, identity
-    from . import src_manipulator as src
-    if model.name == normal_form:
-        return identity(model)
-    if normal_form != "pfaff_darboux":
-        return None
-    pd = pfaff_darboux()
-    if model.name == "src_reduced":
-        return src.feedback_27(model, pd)
-    if model.name == "src_manipulator":
-        reduced = reduced_model().with_parameters(model.parameter_values)
-        return compose(src.feedback_22(model, reduced), src.feedback_27(reduced, pd),
-                       "(27) o (22)")
-    return None
+
+@lru_cache(maxsize=64)
+def _load(path: str, stamp: float) -> ControlAffineSystem:
+    return load_model_file(path, build_model)
+
+
+def load_model(path: str | Path) -> ControlAffineSystem:
+    """The system of a model file (cached while the file is unchanged)."""
+    path = Path(path).resolve()
+    try:
+        stamp = path.stat().st_mtime
+    except OSError as exc:
+        raise ModelError(f"cannot read the model file {path}: {exc.strerror}") from None
+    return _load(str(path), stamp)
 
 
 def build_model(name: str, parameters: dict | None = None) -> ControlAffineSystem:
-    """Build a registered model and apply parameter overrides."""
-    if name not in MODELS:
-        raise ModelError(f"unknown model {name!r} (known: {', '.join(MODELS)})")
-    model = MODELS[name]()
+    """A library model, with parameter overrides."""
+    models = library()
+    if not isinstance(name, str) or name not in models:
+        raise ModelError(f"unknown model {name!r} (known: {', '.join(models)})"
+                         f"{did_you_mean(name, models)}")
+    model = load_model(models[name])
     return model.with_parameters(parameters) if parameters else model
 
 
-__all__ = ["ControlAffineSystem", "from_pfaffian", "MODELS", "build_model", "feedback_to"]
+def feedback_to(model: ControlAffineSystem, target: str) -> Feedback | None:
+    """The feedback ``model`` declares to the system named ``target`` (identity for the
+    system itself), or None."""
+    if model.name == target:
+        return identity(model)
+    return model.feedbacks.get(target)
+
+
+__all__ = ["ControlAffineSystem", "Feedback", "from_pfaffian", "library", "load_model",
+           "build_model", "feedback_to"]

@@ -9,9 +9,9 @@ built directly or from an affine Pfaffian constraint A(q) q' = b(q) (eq. (1)) by
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import casadi as ca
 
@@ -45,6 +45,22 @@ class ControlAffineSystem:
         (e.g. the end-effector position ``x_e``), evaluated by :attr:`output_function`.
     named : dict
         Named expressions of the parameters that formulas may use (e.g. D, E, F of (20)).
+    signs : dict
+        What the proofs may assume of each parameter and named coefficient:
+        ``positive``, ``nonzero`` or ``real`` (the default for anything not listed).
+    units : dict
+        Unit of a state, control or output by name (``rad``, ``m``, ``rad/s``); absent: none.
+    angles : tuple of str
+        The states that are angles.
+    roles : dict
+        What reports may draw: ``path`` (two outputs or states, a planar point drawn as a
+        path, e.g. the end effector) and ``orientation`` (the base or body orientation).
+    drawing : dict
+        Name -> (points, closed): SX of shape (2, k), a polyline of the robot in q.
+    feedbacks : dict
+        Declared feedbacks to other systems by target name (``Feedback`` objects).
+    source : str
+        Where the model was defined (a model file's path, or "python").
     """
 
     name: str
@@ -59,6 +75,13 @@ class ControlAffineSystem:
     description: str = ""
     outputs: Mapping[str, ca.SX] = field(default_factory=dict)
     named: Mapping[str, ca.SX] = field(default_factory=dict)
+    signs: Mapping[str, str] = field(default_factory=dict)
+    units: Mapping[str, str] = field(default_factory=dict)
+    angles: tuple[str, ...] = ()
+    roles: Mapping[str, Any] = field(default_factory=dict)
+    drawing: Mapping[str, tuple] = field(default_factory=dict)
+    feedbacks: Mapping[str, Any] = field(default_factory=dict)
+    source: str = "python"
 
     def __post_init__(self):
         n, m = self.q.numel(), self.u.numel()
@@ -139,9 +162,24 @@ class ControlAffineSystem:
             raise ModelError(f"model {self.name} has no parameter {unknown[0]!r} (known: {known})")
         values = dict(self.parameter_values)
         values.update({k: float(v) for k, v in overrides.items()})
-        return ControlAffineSystem(self.name, self.q, self.u, self.f_sym, self.G_sym,
-                                   self.state_names, self.control_names, self.params,
-                                   values, self.description, self.outputs, self.named)
+        copy = replace(self, parameter_values=values)
+        # declared feedbacks are symbolic in the parameters: rebind them to the copy
+        object.__setattr__(copy, "feedbacks",
+                           {k: replace(fb, source=copy) for k, fb in self.feedbacks.items()})
+        return copy
+
+    def unit(self, name: str) -> str:
+        """The declared unit of a state, control or output ("" if none)."""
+        return self.units.get(name, "")
+
+    @cached_property
+    def drawing_function(self) -> ca.Function | None:
+        """Function q -> one (2, k) array of points per polyline of ``drawing``."""
+        if not self.drawing:
+            return None
+        names = list(self.drawing)
+        exprs = [self.substitute_parameters(self.drawing[k][0]) for k in names]
+        return ca.Function("drawing", [self.q], exprs, ["q"], names)
 
     def state_index(self, name: str) -> int:
         """Index of a named state coordinate."""
@@ -153,13 +191,26 @@ def symbols(names: Sequence[str]) -> ca.SX:
     return ca.vertcat(*[ca.SX.sym(n) for n in names]) if names else ca.SX(0, 1)
 
 
+_PARAMETER_SYMBOLS: dict[str, ca.SX] = {}
+
+
+def parameter_symbols(names: Sequence[str]) -> ca.SX:
+    """A column of *shared* parameter symbols: every model that names a parameter ``M``
+    uses the same SX symbol for it, so expressions of two models (a model file and the
+    Python derivation, a feedback's source and target) can be compared symbolically."""
+    for n in names:
+        _PARAMETER_SYMBOLS.setdefault(n, ca.SX.sym(n))
+    return ca.vertcat(*[_PARAMETER_SYMBOLS[n] for n in names]) if names else ca.SX(0, 1)
+
+
 def from_pfaffian(name: str, q: ca.SX, A: ca.SX, b: ca.SX, actuated: Sequence[int],
                   control_names: Sequence[str], state_names: Sequence[str],
                   params: ca.SX | None = None,
                   parameter_values: Mapping[str, float] | None = None,
                   description: str = "",
                   outputs: Mapping[str, ca.SX] | None = None,
-                  named: Mapping[str, ca.SX] | None = None) -> ControlAffineSystem:
+                  named: Mapping[str, ca.SX] | None = None,
+                  **declarations) -> ControlAffineSystem:
     """The associated control system of A(q) q' = b(q) (eqs. (1)-(2)).
 
     The actuated coordinates (indices ``actuated``, m = n - l of them) are driven
@@ -178,6 +229,8 @@ def from_pfaffian(name: str, q: ca.SX, A: ca.SX, b: ca.SX, actuated: Sequence[in
     b : casadi.SX, shape (l, 1)
     actuated : sequence of int
         Indices of the actuated coordinates.
+    declarations
+        Further fields of :class:`ControlAffineSystem` (signs, units, roles, ...).
     """
     n = q.numel()
     l = A.shape[0]
@@ -197,9 +250,10 @@ def from_pfaffian(name: str, q: ca.SX, A: ca.SX, b: ca.SX, actuated: Sequence[in
     for col, i in enumerate(actuated):
         G[i, col] = 1
     u = symbols(control_names)
-    return ControlAffineSystem(name, q, u, ca.simplify(f), ca.simplify(G), tuple(state_names),
-                               tuple(control_names),
-                               params if params is not None else ca.SX(0, 1),
-                               dict(parameter_values or {}), description, dict(outputs or {}),
-                               dict(named or {}))
+    return ControlAffineSystem(
+        name=name, q=q, u=u, f_sym=ca.simplify(f), G_sym=ca.simplify(G),
+        state_names=tuple(state_names), control_names=tuple(control_names),
+        params=params if params is not None else ca.SX(0, 1),
+        parameter_values=dict(parameter_values or {}), description=description,
+        outputs=dict(outputs or {}), named=dict(named or {}), **declarations)
 

@@ -6,17 +6,19 @@ transformation u = alpha(q) + beta(q) v such that (14) holds:
 
     dphi/dq (f + G alpha) = f~(phi(q)),     dphi/dq G beta = G~(phi(q)).
 
-It is valid on a domain, here described by a scalar ``domain_z(z) > 0`` in target
-coordinates (for (27): sin^2 theta2 = 1 - (z2 / 2F)^2 > 0) and a text for messages.
-Where phi is not globally invertible its inverse is given per *chart*: numeric
-chart parameters c of a point (``chart_of``) select the branch ``inverse(z, c)``.
+It is valid on a domain: ``domain_q(q) != 0`` (or ``> 0``) in source coordinates, the
+form proofs use, and ``domain_z(z, c) > 0`` in target coordinates, the form planners
+check along a path (for (27): sin^2 theta2 = 1 - (z2 / 2F)^2 > 0).  Where phi is not
+globally invertible its inverse is given per *chart*: the chart parameters
+c = ``chart_q(q)`` of a point (e.g. the sign of sin theta2 and the period of theta2)
+select the branch ``inverse(z, c)``.  Everything is a CasADi expression, so a feedback
+declared in a model file and one built in Python are the same kind of object.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -36,9 +38,11 @@ class Feedback:
     inverse : casadi.SX, shape (n, 1)     q as a function of target.q and ``chart``;
                                           None where none is declared (equivalence files)
     chart : casadi.SX, shape (c, 1)       chart parameters (branch of the inverse)
-    chart_of : callable                   q (ndarray) -> chart parameters (ndarray)
-    domain_z : casadi.SX, scalar          > 0 exactly on the domain, in target.q
+    chart_q : casadi.SX, shape (c, 1)     the chart parameters of a point, in source.q
+    domain_z : casadi.SX, scalar          > 0 exactly on the domain, in target.q and chart
     domain : str                          the domain in words, e.g. "sin(theta2) != 0"
+    domain_q : casadi.SX, scalar          the domain condition in source.q (None: everywhere)
+    domain_kind : str                     ``nonzero`` (domain_q != 0) or ``positive`` (> 0)
     """
     name: str
     source: ControlAffineSystem
@@ -48,9 +52,11 @@ class Feedback:
     beta: ca.SX
     inverse: ca.SX | None
     chart: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
-    chart_of: Callable[[np.ndarray], np.ndarray] = lambda q: np.zeros(0)
+    chart_q: ca.SX = field(default_factory=lambda: ca.SX(0, 1))
     domain_z: ca.SX = field(default_factory=lambda: ca.SX(1))
     domain: str = "everywhere"
+    domain_q: ca.SX | None = None
+    domain_kind: str = "nonzero"
 
     def numeric(self, expr: ca.SX) -> ca.SX:
         """``expr`` with the source model's parameter values substituted."""
@@ -58,13 +64,14 @@ class Feedback:
 
     @cached_property
     def functions(self) -> dict[str, ca.Function]:
-        """Compiled maps: phi(q), inverse(z, c), alpha(q), beta(q), domain(z)."""
+        """Compiled maps: phi(q), inverse(z, c), alpha(q), beta(q), chart(q), domain(z, c)."""
         q, z, c = self.source.q, self.target.q, self.chart
         out = {
             "phi": ca.Function("phi", [q], [self.numeric(self.phi)]),
             "alpha": ca.Function("alpha", [q], [self.numeric(self.alpha)]),
             "beta": ca.Function("beta", [q], [self.numeric(self.beta)]),
-            "domain": ca.Function("domain", [z], [self.numeric(self.domain_z)]),
+            "chart": ca.Function("chart", [q], [self.numeric(self.chart_q)]),
+            "domain": ca.Function("domain", [z, c], [self.numeric(self.domain_z)]),
         }
         if self.inverse is not None:
             out["inverse"] = ca.Function("inverse", [z, c], [self.numeric(self.inverse)])
@@ -78,6 +85,10 @@ class Feedback:
         r1 = ca.mtimes(J, f + ca.mtimes(G, self.alpha)) - at_phi(self.target.f_sym)
         r2 = ca.mtimes(J, ca.mtimes(G, self.beta)) - at_phi(self.target.G_sym)
         return r1, r2
+
+    def chart_of(self, q) -> np.ndarray:
+        """The chart parameters of the source point ``q``, shape (c,)."""
+        return np.array(self.functions["chart"](q)).ravel()
 
 
 def induced_inputs(source: ControlAffineSystem, target: ControlAffineSystem, phi: ca.SX):
@@ -108,14 +119,11 @@ def compose(first: Feedback, second: Feedback, name: str | None = None) -> Feedb
     inverse = (None if first.inverse is None or second.inverse is None
                else ca.substitute(first.inverse, z, second.inverse))
     chart = ca.vertcat(first.chart, second.chart)
-    phi1 = first.functions["phi"]
-
-    def chart_of(q):
-        zq = np.array(phi1(q)).ravel()
-        return np.concatenate([first.chart_of(q), second.chart_of(zq)])
-
+    chart_q = ca.vertcat(first.chart_q, at(second.chart_q))
+    domain_q = None if second.domain_q is None else at(second.domain_q)
     return Feedback(name or f"{second.name} o {first.name}", first.source, second.target, phi,
-                    alpha, beta, inverse, chart, chart_of, second.domain_z, second.domain)
+                    alpha, beta, inverse, chart, chart_q, second.domain_z, second.domain,
+                    domain_q, second.domain_kind)
 
 
 def identity(model: ControlAffineSystem) -> Feedback:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .base import ControlAffineSystem, from_pfaffian, symbols
+from .base import ControlAffineSystem, from_pfaffian, parameter_symbols, symbols
 
 DEFAULT_PARAMETERS = {
     "M": 60.017, "m1": 4.5, "m2": 1.5,
@@ -25,6 +25,8 @@ DEFAULT_PARAMETERS = {
     "Ib": 2.384, "p": 0.02,
 }
 JOINT_STATES = ("phi", "theta1", "theta2")
+SIGNS = {**{k: "positive" for k in DEFAULT_PARAMETERS if k != "p"}, "p": "nonzero",
+         "D": "positive", "E": "positive", "F": "positive", "mc": "positive"}
 REDUCED_STATES = ("alpha", "beta", "theta2")
 
 
@@ -33,7 +35,7 @@ class SRCSymbols:
 
     def __init__(self):
         self.names = tuple(DEFAULT_PARAMETERS)
-        self.vector = symbols(self.names)
+        self.vector = parameter_symbols(self.names)
         s = {n: self.vector[i] for i, n in enumerate(self.names)}
         self.__dict__.update(s)
         M, m1, m2, l1, d1, d2 = s["M"], s["m1"], s["m2"], s["l1"], s["d1"], s["d2"]
@@ -119,7 +121,8 @@ def joint_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
         control_names=("dtheta1", "dtheta2"), state_names=JOINT_STATES,
         params=P.vector, parameter_values=DEFAULT_PARAMETERS,
         description="SRC free-floating manipulator, joint coordinates (phi, theta1, theta2)",
-        outputs={"x_e": xe, "y_e": ye, "alpha": red[0], "beta": red[1]}, named=P.named)
+        outputs={"x_e": xe, "y_e": ye, "alpha": red[0], "beta": red[1]}, named=P.named,
+        signs=SIGNS, angles=JOINT_STATES, roles={"path": ("x_e", "y_e"), "orientation": "phi"})
 
 
 def printed_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
@@ -134,7 +137,7 @@ def printed_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
         control_names=("dtheta1", "dtheta2"), state_names=JOINT_STATES, params=P.vector,
         parameter_values=DEFAULT_PARAMETERS,
         description="SRC manipulator with the printed (wrong) constraint (21); for checks only",
-        named=P.named)
+        named=P.named, signs=SIGNS)
 
 
 def reduced_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
@@ -147,10 +150,12 @@ def reduced_model(P: SRCSymbols = SYMBOLS) -> ControlAffineSystem:
     q = to_joint(z, P)
     xe, ye = end_effector(q[1], q[2], P)
     return ControlAffineSystem(
-        "src_reduced", z, u, f, G, REDUCED_STATES, ("dbeta", "dtheta2"), P.vector,
-        dict(DEFAULT_PARAMETERS),
-        "SRC manipulator in the coordinates (alpha, beta, theta2) of (22), system (23)",
-        {"x_e": xe, "y_e": ye, "phi": q[0], "theta1": q[1]}, P.named)
+        name="src_reduced", q=z, u=u, f_sym=f, G_sym=G, state_names=REDUCED_STATES,
+        control_names=("dbeta", "dtheta2"), params=P.vector,
+        parameter_values=dict(DEFAULT_PARAMETERS),
+        description="SRC manipulator in the coordinates (alpha, beta, theta2) of (22), system (23)",
+        outputs={"x_e": xe, "y_e": ye, "phi": q[0], "theta1": q[1]}, named=P.named, signs=SIGNS,
+        roles={"path": ("x_e", "y_e"), "orientation": "phi"})
 
 
 def feedback_22(source: ControlAffineSystem, target: ControlAffineSystem, P: SRCSymbols = SYMBOLS):
@@ -179,12 +184,8 @@ def feedback_27(source: ControlAffineSystem, target: ControlAffineSystem, P: SRC
     b = ca.vertcat(ca.horzcat(0, -P.p), ca.horzcat(-1 / (2 * P.F * ca.sin(th2)), 0))
     s, j = ca.SX.sym("s"), ca.SX.sym("j")
     inverse = ca.vertcat(P.p * z[0], -P.p * z[2], 2 * np.pi * j + s * ca.acos(z[1] / (2 * P.F)))
-
-    def chart_of(q):
-        th = float(np.asarray(q).ravel()[2])
-        sign = 1.0 if np.sin(th) >= 0 else -1.0
-        period = np.floor(th / (2 * np.pi)) if sign > 0 else np.ceil(th / (2 * np.pi))
-        return np.array([sign, period])
-
-    return Feedback("(27)", source, target, phi, a, b, inverse, ca.vertcat(s, j), chart_of,
-                    1 - (z[1] / (2 * P.F)) ** 2, "sin(theta2) != 0, i.e. |z2| < 2F")
+    # s = sign(sin theta2); j = the nearest whole number of turns (theta2 - s acos(.) = 2 pi j)
+    chart_q = ca.vertcat(ca.sign(ca.sin(th2)), ca.floor(th2 / (2 * np.pi) + 0.5))
+    return Feedback("(27)", source, target, phi, a, b, inverse, ca.vertcat(s, j), chart_q,
+                    1 - (z[1] / (2 * P.F)) ** 2, "sin(theta2) != 0, i.e. |z2| < 2F",
+                    ca.sin(th2), "nonzero")

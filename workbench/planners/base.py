@@ -120,7 +120,7 @@ class PlanResult:
             "planner_endpoint_error": self.planner_endpoint_error,
             "control_energy": None if v is None else v.energy,
             "state_energy": None if v is None else v.state_energy,
-            "end_effector_path_length": None if v is None else v.path_length,
+            "path_length": None if v is None else v.path_length,
             "tolerance": self.problem.tolerance,
         }
 

@@ -1,9 +1,12 @@
-"""Sinusoid planner on the Pfaff-Darboux normal form (``solver: sinusoid``), §4.3-4.4.
+"""Sinusoid planner on a normal form (``solver: sinusoid``), §4.3-4.4.
 
-1. map q0, qd through the model's declared feedback to (25) (for the SRC manipulator
-   (22) then (27)); start and goal must lie in one chart of the feedback;
-2. steer (25) by the closed-form sinusoids of :mod:`workbench.sinusoids`: the endpoint
-   is met exactly, for any choice of the free amplitude a, harmonic k and sign;
+1. map q0, qd through the model's declared feedback to a normal form this planner
+   steers (:data:`STEERABLE`: the Pfaff-Darboux form (25), for the SRC manipulator by
+   (22) then (27); the chained form of order 3, for the unicycle); start and goal must
+   lie in one chart of the feedback;
+2. steer the normal form by the closed-form sinusoids of :mod:`workbench.sinusoids`:
+   the endpoint is met exactly, for any choice of the free amplitude a, harmonic k and
+   sign;
 3. choose those free parameters to minimise int |u|^2 in the *original* controls
    u = alpha(q) + beta(q) v, among the sinusoids whose path keeps
    ``domain_z`` (for (27): sin^2 theta2) above ``margin`` for the whole horizon;
@@ -11,6 +14,8 @@
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -37,30 +42,68 @@ SCHEMA = Schema(
 )
 
 
+@dataclass(frozen=True)
+class Steering:
+    """How a normal form's state x and input u map onto the sinusoid family of
+    :mod:`workbench.sinusoids`: (z1, z2, z3) = x[states], (v1, v2) = u[inputs]."""
+    drift: float
+    states: tuple[int, int, int]
+    inputs: tuple[int, int]
+
+    def to_family(self, x: np.ndarray) -> np.ndarray:
+        return np.asarray(x)[list(self.states)]
+
+    def from_family(self, z, v):
+        """Normal-form state and input from the family's (z, v) (tuples of expressions)."""
+        x, u = [None] * 3, [None] * 2
+        for k, i in enumerate(self.states):
+            x[i] = z[k]
+        for k, i in enumerate(self.inputs):
+            u[i] = v[k]
+        return x, u
+
+
+STEERABLE = {
+    "pfaff_darboux": Steering(1.0, (0, 1, 2), (0, 1)),     # (25) itself
+    "chained_3": Steering(0.0, (2, 1, 0), (1, 0)),         # w = x3, z2 = x2, z3 = x1
+}
+"""The normal forms this planner steers, by library name."""
+
+
+def steerable_feedback(model):
+    """The first declared feedback of ``model`` to a normal form in :data:`STEERABLE`
+    with an inverse (needed to map the planned path back), and its :class:`Steering`."""
+    for name, steering in STEERABLE.items():
+        fb = feedback_to(model, name)
+        if fb is not None and fb.inverse is not None:
+            return fb, steering
+    return None, None
+
+
 @register("sinusoid")
 class SinusoidPlanner(Planner):
-    """Closed-form sinusoids on (25), mapped back through the model's feedback."""
+    """Closed-form sinusoids on a normal form, mapped back through the model's feedback."""
 
     schema = SCHEMA
 
     @classmethod
     def applies(cls, problem) -> str | None:
-        if feedback_to(problem.model, "pfaff_darboux") is None:
-            return (f"model {problem.model.name!r} declares no feedback to the Pfaff-Darboux "
-                    f"form (25)")
+        if steerable_feedback(problem.model)[0] is None:
+            return (f"model {problem.model.name!r} declares no feedback (with an inverse) to "
+                    f"a normal form this planner steers ({', '.join(STEERABLE)})")
         return None
 
     def build(self) -> None:
         pb, st = self.problem, self.settings
         reason = self.applies(pb)
         if reason:
-            raise ProblemError(f"solver: the sinusoid planner needs a feedback to the "
-                               f"Pfaff-Darboux form (25); {reason}")
-        self.fb = fb = feedback_to(pb.model, "pfaff_darboux")
+            raise ProblemError(f"solver: the sinusoid planner does not apply: {reason}")
+        self.fb, self.steering = fb, steering = steerable_feedback(pb.model)
         t = ca.SX.sym("t")
         theta = ca.SX.sym("theta", 5)
         z0 = ca.SX.sym("z0", 3)
-        z, v = (ca.vertcat(*e) for e in path(t, theta, z0))
+        zf, vf = path(t, theta, z0, drift=steering.drift)
+        z, v = (ca.vertcat(*e) for e in steering.from_family(zf, vf))
         q = ca.substitute(fb.numeric(fb.inverse), fb.target.q, z)
         u = ca.substitute(fb.numeric(fb.alpha) + ca.mtimes(fb.numeric(fb.beta), v),
                           fb.source.q, q)
@@ -79,7 +122,7 @@ class SinusoidPlanner(Planner):
         (series, points); inf where the path leaves the domain (margin) on the nodes."""
         T, S = self.problem.T, len(self.nodes)
         a = sign * 10.0 ** log_a
-        a0, b0, b, om = amplitudes(z0, zd, T, k, a)
+        a0, b0, b, om = amplitudes(z0, zd, T, k, a, self.steering.drift)
         theta = np.stack([np.full_like(a, a0), a, np.full_like(a, b0), b, om + 0 * a])
         P = np.concatenate([theta, np.broadcast_to(fixed[:, None, None], (len(fixed),) + a.shape)])
         P = np.repeat(P.reshape(P.shape[0], -1), S, axis=1)
@@ -97,7 +140,7 @@ class SinusoidPlanner(Planner):
         K = st["harmonics"]
         k = np.repeat(np.arange(1, K + 1), 2)[:, None].astype(float)
         sign = np.tile([1.0, -1.0], K)[:, None]
-        _, _, c = endpoint_constraint(z0, zd, T)
+        _, _, c = endpoint_constraint(z0, zd, T, self.steering.drift)
         centre = 0.5 * np.log10(max(abs(c) * 2 * np.pi / T ** 2, 1e-12))
         half = (st["grid"] - 1) / 4
         log_a = centre + np.linspace(-half, half, st["grid"])[None, :] + 0 * k
@@ -120,26 +163,29 @@ class SinusoidPlanner(Planner):
         for r in order:
             if not np.isfinite(fx[r]):
                 break
-            a0, b0, b, om = amplitudes(z0, zd, T, int(k[r, 0]), sign[r, 0] * 10.0 ** x[r])
+            a0, b0, b, om = amplitudes(z0, zd, T, int(k[r, 0]), sign[r, 0] * 10.0 ** x[r],
+                                       self.steering.drift)
             cand = Sinusoid(a0, float(sign[r, 0] * 10.0 ** x[r]), b0, float(b), om)
-            if self._dense_check(cand, z0):
+            if self._dense_check(cand, z0, fixed[3:]):
                 return cand, int(k[r, 0]), float(fx[r])
         return None
 
-    def _dense_check(self, sinusoid: Sinusoid, z0) -> bool:
+    def _dense_check(self, sinusoid: Sinusoid, z0, chart) -> bool:
         """The domain function on a dense grid, z(t) evaluated in closed form by numpy."""
         t = np.linspace(0.0, self.problem.T, self.settings["check_points"])
-        z, _ = path(t, sinusoid.as_vector(), z0, lib=np)
-        dom = np.asarray(self.chart_check(np.vstack(z))[0]).ravel()
+        zf, vf = path(t, sinusoid.as_vector(), z0, lib=np, drift=self.steering.drift)
+        x, _ = self.steering.from_family(zf, vf)
+        dom = np.asarray(self.chart_check(np.vstack(x), chart[:, None])[0]).ravel()
         return bool(np.all(np.isfinite(dom)) and dom.min() >= self.settings["margin"])
 
     def plan(self) -> PlanOutcome:
         pb, s, fb = self.problem, self.settings, self.fb
         f = fb.functions
-        z0 = np.array(f["phi"](pb.q0)).ravel()
-        zd = np.array(f["phi"](pb.qd)).ravel()
+        x0 = np.array(f["phi"](pb.q0)).ravel()
+        xd = np.array(f["phi"](pb.qd)).ravel()
+        z0, zd = self.steering.to_family(x0), self.steering.to_family(xd)
         c0, cd = fb.chart_of(pb.q0), fb.chart_of(pb.qd)
-        dom0, domd = float(f["domain"](z0)), float(f["domain"](zd))
+        dom0, domd = float(f["domain"](x0, c0)), float(f["domain"](xd, cd))
         if not np.array_equal(c0, cd) or min(dom0, domd) <= 0:
             return self._refuse(f"start and goal lie in different charts of the feedback {fb.name}:"
                                 f" every path between them crosses the boundary of "
@@ -160,14 +206,14 @@ class SinusoidPlanner(Planner):
         tt = np.linspace(0.0, pb.T, 401)
         z, v, q = (np.asarray(a) for a in self.sampled(tt[None, :], np.repeat(params[:, None], 401,
                                                                             axis=1)))
-        dom = np.asarray(self.chart_check(z)[0]).ravel()
+        dom = np.asarray(self.chart_check(z, c0[:, None])[0]).ravel()
         self.log(f"sinusoid: harmonic k = {k}, a0 = {sinusoid.a0:.4g}, a = {sinusoid.a:.4g}, "
                  f"b0 = {sinusoid.b0:.4g}, b = {sinusoid.b:.4g}; planned energy {energy:.6e}, "
                  f"min of the domain function {dom.min():.3e}")
         extra = {"normal_form": fb.target.name, "feedback": fb.name, "harmonic": k,
                  "sinusoid": dict(zip(("a0", "a", "b0", "b", "omega"),
                                       sinusoid.as_vector().tolist())),
-                 "z_start": z0.tolist(), "z_goal": zd.tolist(),
+                 "z_start": x0.tolist(), "z_goal": xd.tolist(),
                  "min_domain_along_path": float(dom.min()),
                  "planned": {"t": tt.tolist(), "z": z.T.tolist(), "v": v.T.tolist(),
                              "q": q.T.tolist()}}

@@ -57,33 +57,40 @@ def run(problem: Problem, solvers: list[str] | None = None, log=print) -> list[E
     return entries
 
 
-COLUMNS = [
-    ("planner", "planner"), ("status", "status"),
-    ("verified_endpoint_error", "verified |q(T) − qd|"),
-    ("control_energy", "control energy ∫|u|² dt"),
-    ("state_energy", "state energy ∫|q̇|² dt"),
-    ("max_base_rotation", "largest |φ| [rad]"),
-    ("end_effector_path_length", "end-effector path [m]"),
-    ("iterations", "iterations"),
-    ("time_build", "build [s]"), ("time_solve", "solve [s]"), ("time_verify", "verify [s]"),
-]
+def columns(model) -> list[tuple[str, str]]:
+    """(key, label) of the table's columns; the orientation and path columns appear for
+    models that declare those roles, labelled with the model's own names."""
+    cols = [("planner", "planner"), ("status", "status"),
+            ("verified_endpoint_error", "verified |q(T) − qd|"),
+            ("control_energy", "control energy ∫|u|² dt"),
+            ("state_energy", "state energy ∫|q̇|² dt")]
+    if "orientation" in model.roles:
+        name = model.roles["orientation"]
+        unit = model.unit(name)
+        cols.append(("max_orientation", f"largest |{name}|" + (f" [{unit}]" if unit else "")))
+    if "path" in model.roles:
+        x, y = model.roles["path"]
+        unit = model.unit(x)
+        cols.append(("path_length", f"path of ({x}, {y})" + (f" [{unit}]" if unit else "")))
+    return cols + [("iterations", "iterations"), ("time_build", "build [s]"),
+                   ("time_solve", "solve [s]"), ("time_verify", "verify [s]")]
 
 
-def row(entry: Entry) -> dict:
+def row(entry: Entry, model) -> dict:
     """The table row of an entry (None where a metric does not exist)."""
-    out = {key: None for key, _ in COLUMNS}
+    out = {key: None for key, _ in columns(model)}
     out.update(planner=entry.solver, status=entry.status)
     r = entry.result
     if r is None:
         return out
     m = r.metrics()
     out.update({k: m[k] for k in ("verified_endpoint_error", "control_energy", "state_energy",
-                                  "end_effector_path_length")})
+                                  "path_length")})
     out["iterations"] = r.iterations
     for phase in ("build", "solve", "verify"):
         out[f"time_{phase}"] = r.times.get(phase)
-    if r.verification is not None and plots.has_series(r.problem.model, "phi"):
-        out["max_base_rotation"] = float(np.max(np.abs(plots.series(r, "phi"))))
+    if r.verification is not None and "orientation" in model.roles:
+        out["max_orientation"] = float(np.max(np.abs(plots.series(r, model.roles["orientation"]))))
     return out
 
 
@@ -114,7 +121,7 @@ def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_p
             written += save(e.result, out / e.solver)
     results = [e.result for e in entries if e.result is not None]
     figs = plots.save_figures(plots.figures(results), out / "figures", formats) if results else {}
-    rows = [row(e) for e in entries]
+    rows = [row(e, problem.model) for e in entries]
     cmd = command(problem_path, [e.solver for e in entries], str(out_dir))
     write_atomic(out / "report.md", markdown(problem, entries, rows, figs, cmd, out))
     write_atomic(out / "report.html", html_report(problem, entries, rows, figs, cmd))
@@ -122,16 +129,17 @@ def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_p
         p for f in figs.values() for p in f.values()]
 
 
-def markdown_table(rows: list[dict]) -> str:
-    head = "| " + " | ".join(label for _, label in COLUMNS) + " |"
-    rule = "|" + "---|" * len(COLUMNS)
-    body = ["| " + " | ".join(_fmt(k, r[k]) for k, _ in COLUMNS) + " |" for r in rows]
+def markdown_table(rows: list[dict], model) -> str:
+    cols = columns(model)
+    head = "| " + " | ".join(label for _, label in cols) + " |"
+    rule = "|" + "---|" * len(cols)
+    body = ["| " + " | ".join(_fmt(k, r[k]) for k, _ in cols) + " |" for r in rows]
     return "\n".join([head, rule, *body])
 
 
 def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
     lines = [f"# Planner comparison: {problem.name}", "", problem.description, "",
-             f"Reproduce: `{cmd}`", "", markdown_table(rows), ""]
+             f"Reproduce: `{cmd}`", "", markdown_table(rows, problem.model), ""]
     for e in entries:
         if e.status not in ("solved", "converged"):
             lines.append(f"- **{e.solver}** ({e.status}): {e.message}")
@@ -151,10 +159,11 @@ def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
 
 def html_report(problem, entries, rows, figs, cmd) -> str:
     esc = html.escape
-    head = "".join(f"<th>{esc(label)}</th>" for _, label in COLUMNS)
+    cols = columns(problem.model)
+    head = "".join(f"<th>{esc(label)}</th>" for _, label in cols)
     body = ""
     for r in rows:
-        cells = "".join(f"<td>{esc(_fmt(k, r[k]))}</td>" for k, _ in COLUMNS)
+        cells = "".join(f"<td>{esc(_fmt(k, r[k]))}</td>" for k, _ in cols)
         body += f"<tr style='border-left: 6px solid {plots.color(r['planner'])}'>{cells}</tr>"
     notes = "".join(f"<li><b>{esc(e.solver)}</b> ({esc(e.status)}): {esc(e.message)}</li>"
                     for e in entries if e.status not in ("solved", "converged"))

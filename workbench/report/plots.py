@@ -66,37 +66,52 @@ def series(result, name: str):
     return np.array(out[list(model.outputs).index(name)]).ravel()
 
 
-def has_series(model, name: str) -> bool:
-    return name in model.state_names or name in model.outputs
+def _axis_label(model, name: str) -> str:
+    unit = model.unit(name)
+    return f"{name} [{unit}]" if unit else name
 
 
-def base_orientation(results, ax=None):
-    """phi(t), the orientation of the base (paper Fig. 2, top)."""
+def orientation(results, ax=None):
+    """The state or output the model declares as its ``orientation`` (for the SRC the
+    base orientation phi, paper Fig. 2, top)."""
     fig, ax = _axes(ax)
+    model = results[0].problem.model
+    name = model.roles["orientation"]
     for r in _plotted(results):
-        ax.plot(r.verification.t, series(r, "phi"), **_line(r))
-    ax.set(xlabel="time t [s]", ylabel="base orientation φ [rad]",
-           title="Base orientation")
+        ax.plot(r.verification.t, series(r, name), **_line(r))
+    ax.set(xlabel="time t [s]", ylabel=_axis_label(model, name),
+           title=f"Orientation {name}")
     ax.legend(loc="best")
     return fig
 
 
-def end_effector_path(results, ax=None):
-    """(x_e, y_e) in the base frame, start and goal marked (paper Fig. 2, middle)."""
+def planar_path(results, ax=None):
+    """The planar point the model declares as its ``path`` (for the SRC the end effector
+    (x_e, y_e) in the base frame, paper Fig. 2, middle), start and goal marked."""
     fig, ax = _axes(ax, size=(5.2, 4.6))
+    model = results[0].problem.model
+    xn, yn = model.roles["path"]
     shown = _plotted(results)
     for r in shown:
-        ax.plot(series(r, "x_e"), series(r, "y_e"), **_line(r))
+        ax.plot(series(r, xn), series(r, yn), **_line(r))
     if shown:
         r = shown[0]
-        xe, ye = series(r, "x_e"), series(r, "y_e")
-        goal = r.problem.model.output_function(q=r.problem.qd)
-        ax.plot(xe[0], ye[0], "ko", markersize=6, label="start")
-        ax.plot(float(goal["x_e"]), float(goal["y_e"]), "k*", markersize=11, label="goal")
-    ax.set(xlabel="x_e [m]", ylabel="y_e [m]", title="End-effector path in the base frame")
+        goal = _point(model, r.problem.qd)
+        ax.plot(series(r, xn)[0], series(r, yn)[0], "ko", markersize=6, label="start")
+        ax.plot(goal[0], goal[1], "k*", markersize=11, label="goal")
+    ax.set(xlabel=_axis_label(model, xn), ylabel=_axis_label(model, yn),
+           title=f"Path of ({xn}, {yn})")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="best")
     return fig
+
+
+def _point(model, q) -> tuple[float, float]:
+    """The ``path`` point of the configuration q."""
+    out = model.output_function(q=q) if model.outputs else {}
+    values = [float(q[model.state_index(n)]) if n in model.state_names else float(out[n])
+              for n in model.roles["path"]]
+    return values[0], values[1]
 
 
 def _panels(results, names, values, unit, title, axes=None, staircase=lambda r: False):
@@ -118,8 +133,7 @@ def _panels(results, names, values, unit, title, axes=None, staircase=lambda r: 
 def states(results, axes=None):
     """Every state coordinate over time, one panel each."""
     model = results[0].problem.model
-    return _panels(results, model.state_names, lambda r: r.verification.q,
-                   lambda n: "rad" if "theta" in n or n == "phi" else "",
+    return _panels(results, model.state_names, lambda r: r.verification.q, model.unit,
                    "States over time", axes)
 
 
@@ -131,8 +145,7 @@ def control_signals(results, axes=None):
         return (r.control is not None and r.control.kind == "piecewise_polynomial"
                 and r.control.params.shape[1] == 2 + model.m)
 
-    return _panels(results, model.control_names, lambda r: r.verification.u,
-                   lambda n: "rad/s" if n.startswith("dtheta") or n == "dbeta" else "",
+    return _panels(results, model.control_names, lambda r: r.verification.u, model.unit,
                    "Controls over time", axes, piecewise_constant)
 
 
@@ -165,10 +178,10 @@ def figures(results) -> dict:
     """All figures that apply to the results' model, by file stem."""
     model = results[0].problem.model
     out = {}
-    if has_series(model, "phi"):
-        out["base_orientation"] = base_orientation(results)
-    if has_series(model, "x_e") and has_series(model, "y_e"):
-        out["end_effector_path"] = end_effector_path(results)
+    if "orientation" in model.roles:
+        out["orientation"] = orientation(results)
+    if "path" in model.roles:
+        out["path"] = planar_path(results)
     out["states"] = states(results)
     out["controls"] = control_signals(results)
     out["energy_history"] = energy_history(results)

@@ -1,0 +1,8 @@
+# The Martinet normal form (26) of section 4.3.
+name: martinet
+description: Martinet normal form (26)
+states: [z1, z2, z3]
+controls: [v1, v2]
+affine:
+  f: [1, 0, 0]
+  G: {v1: [0, 1, 0], v2: [z2^2, 0, 1]}

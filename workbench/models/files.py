@@ -1,0 +1,538 @@
+"""Model files: a robot as data, read into a :class:`ControlAffineSystem`.
+
+A model file (YAML, formulas parsed by :mod:`workbench.expressions`, never ``eval``-ed)
+declares the states, controls, parameters (with defaults and the signs proofs may
+assume), named expressions, the dynamics in one of three forms, outputs and their roles,
+an optional drawing and feedbacks to other systems::
+
+    name: unicycle
+    states: [x, y, {name: theta, angle: true}]
+    controls: [v, omega]
+    affine:
+      G: {v: [cos(theta), sin(theta), 0], omega: [0, 0, 1]}
+
+The three forms of the dynamics:
+
+``lagrangian``
+    ``energy`` L(q, q') (velocities are the states' names with a ``d`` in front),
+    ``momentum: {coordinate: c, value: p}`` (a cyclic coordinate, or a list of them) and
+    the ``actuated`` coordinates.  The constraint is *derived*: dL/dc' = p, as (19) gives
+    (21); it must be linear in the velocities.
+``pfaffian``
+    The rows of A(q), the right side b(q) (default 0) and the ``actuated`` coordinates:
+    A(q) q' = b(q) of (1), solved for the unactuated velocities by
+    :func:`~workbench.models.base.from_pfaffian` (2).
+``affine``
+    The drift ``f`` (default 0) and the columns of G, one per control: (2) directly.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import casadi as ca
+import numpy as np
+
+from ..errors import ModelError, ProblemError
+from ..expressions import MATH_CONSTANTS, evaluate
+from ..reading import read_yaml
+from ..validation import boolean, check_keys, choice, did_you_mean, number
+from .base import ControlAffineSystem, from_pfaffian, parameter_symbols, symbols
+from .feedback import Feedback, induced_inputs
+
+CASADI_FUNCTIONS: dict[str, Callable] = {
+    **{name: getattr(ca, name) for name in ("sin", "cos", "tan", "asin", "acos", "atan",
+                                             "atan2", "sinh", "cosh", "tanh", "exp", "log",
+                                             "sqrt", "sign", "floor")},
+    "abs": ca.fabs,
+}
+"""Functions a model formula may call."""
+
+TOP_KEYS = ("name", "description", "states", "controls", "parameters", "named", "lagrangian",
+            "pfaffian", "affine", "outputs", "roles", "drawing", "feedbacks")
+DYNAMICS = ("lagrangian", "pfaffian", "affine")
+SIGNS = ("positive", "nonzero", "real")
+ROLES = ("path", "orientation")
+FEEDBACK_KEYS = ("description", "coordinates", "inputs", "domain", "inverse", "charts", "expect")
+RESERVED = set(MATH_CONSTANTS) | set(CASADI_FUNCTIONS)
+
+
+def load_model_file(path: str | Path, targets: Callable[[str], ControlAffineSystem]):
+    """Read and validate a model file; ``targets`` builds the systems its feedbacks name."""
+    path = Path(path)
+    data = read_yaml(path)
+    if data is None:
+        raise ProblemError(f"{path}: the model file is empty")
+    return model_from_dict(data, where=path.name, default_name=path.stem, source=str(path),
+                           targets=targets)
+
+
+class _Scope:
+    """The names formulas of one model file may use, and the file name for messages."""
+
+    def __init__(self, where: str):
+        self.where = where
+        self.table: dict[str, ca.SX] = {}
+        self.kind: dict[str, str] = {}
+
+    def add(self, name: str, value: ca.SX, kind: str, at: str) -> None:
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ProblemError(f"{self.where}: {at}: {name!r} is not a valid name (letters, "
+                               f"digits and _; not starting with a digit)")
+        if name in RESERVED:
+            raise ProblemError(f"{self.where}: {at}: {name!r} is reserved for a constant or "
+                               f"function; choose another name")
+        if name in self.table:
+            raise ProblemError(f"{self.where}: {at}: {name!r} is already a {self.kind[name]}")
+        self.table[name] = value
+        self.kind[name] = kind
+
+    def formula(self, text: Any, at: str, extra: Mapping[str, ca.SX] | None = None) -> ca.SX:
+        if isinstance(text, bool) or not isinstance(text, (str, int, float)):
+            raise ProblemError(f"{self.where}: {at}: expected a formula, got "
+                               f"{type(text).__name__}")
+        names = dict(self.table)
+        names.update(extra or {})
+        try:
+            value = evaluate(str(text), names, CASADI_FUNCTIONS, f"{self.where}: {at}")
+        except (TypeError, RuntimeError) as exc:       # e.g. a function called with 3 arguments
+            raise ProblemError(f"{self.where}: {at}: cannot evaluate {text!r}: "
+                               f"{str(exc).splitlines()[0][:120]}") from None
+        except ValueError as exc:
+            raise ProblemError(str(exc)) from None
+        return value if isinstance(value, ca.SX) else ca.SX(value)
+
+    def formulas(self, items: Any, length: int, at: str, what: str) -> list[ca.SX]:
+        if not isinstance(items, list) or len(items) != length:
+            raise ProblemError(f"{self.where}: {at}: expected a list of {length} formulas "
+                               f"({what})")
+        return [self.formula(x, f"{at}[{i}]") for i, x in enumerate(items)]
+
+
+def _entries(value: Any, where: str, at: str, allow_angle: bool) -> list[dict]:
+    """States or controls: names, or mappings {name, unit, angle}."""
+    if not isinstance(value, list) or not value:
+        raise ProblemError(f"{where}: {at}: expected a non-empty list of names")
+    out = []
+    for i, item in enumerate(value):
+        if isinstance(item, str):
+            item = {"name": item}
+        keys = ("name", "unit", "angle") if allow_angle else ("name", "unit")
+        check_keys(item, keys, f"{where}: {at}[{i}]", required=("name",))
+        angle = boolean(item.get("angle", False), f"{where}: {at}[{i}].angle")
+        unit = item.get("unit", "rad" if angle else "")
+        if not isinstance(unit, str):
+            raise ProblemError(f"{where}: {at}[{i}].unit: expected a text such as 'm' or 'rad'")
+        out.append({"name": item["name"], "unit": unit, "angle": angle})
+    return out
+
+
+def _parameters(value: Any, where: str) -> tuple[dict, dict, dict]:
+    """name -> default value, sign, unit."""
+    if value is None:
+        return {}, {}, {}
+    if not isinstance(value, Mapping):
+        raise ProblemError(f"{where}: parameters: expected a mapping name -> default value")
+    values, signs, units = {}, {}, {}
+    for name, spec in value.items():
+        at = f"{where}: parameters.{name}"
+        if not isinstance(spec, Mapping):
+            spec = {"value": spec}
+        check_keys(spec, ("value", "sign", "unit", "description"), at, required=("value",))
+        values[name] = number(spec["value"], at)
+        signs[name] = choice(SIGNS)(spec.get("sign", "positive"), f"{at}.sign")
+        units[name] = str(spec.get("unit", ""))
+        _check_sign(values[name], signs[name], at, "its default")
+    return values, signs, units
+
+
+def _check_sign(value: float, sign: str, at: str, what: str) -> None:
+    if (sign == "positive" and not value > 0) or (sign == "nonzero" and value == 0):
+        raise ProblemError(f"{at}: declared {sign} but {what} is {value:g}; fix the value or "
+                           f"the sign")
+
+
+def model_from_dict(data: Any, where: str, default_name: str, source: str,
+                    targets: Callable[[str], ControlAffineSystem]) -> ControlAffineSystem:
+    """Build the system a model file describes (see the module docstring)."""
+    check_keys(data, TOP_KEYS, where, required=("states",))
+    forms = [k for k in DYNAMICS if k in data]
+    if len(forms) != 1:
+        raise ProblemError(f"{where}: give the dynamics in exactly one of "
+                           f"{', '.join(DYNAMICS)} (found {', '.join(forms) or 'none'})")
+    form = forms[0]
+    name = str(data.get("name", default_name))
+    scope = _Scope(where)
+    states = _entries(data["states"], where, "states", allow_angle=True)
+    state_names = [s["name"] for s in states]
+    q = symbols(state_names)
+    dq = symbols([f"d{n}" for n in state_names])
+    values, signs, units = _parameters(data.get("parameters"), where)
+    params = parameter_symbols(list(values))
+    for i, p in enumerate(values):
+        scope.add(p, params[i], "parameter", f"parameters.{p}")
+    for i, n in enumerate(state_names):
+        scope.add(n, q[i], "state", f"states[{i}]")
+    for i, n in enumerate(state_names):
+        scope.add(f"d{n}", dq[i], "velocity", f"states[{i}] (its velocity d{n})")
+    named = _named(data.get("named"), scope, params, values, signs)
+
+    if form == "affine":
+        controls = _entries(data.get("controls"), where, "controls", allow_angle=False)
+        f, G = _affine(data["affine"], scope, [c["name"] for c in controls], len(states))
+        model = ControlAffineSystem(
+            name=name, q=q, u=symbols([c["name"] for c in controls]), f_sym=f, G_sym=G,
+            state_names=tuple(state_names), control_names=tuple(c["name"] for c in controls),
+            params=params, parameter_values=values)
+    else:
+        if form == "lagrangian":
+            A, b, actuated = _lagrangian(data["lagrangian"], scope, q, dq, state_names)
+        else:
+            A, b, actuated = _pfaffian(data["pfaffian"], scope, state_names)
+        controls = (_entries(data["controls"], where, "controls", allow_angle=False)
+                    if "controls" in data else
+                    [{"name": f"d{state_names[i]}", "unit": ""} for i in actuated])
+        if len(controls) != len(actuated):
+            raise ProblemError(f"{where}: controls: expected {len(actuated)} names, one per "
+                               f"actuated coordinate, got {len(controls)}")
+        _check_solvable(A, actuated, q, params, values, state_names, where, form)
+        model = from_pfaffian(name, q, A, b, actuated, [c["name"] for c in controls],
+                              state_names, params, values)
+    control_names = [c["name"] for c in controls]
+    for c in controls:            # a control may be the velocity of its coordinate (dtheta1)
+        if c["name"] in scope.table and scope.kind[c["name"]] != "velocity":
+            raise ProblemError(f"{where}: controls: {c['name']!r} is already a "
+                               f"{scope.kind[c['name']]}")
+    outputs, out_units = _outputs(data.get("outputs"), scope)
+    unit_of = {s["name"]: s["unit"] for s in states if s["unit"]}
+    unit_of.update({c["name"]: c["unit"] for c in controls if c["unit"]})
+    unit_of.update(out_units)
+    roles = _roles(data.get("roles"), where, state_names, outputs)
+    drawing = _drawing(data.get("drawing"), scope)
+    _no_velocities(where, dq, {"the dynamics": ca.vertcat(model.f_sym, ca.vec(model.G_sym)),
+                               **{f"outputs.{k}": v for k, v in outputs.items()},
+                               **{f"drawing.{k}": v[0] for k, v in drawing.items()}})
+    model = ControlAffineSystem(
+        name=name, q=model.q, u=model.u, f_sym=model.f_sym, G_sym=model.G_sym,
+        state_names=model.state_names, control_names=tuple(control_names), params=params,
+        parameter_values=values, description=str(data.get("description", "")),
+        outputs=outputs, named=named, signs=signs, units=unit_of,
+        angles=tuple(s["name"] for s in states if s["angle"]), roles=roles, drawing=drawing,
+        source=source)
+    feedbacks = {}
+    specs = data.get("feedbacks") or {}
+    if not isinstance(specs, Mapping):
+        raise ProblemError(f"{where}: feedbacks: expected a mapping target system -> feedback")
+    for target_name, spec in specs.items():
+        at = f"feedbacks.{target_name}"
+        try:
+            target = targets(str(target_name))
+        except ModelError as exc:
+            raise ProblemError(f"{where}: {at}: {exc}") from None
+        feedbacks[str(target_name)] = _feedback(spec, model, target, scope, at)
+    object.__setattr__(model, "feedbacks", feedbacks)
+    return model
+
+
+def _named(value: Any, scope: _Scope, params: ca.SX, values: dict, signs: dict) -> dict:
+    """Named expressions, in order; those of the parameters alone are the model's named
+    coefficients (symbols of their own in proofs, like D, E, F of (20))."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ProblemError(f"{scope.where}: named: expected a mapping name -> formula")
+    coefficients = {}
+    numeric = ca.Function("p", [params], [params]) if params.numel() else None
+    for name, spec in value.items():
+        at = f"named.{name}"
+        if not isinstance(spec, Mapping):
+            spec = {"formula": spec}
+        check_keys(spec, ("formula", "sign"), f"{scope.where}: {at}", required=("formula",))
+        expr = scope.formula(spec["formula"], at)
+        scope.add(str(name), expr, "named expression", at)
+        free = {s.name() for s in ca.symvar(expr)}
+        if free <= set(values):
+            coefficients[str(name)] = expr
+            sign = choice(SIGNS)(spec.get("sign", "real"), f"{scope.where}: {at}.sign")
+            signs[str(name)] = sign
+            default = float(ca.Function("v", [params], [expr])(list(values.values()))) \
+                if numeric is not None else float(ca.DM(expr))
+            _check_sign(default, sign, f"{scope.where}: {at}", "its value at the defaults")
+        elif "sign" in spec:
+            raise ProblemError(f"{scope.where}: {at}.sign: only expressions of the parameters "
+                               f"alone carry a sign")
+    return coefficients
+
+
+def _affine(spec: Any, scope: _Scope, control_names: list[str], n: int):
+    where = scope.where
+    check_keys(spec, ("f", "G"), f"{where}: affine", required=("G",))
+    f = ca.vertcat(*scope.formulas(spec["f"], n, "affine.f", "one per state")) \
+        if "f" in spec else ca.SX.zeros(n, 1)
+    cols = check_keys(spec["G"], control_names, f"{where}: affine.G", required=control_names)
+    G = ca.horzcat(*[ca.vertcat(*scope.formulas(cols[c], n, f"affine.G.{c}",
+                                                 "the column of this control, one per state"))
+                     for c in control_names])
+    return f, G
+
+
+def _state_list(value: Any, state_names: list[str], at: str, where: str) -> list[int]:
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not value:
+        raise ProblemError(f"{where}: {at}: expected a list of state names")
+    out = []
+    for v in value:
+        if v not in state_names:
+            raise ProblemError(f"{where}: {at}: {v!r} is not a state (states: "
+                               f"{', '.join(state_names)}){did_you_mean(v, state_names)}")
+        out.append(state_names.index(v))
+    if len(set(out)) != len(out):
+        raise ProblemError(f"{where}: {at}: a state is listed twice")
+    return out
+
+
+def _lagrangian(spec: Any, scope: _Scope, q: ca.SX, dq: ca.SX, state_names: list[str]):
+    """A(q) q' = b(q) from dL/dc' = p for each cyclic coordinate c ((19) -> (21))."""
+    where = scope.where
+    check_keys(spec, ("energy", "momentum", "actuated"), f"{where}: lagrangian",
+               required=("energy", "momentum", "actuated"))
+    L = scope.formula(spec["energy"], "lagrangian.energy")
+    momenta = spec["momentum"] if isinstance(spec["momentum"], list) else [spec["momentum"]]
+    rows, rhs = [], []
+    for k, m in enumerate(momenta):
+        at = f"lagrangian.momentum[{k}]" if isinstance(spec["momentum"], list) \
+            else "lagrangian.momentum"
+        check_keys(m, ("coordinate", "value"), f"{where}: {at}", required=("coordinate", "value"))
+        (c,) = _state_list(m["coordinate"], state_names, f"{at}.coordinate", where)
+        if not _vanishes(ca.gradient(L, q[c])):
+            raise ProblemError(f"{where}: {at}.coordinate: the energy depends on "
+                               f"{state_names[c]}, so {state_names[c]} is not cyclic and "
+                               f"its momentum is not conserved; choose a coordinate the "
+                               f"energy does not contain")
+        momentum = ca.gradient(L, dq[c])
+        row = ca.jacobian(momentum, dq)
+        if not _vanishes(ca.jacobian(row, dq)):
+            raise ProblemError(f"{where}: {at}: dL/d(d{state_names[c]}) is not linear in the "
+                               f"velocities; the energy must be quadratic in them")
+        value = scope.formula(m["value"], f"{at}.value")
+        rows.append(ca.simplify(ca.substitute(row, dq, ca.DM.zeros(dq.numel()))))
+        rhs.append(value - ca.substitute(momentum, dq, ca.DM.zeros(dq.numel())))
+    actuated = _state_list(spec["actuated"], state_names, "lagrangian.actuated", where)
+    return ca.vertcat(*rows), ca.simplify(ca.vertcat(*rhs)), actuated
+
+
+def _vanishes(expr: ca.SX) -> bool:
+    """Whether ``expr`` is zero at random values of its symbols (states, velocities,
+    parameters): a structural test would count cos(a - a) as a dependence on a."""
+    if expr.is_zero():
+        return True
+    syms = ca.vertcat(*ca.symvar(expr))
+    fn = ca.Function("e", [syms], [ca.vec(expr)])
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        value = np.array(fn(rng.uniform(0.2, 2.0, syms.numel()))).ravel()
+        if not np.all(np.abs(value) <= 1e-12 * max(1.0, np.abs(value).max(initial=0))):
+            return False
+    return True
+
+
+def _pfaffian(spec: Any, scope: _Scope, state_names: list[str]):
+    where, n = scope.where, len(state_names)
+    check_keys(spec, ("A", "b", "actuated"), f"{where}: pfaffian", required=("A", "actuated"))
+    rows = spec["A"]
+    if not isinstance(rows, list) or not rows or not isinstance(rows[0], list):
+        raise ProblemError(f"{where}: pfaffian.A: expected a list of rows, each a list of "
+                           f"{n} formulas")
+    A = ca.vertcat(*[ca.horzcat(*scope.formulas(r, n, f"pfaffian.A[{i}]", "one per state"))
+                     for i, r in enumerate(rows)])
+    b = ca.vertcat(*scope.formulas(spec["b"], len(rows), "pfaffian.b", "one per row of A")) \
+        if "b" in spec else ca.SX.zeros(len(rows), 1)
+    actuated = _state_list(spec["actuated"], state_names, "pfaffian.actuated", where)
+    return A, b, actuated
+
+
+def _check_solvable(A, actuated, q, params, values, state_names, where, form) -> None:
+    """A_u (the columns of the unactuated velocities) must be invertible somewhere."""
+    n, rows = len(state_names), A.shape[0]
+    unactuated = [i for i in range(n) if i not in actuated]
+    if len(unactuated) != rows:
+        raise ProblemError(f"{where}: {form}.actuated: {rows} constraint(s) on {n} states "
+                           f"leave {n - rows} velocities free: name {n - rows} actuated "
+                           f"coordinates, got {len(actuated)}")
+    A_u = ca.substitute(A[:, unactuated], params, ca.DM(list(values.values()))) \
+        if params.numel() else A[:, unactuated]
+    det = ca.Function("det", [q], [ca.det(A_u)])
+    rng = np.random.default_rng(1)
+    points = [np.zeros(n)] + [rng.uniform(-3, 3, n) for _ in range(20)]
+    dets = [abs(float(det(p))) for p in points]
+    if max(dets) <= 1e-12:
+        names = ", ".join(state_names[i] for i in unactuated)
+        raise ProblemError(f"{where}: {form}: the constraint cannot be solved for the "
+                           f"velocities of the unactuated coordinates ({names}): their block "
+                           f"A_u of A(q) is singular at every point tried, e.g. q = "
+                           f"{np.round(points[0], 3).tolist()}; actuate other coordinates")
+
+
+def _outputs(value: Any, scope: _Scope) -> tuple[dict, dict]:
+    if value is None:
+        return {}, {}
+    if not isinstance(value, Mapping):
+        raise ProblemError(f"{scope.where}: outputs: expected a mapping name -> formula")
+    outputs, units = {}, {}
+    for name, spec in value.items():
+        at = f"outputs.{name}"
+        if not isinstance(spec, Mapping):
+            spec = {"formula": spec}
+        check_keys(spec, ("formula", "unit"), f"{scope.where}: {at}", required=("formula",))
+        outputs[str(name)] = scope.formula(spec["formula"], at)
+        scope.add(str(name), outputs[str(name)], "output", at)
+        if spec.get("unit"):
+            units[str(name)] = str(spec["unit"])
+    return outputs, units
+
+
+def _roles(value: Any, where: str, state_names: list[str], outputs: dict) -> dict:
+    if value is None:
+        return {}
+    check_keys(value, ROLES, f"{where}: roles")
+    known = list(state_names) + list(outputs)
+    roles = {}
+    for role, names in value.items():
+        names = [names] if isinstance(names, str) else names
+        size = 2 if role == "path" else 1
+        if not isinstance(names, list) or len(names) != size:
+            raise ProblemError(f"{where}: roles.{role}: expected {size} name(s) of states or "
+                               f"outputs")
+        for n in names:
+            if n not in known:
+                raise ProblemError(f"{where}: roles.{role}: {n!r} is neither a state nor an "
+                                   f"output{did_you_mean(n, known)}")
+        roles[role] = tuple(names) if role == "path" else names[0]
+    return roles
+
+
+def _drawing(value: Any, scope: _Scope) -> dict:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ProblemError(f"{scope.where}: drawing: expected a mapping name -> "
+                           f"{{points: [[x, y], ...], closed: false}}")
+    out = {}
+    for name, spec in value.items():
+        at = f"drawing.{name}"
+        check_keys(spec, ("points", "closed"), f"{scope.where}: {at}", required=("points",))
+        pts = spec["points"]
+        if not isinstance(pts, list) or len(pts) < 2:
+            raise ProblemError(f"{scope.where}: {at}.points: expected at least two [x, y] points")
+        cols = [ca.vertcat(*scope.formulas(p, 2, f"{at}.points[{i}]", "x and y"))
+                for i, p in enumerate(pts)]
+        out[str(name)] = (ca.horzcat(*cols), boolean(spec.get("closed", False),
+                                                     f"{scope.where}: {at}.closed"))
+    return out
+
+
+def _no_velocities(where: str, dq: ca.SX, exprs: dict) -> None:
+    for what, e in exprs.items():
+        if ca.depends_on(e, dq):
+            raise ProblemError(f"{where}: {what} uses a velocity (d<state>); velocities may "
+                               f"appear only in lagrangian.energy")
+
+
+def _feedback(spec: Any, model: ControlAffineSystem, target: ControlAffineSystem,
+              scope: _Scope, at: str) -> Feedback:
+    """A declared feedback z = phi(q), u = alpha + beta v to ``target`` ((3), (14))."""
+    where = scope.where
+    check_keys(spec, FEEDBACK_KEYS, f"{where}: {at}", required=("coordinates", "inputs"))
+    coords = check_keys(spec["coordinates"], target.state_names, f"{where}: {at}.coordinates",
+                        required=target.state_names)
+    phi = ca.vertcat(*[scope.formula(coords[z], f"{at}.coordinates.{z}")
+                       for z in target.state_names])
+    if spec["inputs"] == "induced":
+        alpha, beta = induced_inputs(model, target, phi)
+    else:
+        v = {n: target.u[i] for i, n in enumerate(target.control_names)}
+        clash = set(v) & set(scope.table)
+        if clash:
+            raise ProblemError(f"{where}: {at}.inputs: the input {sorted(clash)[0]!r} of "
+                               f"{target.name} is also a name of this model")
+        inputs = check_keys(spec["inputs"], model.control_names, f"{where}: {at}.inputs",
+                            required=model.control_names)
+        u_of_v = ca.vertcat(*[scope.formula(inputs[c], f"{at}.inputs.{c}", v)
+                              for c in model.control_names])
+        beta = ca.jacobian(u_of_v, target.u)
+        if ca.depends_on(beta, target.u):
+            raise ProblemError(f"{where}: {at}.inputs: u must be affine in the inputs of "
+                               f"{target.name} ({', '.join(target.control_names)})")
+        alpha = ca.substitute(u_of_v, target.u, ca.DM.zeros(target.m))
+    domain = spec.get("domain") or {}
+    check_keys(domain, ("nonzero", "positive"), f"{where}: {at}.domain")
+    if len(domain) > 1:
+        raise ProblemError(f"{where}: {at}.domain: give one of nonzero, positive")
+    kind, text = next(iter(domain.items())) if domain else ("nonzero", None)
+    domain_q = None if text is None else scope.formula(text, f"{at}.domain.{kind}")
+    domain_text = "everywhere" if text is None else (f"{text} != 0" if kind == "nonzero"
+                                                       else f"{text} > 0")
+    charts = spec.get("charts") or {}
+    if not isinstance(charts, Mapping):
+        raise ProblemError(f"{where}: {at}.charts: expected a mapping name -> formula of the "
+                           f"states")
+    chart = symbols([str(c) for c in charts])
+    chart_q = ca.vertcat(*[scope.formula(f, f"{at}.charts.{c}") for c, f in charts.items()]) \
+        if charts else ca.SX(0, 1)
+    inverse = None
+    if "inverse" in spec:
+        inverse = _inverse(spec["inverse"], model, target, chart, scope, at)
+    if inverse is None or domain_q is None:
+        domain_z = ca.SX(1)
+    else:
+        back = ca.substitute(domain_q, model.q, inverse)
+        domain_z = back ** 2 if kind == "nonzero" else back
+    fb = Feedback(f"{model.name} -> {target.name}", model, target, phi, alpha, beta, inverse,
+                  chart, chart_q, domain_z, domain_text, domain_q, kind)
+    if inverse is not None:
+        _check_inverse(fb, f"{where}: {at}.inverse")
+    return fb
+
+
+def _inverse(value, model, target, chart, scope, at) -> ca.SX:
+    """q as formulas of z and the chart parameters; an entry may use the ones before it."""
+    where = scope.where
+    check_keys(value, model.state_names, f"{where}: {at}.inverse", required=model.state_names)
+    names = {n: target.q[i] for i, n in enumerate(target.state_names)}
+    names.update({chart[i].name(): chart[i] for i in range(chart.numel())})
+    names.update({k: v for k, v in scope.table.items() if scope.kind[k] in ("parameter",)})
+    names.update({k: v for k, v in scope.table.items()
+                  if scope.kind[k] == "named expression" and not ca.depends_on(v, model.q)})
+    solved = {}
+    for state, text in value.items():
+        inner = dict(names)
+        inner.update(solved)
+        try:
+            expr = evaluate(str(text), inner, CASADI_FUNCTIONS, f"{where}: {at}.inverse.{state}")
+        except ValueError as exc:
+            raise ProblemError(str(exc)) from None
+        solved[state] = expr if isinstance(expr, ca.SX) else ca.SX(expr)
+    return ca.vertcat(*[solved[n] for n in model.state_names])
+
+
+def _check_inverse(fb: Feedback, at: str) -> None:
+    """inverse(phi(q), chart(q)) = q at random points of the domain."""
+    f = fb.functions
+    dom = None if fb.domain_q is None else ca.Function("d", [fb.source.q],
+                                                        [fb.numeric(fb.domain_q)])
+    rng = np.random.default_rng(4)
+    tried = 0
+    for _ in range(200):
+        q = rng.uniform(-2.5, 2.5, fb.source.n)
+        if dom is not None and abs(float(dom(q))) < 1e-2:
+            continue
+        tried += 1
+        back = np.array(f["inverse"](f["phi"](q), fb.chart_of(q))).ravel()
+        if not np.allclose(back, q, atol=1e-8 * max(1.0, np.abs(q).max())):
+            raise ProblemError(f"{at}: does not invert the coordinates: at q = "
+                               f"{np.round(q, 4).tolist()} it gives {np.round(back, 4).tolist()}"
+                               f"; check the formulas and the charts")
+        if tried >= 20:
+            break
