@@ -107,8 +107,48 @@ def cmd_settings(args) -> int:
     return EXIT_OK
 
 
+def _model_from_argument(text: str):
+    """A library model name or the path of a model file."""
+    from .models import build_model, library, load_model
+    if text in library():
+        return build_model(text)
+    path = Path(text)
+    if not path.is_file():
+        from .validation import did_you_mean
+        raise InputError(f"models: {text!r} is neither a library model ({', '.join(library())})"
+                         f"{did_you_mean(text, library())} nor a model file")
+    return load_model(path)
+
+
+def cmd_models(args) -> int:
+    from .describe import describe, listing
+    if args.model is None:
+        print(listing())
+    else:
+        print(describe(_model_from_argument(args.model)))
+    return EXIT_OK
+
+
+def _equivalences(files: list[str]):
+    """Equivalence files and model files (their declared feedbacks); none given: the
+    built-in equivalence files and every library model's feedbacks."""
+    from .equivalence import (builtin_equivalence_files, declared, library_declared,
+                              load_equivalence)
+    from .reading import read_yaml
+    if not files:
+        return [load_equivalence(f) for f in builtin_equivalence_files()] + library_declared()
+    out = []
+    for f in files:
+        data = read_yaml(f)
+        if isinstance(data, dict) and "states" in data:
+            out += declared(_model_from_argument(f))
+        else:
+            out.append(load_equivalence(f))
+    return out
+
+
 def cmd_check(args) -> int:
-    from .equivalence import builtin_equivalence_files, check_equivalence, load_equivalence
+    from .equivalence import check_equivalence
     if args.paper:
         from . import paper
         rows = paper.rows()
@@ -124,8 +164,7 @@ def cmd_check(args) -> int:
             print(f"nhplan: unexpected verdict on {r.item}: {r.verdict.verdict} "
                   f"(was {r.expected})", file=sys.stderr)
         return EXIT_FAILED if bad else EXIT_OK
-    files = [Path(f) for f in args.files] or builtin_equivalence_files()
-    equivalences = [load_equivalence(f) for f in files]       # validate all before work
+    equivalences = _equivalences(args.files)          # validate all before work
     unexpected = 0
     if not args.files:                  # the built-in identities: (19) -> (21)
         from .paper import momentum_rows
@@ -143,6 +182,17 @@ def cmd_bench(args) -> int:
     from .benchmark import run
     run(args.problem, args.repeat, args.solvers)
     return EXIT_OK
+
+
+def cmd_suite(args) -> int:
+    from . import suite
+    solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else None
+    rows = suite.run(args.problems, solvers)
+    solved = {r["problem"] for r in rows if r["success"]}
+    problems = {r["problem"] for r in rows}
+    print(f"  {len(solved)} of {len(problems)} problems solved and verified by at least one "
+          f"planner")
+    return EXIT_OK if solved == problems else EXIT_FAILED
 
 
 def parser() -> argparse.ArgumentParser:
@@ -173,11 +223,19 @@ def parser() -> argparse.ArgumentParser:
     p.set_defaults(run=cmd_settings)
     p = sub.add_parser("check", help="prove or refute feedback equivalences (14); "
                        "--paper: a verdict on every checkable equation of the paper")
-    p.add_argument("files", nargs="*", help="equivalence files (default: the built-in ones "
-                   "in configs/equivalences)")
+    p.add_argument("files", nargs="*", help="equivalence files or model files (default: the "
+                   "built-in equivalence files and the library models' feedbacks)")
     p.add_argument("--paper", action="store_true", help="the Markdown report on the paper")
     p.add_argument("--out", help="with --paper: write the report to this file")
     p.set_defaults(run=cmd_check)
+    p = sub.add_parser("suite", help="every planner on a set of problems: one table (status, "
+                       "verified error, energy and its ratio to the best, time)")
+    p.add_argument("problems", nargs="+", help="problem files or folders of them")
+    p.add_argument("--solvers", help="comma-separated planners (default: all)")
+    p.set_defaults(run=cmd_suite)
+    p = sub.add_parser("models", help="list the model library, or show one model's equations")
+    p.add_argument("model", nargs="?", help="a library model name or a model file")
+    p.set_defaults(run=cmd_models)
     p = sub.add_parser("bench", help="benchmark build and solve times")
     p.add_argument("problem", nargs="?", default="problems/src_paper.yaml")
     p.add_argument("--repeat", type=int, default=5, help="runs per figure (median is printed)")

@@ -125,7 +125,7 @@ def _fmt(point: dict) -> str:
 
 @dataclass
 class Equivalence:
-    """A declared feedback equivalence (an ``configs/equivalences/*.yaml`` file)."""
+    """A declared feedback equivalence (a ``workbench/library/equivalences/*.yaml`` file)."""
     name: str
     description: str
     feedback: Feedback

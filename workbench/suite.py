@@ -1,0 +1,82 @@
+"""``nhplan suite``: every planner on every problem of a set, one table.
+
+Per problem and planner: status, verified endpoint error, control energy and its ratio
+to the least energy any planner reached *with a verified plan* on that problem,
+iterations and wall time (build + solve + verify).  A planner that does not apply gets
+a row saying so.  Used for the model library (``problems/library``) and the hard-task
+suite.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import InputError
+from .planners import PLANNERS, planner_class, solve
+from .problem import load_problem
+
+
+def problem_files(paths: list[str]) -> list[Path]:
+    """Files as given; a folder stands for its ``*.yaml`` files."""
+    out = []
+    for p in map(Path, paths):
+        out += sorted(p.glob("*.yaml")) if p.is_dir() else [p]
+    if not out:
+        raise InputError("suite: no problem files found in " + ", ".join(paths))
+    return out
+
+
+def run(paths: list[str], solvers: list[str] | None = None, log=print) -> list[dict]:
+    names = solvers or sorted(PLANNERS)
+    for n in names:
+        planner_class(n)
+    problems = [(p, load_problem(p)) for p in problem_files(paths)]     # all inputs first
+    rows = []
+    for path, pb in problems:
+        task = []
+        for name in names:
+            row = {"problem": path.stem, "model": pb.model.name, "planner": name}
+            reason = planner_class(name).applies(pb)
+            if reason:
+                task.append({**row, "status": "not_applicable", "success": False})
+                continue
+            r = solve(pb, solver=name)
+            task.append({**row, "status": r.status, "success": r.success,
+                         "error": r.endpoint_error, "energy": r.energy,
+                         "iterations": r.iterations, "time": sum(r.times.values())})
+        best = min((t["energy"] for t in task if t["success"]), default=None)
+        for t in task:
+            if best and t.get("energy") is not None and t["success"]:
+                t["ratio"] = t["energy"] / best
+        rows += task
+        log(table(task, header=not rows[:-len(task)]))
+    return rows
+
+
+def _cell(row: dict, key: str) -> str:
+    value = row.get(key)
+    if value is None:
+        return "–"
+    if key == "error":
+        return f"{value:.1e}"
+    if key in ("energy",):
+        return f"{value:.6g}"
+    if key == "ratio":
+        return f"{value:.3f}"
+    if key == "time":
+        return f"{value:.2f}"
+    return str(value)
+
+
+COLUMNS = [("problem", "problem"), ("planner", "planner"), ("status", "status"),
+           ("error", "verified error"), ("energy", "∫|u|² dt"), ("ratio", "energy / best"),
+           ("iterations", "iterations"), ("time", "time [s]")]
+
+
+def table(rows: list[dict], header: bool = True) -> str:
+    lines = []
+    if header:
+        lines += ["| " + " | ".join(label for _, label in COLUMNS) + " |",
+                  "|" + "---|" * len(COLUMNS)]
+    lines += ["| " + " | ".join(_cell(r, k) for k, _ in COLUMNS) + " |" for r in rows]
+    return "\n".join(lines)
