@@ -24,7 +24,7 @@ def _labels(ax):
 def test_figures_have_one_labelled_line_per_planner(results):
     figs = plots.figures(results)
     assert set(figs) == {"orientation", "path", "states", "controls",
-                         "energy_history"}
+                         "energy_history", "robot"}
     colours = {}
     for name, fig in figs.items():
         for ax in fig.axes:
@@ -85,7 +85,7 @@ def test_compare_report_matches_the_result_files(tmp_path):
         traj = np.loadtxt(out / cells[0] / "trajectories.csv", delimiter=",", skiprows=1)
         assert float(cells[5]) == pytest.approx(np.abs(traj[:, 1]).max(), rel=1e-5)
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 5
+    assert html.count("data:image/png;base64,") == 6
     assert "http" not in html.replace("http-equiv", "")          # readable offline
     assert "nhplan compare" in html and "nhplan compare" in md
     for stem in ("orientation", "path", "energy_history"):
@@ -119,3 +119,20 @@ def test_solve_plot_writes_figures(tmp_path, capsys):
     assert (tmp_path / "figures" / "path.svg").exists()
     assert main(["solve", str(SRC_PAPER), "--plot"]) == 2
     assert "--plot: give --out DIR" in capsys.readouterr().err
+
+
+def test_robot_snapshots_draw_the_declared_drawing_at_start_and_goal(results):
+    """The last snapshot of a verified plan is the robot at the goal: the arm's polyline ends
+    at the end effector of qd; the first starts the arm at q0."""
+    from workbench.report.robot import polylines, snapshots
+    fig = snapshots(results, count=4)
+    model = results[0].problem.model
+    goal = model.output_function(q=results[0].problem.qd)
+    arm_lines = [line for line in fig.axes[0].lines if len(line.get_xdata()) == 3]
+    last = arm_lines[3]                                   # first planner, fourth instant
+    assert last.get_xdata()[-1] == pytest.approx(float(goal["x_e"]), abs=1e-6)
+    assert last.get_ydata()[-1] == pytest.approx(float(goal["y_e"]), abs=1e-6)
+    start = polylines(model, results[0].problem.q0)
+    np.testing.assert_allclose(arm_lines[0].get_xydata().T, start[1][0], atol=1e-12)
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert labels == [r.solver for r in results] + ["goal"]

@@ -182,6 +182,9 @@ def figures(results) -> dict:
         out["orientation"] = orientation(results)
     if "path" in model.roles:
         out["path"] = planar_path(results)
+    if model.drawing:
+        from .robot import snapshots
+        out["robot"] = snapshots(results)
     out["states"] = states(results)
     out["controls"] = control_signals(results)
     out["energy_history"] = energy_history(results)
