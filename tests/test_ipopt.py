@@ -70,9 +70,10 @@ def test_a_coarse_plan_is_not_verified(src_paper):
 
 
 def test_infeasible_bounds_are_reported(src_paper):
-    r = solve(src_paper, settings={"control_bounds": [-1e-3, 1e-3], "ipopt": {"max_iter": 50}})
+    """|u| <= 1e-3 cannot turn theta2 by 3 pi/8 in T = 20 (it needs |u| >= 0.059)."""
+    r = solve(src_paper, settings={"control_bounds": [-1e-3, 1e-3]})
     assert not r.success
-    assert r.status.startswith("ipopt_")
+    assert r.status == "infeasible" and "loosen the bounds" in r.message
 
 
 def test_state_bounds_are_respected(src_paper):

@@ -39,7 +39,7 @@ def test_the_paper_problem_is_read(src_paper):
     ("{N: 50}", "{n: 50}", "solver.settings.n: unknown key; did you mean 'N'?"),
     ("{N: 50}", "{integrator: rk5}", "solver.settings.integrator: expected one of rk4, cvodes, "
                                       "got 'rk5'; did you mean 'rk4'?"),
-    ("name: ipopt", "name: ipop", "solver: unknown planner 'ipop'"),
+    ("name: ipopt", "name: ipop", "solver.settings: unknown planner 'ipop'"),
     ("name: src_manipulator", "name: src_manipulater", "did you mean 'src_manipulator'?"),
     ("{p: 0.02}", "{pp: 0.02}", "model.parameters.pp: unknown key; did you mean 'p'?"),
     ("[0.02, 0.05]", "[0.02]", "initial_control.constant: expected 2 numbers (one per control)"),

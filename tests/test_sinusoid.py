@@ -105,7 +105,7 @@ def test_other_models_and_charts(model, start, goal):
     assert r.endpoint_error <= 1e-8
 
 
-def test_a_model_without_feedback_is_an_input_error():
-    from workbench.errors import ProblemError
-    with pytest.raises(ProblemError, match="declares no feedback"):
-        solve(_task([0, 0, 0.1], "martinet", (0, 0.1, 0)), solver="sinusoid")
+def test_a_model_without_feedback_is_a_status_not_an_exception():
+    r = solve(_task([0, 0, 0.1], "martinet", (0, 0.1, 0)), solver="sinusoid")
+    assert r.status == "not_applicable" and not r.success and r.control is None
+    assert "declares no feedback" in r.message

@@ -1,7 +1,7 @@
 """nhplan: motion planning for non-holonomic robotic systems, built on CasADi.
 
 The flow:  problem file -> :class:`~workbench.problem.Problem` -> model -> planner ->
-:class:`~workbench.planners.PlanResult` -> independent verification -> files.
+:class:`~workbench.results.PlanResult` -> independent verification -> files.
 
 >>> from workbench import load_problem, solve
 >>> result = solve(load_problem("problems/src_paper.yaml"))        # doctest: +SKIP
@@ -9,8 +9,11 @@ The flow:  problem file -> :class:`~workbench.problem.Problem` -> model -> plann
 """
 
 from .errors import InputError, ModelError, NhplanError, ProblemError
-from .planners import PLANNERS, PlanResult, solve
+from .planners import PLANNERS
 from .problem import Problem, load_problem, problem_from_dict
+from .results import PlanResult
+from .solve import solve
+from .status import Status
 
 __all__ = ["InputError", "ModelError", "NhplanError", "ProblemError", "PLANNERS", "PlanResult",
-           "solve", "Problem", "load_problem", "problem_from_dict"]
+           "Status", "solve", "Problem", "load_problem", "problem_from_dict"]

@@ -10,7 +10,8 @@ from __future__ import annotations
 import statistics
 import time
 
-from .planners import PLANNERS, solve
+from .planners import PLANNERS
+from .solve import solve
 from .problem import load_problem
 
 

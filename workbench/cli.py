@@ -33,7 +33,7 @@ def _print_summary(result) -> None:
 
 
 def cmd_solve(args) -> int:
-    from .planners import solve
+    from .solve import solve
     from .problem import load_problem
     if args.plot and not args.out:
         raise InputError("--plot: give --out DIR for the figures")
@@ -83,10 +83,11 @@ def cmd_compare(args) -> int:
 
 def cmd_singular(args) -> int:
     from .jacobian import gram_verdict
-    from .problem import control_from_result, load_problem
+    from .control_files import from_result
+    from .problem import load_problem
     problem = load_problem(args.problem)
     if args.control:
-        control = control_from_result(args.control, problem.model.m, problem.T, Path("."),
+        control = from_result(args.control, problem.model.m, problem.T, Path("."),
                                       "--control")
         source = args.control
     else:

@@ -26,10 +26,12 @@ import numpy as np
 import yaml
 
 from . import controls
+from .control_files import default_initial_control, from_description
 from .errors import ModelError, ProblemError
-from .reading import read_yaml
 from .models import ControlAffineSystem, build_model, library, load_model
-from .validation import check_keys, did_you_mean, matrix, number, positive_number, vector
+from .planners import PLANNERS, planner_class
+from .reading import read_yaml
+from .validation import check_keys, did_you_mean, number, positive_number, vector
 
 TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
             "tolerance", "rank_tolerance", "solver", "planner_settings")
@@ -126,49 +128,6 @@ def _model(data: Any, base_dir: Path) -> ControlAffineSystem:
         raise ProblemError(f"model.parameters: {exc}") from None
 
 
-def initial_control(data: Any, m: int, T: float, base_dir: Path,
-                    where: str = "initial_control") -> controls.Control:
-    """The initial control u0 from its description.
-
-    Forms: ``{constant: [..m..]}``; ``{fourier: {constant: [..], cosines: [[..K..]*m],
-    sines: [[..]*m]}}`` (u_i = a0_i + sum_k a_ik cos(2 pi k t/T) + b_ik sin(2 pi k t/T));
-    ``{result: path/to/result.json}`` (a previous plan, warm start).
-    """
-    if data is None:
-        raise ProblemError(f"{where}: missing; give e.g. {{constant: [{', '.join(['0.01'] * m)}]}}")
-    check_keys(data, ("constant", "fourier", "result"), where)
-    if len(data) != 1:
-        raise ProblemError(f"{where}: give exactly one of constant, fourier, result")
-    kind, spec = next(iter(data.items()))
-    if kind == "constant":
-        return controls.fourier(T, vector(spec, m, f"{where}.constant", "(one per control)"))
-    if kind == "fourier":
-        check_keys(spec, ("constant", "cosines", "sines"), f"{where}.fourier", required=("constant",))
-        a0 = vector(spec["constant"], m, f"{where}.fourier.constant", "(one per control)")
-        cos = matrix(spec["cosines"], m, None, f"{where}.fourier.cosines") if "cosines" in spec else None
-        sin = matrix(spec["sines"], m, None, f"{where}.fourier.sines") if "sines" in spec else None
-        return controls.fourier(T, a0, cos, sin)
-    return control_from_result(spec, m, T, base_dir, f"{where}.result")
-
-
-def control_from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> controls.Control:
-    """The control of a result.json written by ``nhplan solve --out``."""
-    if not isinstance(spec, str):
-        raise ProblemError(f"{where}: expected the path of a result.json")
-    path = Path(spec) if Path(spec).is_absolute() else base_dir / spec
-    try:
-        data = json.loads(path.read_text())
-        control = controls.from_dict(data["control"])
-    except OSError as exc:
-        raise ProblemError(f"{where}: cannot read {path}: {exc.strerror}") from None
-    except (ValueError, KeyError, TypeError) as exc:
-        raise ProblemError(f"{where}: {path} holds no readable control ({exc})") from None
-    if control.m != m or abs(control.T - T) > 1e-12 * max(1.0, T):
-        raise ProblemError(f"{where}: the control in {path} has {control.m} inputs on [0, "
-                           f"{control.T:g}], the problem needs {m} on [0, {T:g}]")
-    return control
-
-
 def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str = "problem") -> Problem:
     """Validate a problem given as a mapping (the parsed YAML)."""
     base_dir = Path(base_dir)
@@ -177,10 +136,10 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     T = positive_number(data["horizon"], "horizon")
     q0 = np.array(vector(data["start"], model.n, "start", f"({', '.join(model.state_names)})"))
     qd = np.array(vector(data["goal"], model.n, "goal", f"({', '.join(model.state_names)})"))
-    u0 = initial_control(data.get("initial_control"), model.m, T, base_dir) \
-        if "initial_control" in data else controls.fourier(T, np.full(model.m, 0.01))
     tol = positive_number(data.get("tolerance", DEFAULT_TOLERANCE), "tolerance")
     rank_tol = positive_number(data.get("rank_tolerance", DEFAULT_RANK_TOLERANCE), "rank_tolerance")
+    u0 = from_description(data.get("initial_control"), model.m, T, base_dir) \
+        if "initial_control" in data else default_initial_control(model, q0, qd, T, rank_tol)
     solver, settings = _solver(data.get("solver"), base_dir)
     per_planner = _planner_settings(data.get("planner_settings"), base_dir)
     if solver is not None:
@@ -188,15 +147,17 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
             raise ProblemError(f"planner_settings.{solver}: the settings of {solver} are given "
                                f"in solver.settings already; keep one of them")
         per_planner[solver] = settings
-    from .planners import PLANNERS, planner_class  # late: planners depend on this module
-    for name, values in per_planner.items():
+    problem = Problem(str(data.get("name", default_name)), str(data.get("description", "")),
+                      model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data),
+                      base_dir)
+    for name, values in per_planner.items():          # every planner's settings, at load
         where = "solver.settings" if name == solver else f"planner_settings.{name}"
-        if name != solver and name not in PLANNERS:
+        if name not in PLANNERS:
             raise ProblemError(f"{where}: unknown planner {name!r} (known: "
                                f"{', '.join(sorted(PLANNERS))}){did_you_mean(name, PLANNERS)}")
-        planner_class(name).schema.validate(values, where)
-    return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
-                   model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data), base_dir)
+        cls = planner_class(name)
+        cls.check_settings(cls.schema.validate(values, where), problem, where)
+    return problem
 
 
 def _settings(value: Any, base_dir: Path, where: str) -> dict:

@@ -1,4 +1,5 @@
-"""Writing results: result.json and the trajectories, each file whole or not at all.
+"""The result of a planning attempt, and its files: result.json and the trajectories,
+each file whole or not at all.
 
 Every file is written to a temporary name in the target folder and moved into
 place with :func:`os.replace`, which is atomic on POSIX file systems: a reader
@@ -18,8 +19,57 @@ from pathlib import Path
 
 import numpy as np
 
-from .planners.base import PlanResult
+from dataclasses import dataclass
+
+from .controls import Control
 from .simulate import DEFAULT_TOLERANCE
+from .status import Status
+from .verify import Verification
+
+
+@dataclass
+class PlanResult:
+    """A verified plan (or a failed attempt) with the shared vocabulary.
+
+    ``success`` is true only if the planner converged *and* the independent
+    re-simulation reaches the goal within the problem's tolerance.
+    """
+    status: Status
+    message: str
+    problem: "Problem"   # noqa: F821 (workbench.problem.Problem)
+    solver: str
+    settings: dict
+    control: Control | None
+    verification: Verification | None
+    iterations: int
+    times: dict
+    history: list[dict]
+    planner_endpoint_error: float | None
+    extra: dict
+
+    @property
+    def success(self) -> bool:
+        return self.status.success
+
+    @property
+    def endpoint_error(self) -> float | None:
+        return None if self.verification is None else self.verification.endpoint_error
+
+    @property
+    def energy(self) -> float | None:
+        return None if self.verification is None else self.verification.energy
+
+    def metrics(self) -> dict:
+        v = self.verification
+        return {
+            "verified_endpoint_error": None if v is None else v.endpoint_error,
+            "verified_endpoint": None if v is None else v.endpoint.tolist(),
+            "planner_endpoint_error": self.planner_endpoint_error,
+            "control_energy": None if v is None else v.energy,
+            "state_energy": None if v is None else v.state_energy,
+            "path_length": None if v is None else v.path_length,
+            "tolerance": self.problem.tolerance,
+        }
 
 
 def versions() -> dict:
@@ -88,7 +138,7 @@ def result_dict(result: PlanResult) -> dict:
         "solver": result.solver,
         "settings": result.settings,
         "success": result.success,
-        "status": result.status,
+        "status": result.status.value,
         "message": result.message,
         "metrics": result.metrics(),
         "stats": {"iterations": result.iterations, "times": result.times},

@@ -12,7 +12,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from .errors import InputError
-from .planners import PLANNERS, planner_class, solve
+from .planners import PLANNERS, planner_class
+from .solve import solve
 from .problem import load_problem
 
 

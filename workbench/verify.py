@@ -9,14 +9,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
 from .models import ControlAffineSystem
 from .controls import Control
-from .problem import Problem
 from .simulate import simulate
+
+if TYPE_CHECKING:
+    from .problem import Problem
 
 
 @dataclass(frozen=True)
@@ -52,7 +55,7 @@ class Verification:
         return self.q[-1]
 
 
-def verify(problem: Problem, control: Control, samples: int | None = None) -> Verification:
+def verify(problem: "Problem", control: Control, samples: int | None = None) -> Verification:
     """Re-simulate ``control`` from q0 and measure it against the goal.
 
     ``samples`` output points per control segment; by default enough for about

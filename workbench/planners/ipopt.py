@@ -20,12 +20,23 @@ from .. import controls
 from ..errors import ProblemError
 from ..validation import (Field, Schema, boolean, choice, nonnegative_int, positive_int,
                           scalar_mapping, vector)
+from ..status import Status
 from .base import PlanOutcome, Planner, register
 
-DEFAULT_IPOPT_OPTIONS = {
-    "print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-12,
-    "max_iter": 200,
+DEFAULT_IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-12}
+"""IPOPT's own defaults otherwise (max_iter 3000): tighter tolerances, as the plan is
+verified to 1e-8 by re-simulation, and quiet."""
+
+
+IPOPT_STATUS = {
+    "Solve_Succeeded": Status.SOLVED,
+    "Solved_To_Acceptable_Level": Status.SOLVED,      # verification decides
+    "Infeasible_Problem_Detected": Status.INFEASIBLE,
+    "Maximum_Iterations_Exceeded": Status.MAX_ITERATIONS,
+    "Maximum_CpuTime_Exceeded": Status.MAX_ITERATIONS,
+    "Restoration_Failed": Status.RESTORATION_FAILED,
 }
+"""IPOPT's return statuses as nhplan statuses; any other is a solver error."""
 
 
 def _bounds(value, where):
@@ -183,13 +194,11 @@ class IpoptPlanner(Planner):
         its = stats.get("iterations", {})
         history = [{"iteration": k, "objective": float(o), "infeasibility": float(i)}
                    for k, (o, i) in enumerate(zip(its.get("obj", []), its.get("inf_pr", [])))]
-        ok = bool(stats.get("success"))
         ret = stats.get("return_status", "unknown")
-        message = f"IPOPT: {ret}"
-        if not ok:
-            message += " - try a different initial control, a larger max_iter, or looser bounds"
+        status = IPOPT_STATUS.get(ret, Status.SOLVER_ERROR)
+        message = f"IPOPT: {ret}" + ("" if status.success else f" - {status.remedy}")
         self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations, "
                  f"energy {float(sol['f']):.6e}")
-        return PlanOutcome(ok, "solved" if ok else f"ipopt_{ret.lower()}", message, control,
+        return PlanOutcome(status, message, control,
                            int(stats.get("iter_count", 0)), history,
                            float(np.linalg.norm(x_end - pb.qd)))

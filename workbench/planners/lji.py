@@ -14,7 +14,8 @@ import numpy as np
 from ..collocation import CollocatedSystem, scheme
 from ..errors import ProblemError
 from ..inverses import FORMULATIONS, INVERSES, weights
-from ..problem import initial_control
+from ..control_files import from_description
+from ..status import Status
 from ..validation import (Field, Schema, boolean, choice, nonnegative_number, positive_int,
                           positive_number)
 from .base import PlanOutcome, Planner, register
@@ -48,10 +49,9 @@ SCHEMA = Schema(
 )
 
 
-def _check_custom(settings: dict, n: int, m: int) -> dict:
+def _check_custom(settings: dict, n: int, m: int, where: str) -> dict:
     """Validate the constant Q, S, R of a custom inverse against the conditions under (15)."""
     from ..validation import matrix
-    where = "solver.settings"
     missing = [k for k in ("Q", "S", "R") if settings[k] is None]
     if missing:
         raise ProblemError(f"{where}.{missing[0]}: required by inverse: custom "
@@ -85,15 +85,27 @@ class LJIPlanner(Planner):
     schema = SCHEMA
     refine_hint = "raise N or degree (the collocation grid)"
 
+    @classmethod
+    def check_settings(cls, settings: dict, problem, where: str) -> None:
+        cls._initial_control(settings, problem, where)
+        if settings["inverse"] == "custom":
+            _check_custom(settings, problem.model.n, problem.model.m, where)
+        elif any(settings[k] is not None for k in ("Q", "S", "R")):
+            raise ProblemError(f"{where}: Q, S, R are used only with inverse: custom")
+
+    @staticmethod
+    def _initial_control(settings: dict, problem, where: str):
+        if settings["initial_control"] is None:
+            return problem.initial_control
+        return from_description(settings["initial_control"], problem.model.m, problem.T,
+                                problem.base_dir, f"{where}.initial_control")
+
     def build(self) -> None:
         s, pb = self.settings, self.problem
         n, m = pb.model.n, pb.model.m
-        self.custom = _check_custom(s, n, m) if s["inverse"] == "custom" else None
-        if s["inverse"] != "custom" and any(s[k] is not None for k in ("Q", "S", "R")):
-            raise ProblemError("solver.settings: Q, S, R are used only with inverse: custom")
-        self.u0 = (pb.initial_control if s["initial_control"] is None else
-                   initial_control(s["initial_control"], m, pb.T, pb.base_dir,
-                                   "solver.settings.initial_control"))
+        self.custom = (_check_custom(s, n, m, "solver.settings") if s["inverse"] == "custom"
+                       else None)
+        self.u0 = self._initial_control(s, pb, "solver.settings")
         self.cs = CollocatedSystem(pb.model, pb.T, s["N"], scheme(s["degree"], s["nodes"]))
         self.inverse = FORMULATIONS[s["formulation"]](self.cs)
 
@@ -110,7 +122,7 @@ class LJIPlanner(Planner):
         e = x[-1] - pb.qd
         err0 = np.linalg.norm(e)
         history = []
-        status, message = "max_iterations", (f"|e| still above tol = {s['tol']:g} after "
+        status, message = Status.MAX_ITERATIONS, (f"|e| still above tol = {s['tol']:g} after "
                                              f"{s['max_iter']} steps; raise max_iter or step")
         log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'objective(15)':>14} "
             f"{'condition':>10} {'step':>6}")
@@ -119,12 +131,12 @@ class LJIPlanner(Planner):
             err = float(np.linalg.norm(e))
             row = {"iteration": it, "error": err, "control_energy": cs.energy(U)}
             if not np.isfinite(err) or err > 1e6 * max(err0, 1e-300):
-                status, message = "diverged", (f"the end-point error grew to {err:.3e}; use a "
+                status, message = Status.DIVERGED, (f"the end-point error grew to {err:.3e}; use a "
                                                f"smaller or adaptive step, or another u0")
                 history.append(row)
                 break
             if err <= s["tol"]:
-                status, message = "converged", f"|e| = {err:.3e} <= tol = {s['tol']:g}"
+                status, message = Status.CONVERGED, f"|e| = {err:.3e} <= tol = {s['tol']:g}"
                 history.append(row)
                 log(f"{it:>4} {err:>10.3e} {row['control_energy']:>12.6e}")
                 break
@@ -134,7 +146,7 @@ class LJIPlanner(Planner):
             var = self._variation(x, Z, U, e)
             row.update(objective=var.objective, condition=var.condition)
             if s["damping"] == 0 and var.singular_values[-1] <= pb.rank_tolerance * var.singular_values[0]:
-                status = "singular_control"
+                status = Status.SINGULAR_CONTROL
                 what = ("Gram matrix of the discrete Jacobian" if s["formulation"] == "discrete"
                         else "phi12(T) of (16)")
                 message = (f"singular control: the {what} has lost rank (singular values "
@@ -156,11 +168,10 @@ class LJIPlanner(Planner):
             log(f"{it:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>14.6e} "
                 f"{var.condition:>10.3e} {step:>6.3g}")
             if s["adaptive"] and not np.linalg.norm(e_new) < err:
-                status, message = "stalled", (f"no step down to {step:.1e} reduces |e| = "
+                status, message = Status.STALLED, (f"no step down to {step:.1e} reduces |e| = "
                                               f"{err:.3e}; try another initial_control or damping")
                 break
             U, x, Z, e = U_new, x_new, Z_new, e_new
         control = cs.control(U)
-        ok = status == "converged"
-        return PlanOutcome(ok, status, message, control, it, history,
+        return PlanOutcome(status, message, control, it, history,
                            float(np.linalg.norm(e)), {"initial_control": self.u0.to_dict()})

@@ -26,6 +26,7 @@ from ..models import feedback_to
 from ..sinusoids import Sinusoid, amplitudes, endpoint_constraint, path
 from ..validation import Field, Schema, positive_int, positive_number
 from ..vectorized import NumpyFunction
+from ..status import Status
 from .base import PlanOutcome, Planner, register
 
 SCHEMA = Schema(
@@ -95,9 +96,6 @@ class SinusoidPlanner(Planner):
 
     def build(self) -> None:
         pb, st = self.problem, self.settings
-        reason = self.applies(pb)
-        if reason:
-            raise ProblemError(f"solver: the sinusoid planner does not apply: {reason}")
         self.fb, self.steering = fb, steering = steerable_feedback(pb.model)
         t = ca.SX.sym("t")
         theta = ca.SX.sym("theta", 5)
@@ -217,13 +215,13 @@ class SinusoidPlanner(Planner):
                  "min_domain_along_path": float(dom.min()),
                  "planned": {"t": tt.tolist(), "z": z.T.tolist(), "v": v.T.tolist(),
                              "q": q.T.tolist()}}
-        return PlanOutcome(True, "solved", f"closed-form sinusoid, harmonic {k}", control, 0,
+        return PlanOutcome(Status.SOLVED, f"closed-form sinusoid, harmonic {k}", control, 0,
                            [{"iteration": 0, "planned_energy": energy}],
                            float(np.linalg.norm(q[:, -1] - pb.qd)), extra)
 
     def _refuse(self, message: str) -> PlanOutcome:
         self.log(f"sinusoid: {message}")
-        return PlanOutcome(False, "chart_boundary", message, None)
+        return PlanOutcome(Status.CHART_BOUNDARY, message, None)
 
 
 def _batched(f: ca.Function):

@@ -16,7 +16,9 @@ import numpy as np
 import yaml
 
 from ..errors import InputError
-from ..planners import PLANNERS, PlanResult, planner_class, solve
+from ..planners import PLANNERS, planner_class
+from ..results import PlanResult
+from ..solve import solve
 from ..problem import Problem
 from ..results import jsonable, save, versions, write_atomic
 from . import plots

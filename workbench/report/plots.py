@@ -1,6 +1,6 @@
 """Figures in the spirit of the paper's Fig. 2-3, one planner per line, overlaid.
 
-Every function takes a list of :class:`~workbench.planners.PlanResult` (those without a
+Every function takes a list of :class:`~workbench.results.PlanResult` (those without a
 verified trajectory are skipped), draws on given axes or a new figure, and returns the
 figure, so results can be overlaid and saved by the caller.  Colours are fixed per
 planner name (:func:`color`), the same in every figure.  Failed plans that still have a

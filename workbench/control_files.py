@@ -1,0 +1,98 @@
+"""Controls described in problem files, and the default initial control.
+
+Forms of a control description (``initial_control`` in a problem file, an LJI setting):
+``{constant: [..m..]}``, ``{fourier: {constant, cosines, sines}}`` and
+``{result: path/to/result.json}`` (a previous plan, a warm start).
+
+Without a description the initial control u0 is :func:`default_initial_control`: the
+control that follows the straight line from q0 to qd as closely as the constraints
+allow, made regular by a small sinusoid where it is singular.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import controls
+from .errors import ProblemError
+from .validation import check_keys, matrix, vector
+
+DEFAULT_SEGMENTS = 40
+
+
+def from_description(data: Any, m: int, T: float, base_dir: Path,
+                    where: str = "initial_control") -> controls.Control:
+    """The initial control u0 from its description.
+
+    Forms: ``{constant: [..m..]}``; ``{fourier: {constant: [..], cosines: [[..K..]*m],
+    sines: [[..]*m]}}`` (u_i = a0_i + sum_k a_ik cos(2 pi k t/T) + b_ik sin(2 pi k t/T));
+    ``{result: path/to/result.json}`` (a previous plan, warm start).
+    """
+    if data is None:
+        raise ProblemError(f"{where}: missing; give e.g. {{constant: [{', '.join(['0.01'] * m)}]}}")
+    check_keys(data, ("constant", "fourier", "result"), where)
+    if len(data) != 1:
+        raise ProblemError(f"{where}: give exactly one of constant, fourier, result")
+    kind, spec = next(iter(data.items()))
+    if kind == "constant":
+        return controls.fourier(T, vector(spec, m, f"{where}.constant", "(one per control)"))
+    if kind == "fourier":
+        check_keys(spec, ("constant", "cosines", "sines"), f"{where}.fourier", required=("constant",))
+        a0 = vector(spec["constant"], m, f"{where}.fourier.constant", "(one per control)")
+        cos = matrix(spec["cosines"], m, None, f"{where}.fourier.cosines") if "cosines" in spec else None
+        sin = matrix(spec["sines"], m, None, f"{where}.fourier.sines") if "sines" in spec else None
+        return controls.fourier(T, a0, cos, sin)
+    return from_result(spec, m, T, base_dir, f"{where}.result")
+
+
+def from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> controls.Control:
+    """The control of a result.json written by ``nhplan solve --out``."""
+    if not isinstance(spec, str):
+        raise ProblemError(f"{where}: expected the path of a result.json")
+    path = Path(spec) if Path(spec).is_absolute() else base_dir / spec
+    try:
+        data = json.loads(path.read_text())
+        control = controls.from_dict(data["control"])
+    except OSError as exc:
+        raise ProblemError(f"{where}: cannot read {path}: {exc.strerror}") from None
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ProblemError(f"{where}: {path} holds no readable control ({exc})") from None
+    if control.m != m or abs(control.T - T) > 1e-12 * max(1.0, T):
+        raise ProblemError(f"{where}: the control in {path} has {control.m} inputs on [0, "
+                           f"{control.T:g}], the problem needs {m} on [0, {T:g}]")
+    return control
+
+
+def default_initial_control(model, q0, qd, T: float, rank_tolerance: float = 1e-8):
+    """A mild, regular u0 for the task q0 -> qd in time T.
+
+    On each of 40 intervals, u is the least-squares solution of
+    G(q) u = (qd - q0)/T - f(q) at the interval's midpoint on the straight line
+    q(t) = q0 + (t/T)(qd - q0): the velocity of the straight line, projected onto what
+    the constraints allow (for the SRC: the constant joint velocities of the straight
+    joint motion).  If the Gram matrix (12) of that control is singular (a driftless
+    system asked to move sideways gets u = 0), a sinusoid of amplitude
+    max(|qd - q0|/T, 0.05) is added to every input, with harmonic i for input i.
+    """
+    from .jacobian import gram_verdict
+    q0, qd = np.asarray(q0, float), np.asarray(qd, float)
+    grid = np.linspace(0.0, T, DEFAULT_SEGMENTS + 1)
+    mid = 0.5 * (grid[:-1] + grid[1:])
+    velocity = (qd - q0) / T
+    values = []
+    for t in mid:
+        f, G = (np.array(a) for a in model.fields(q0 + t / T * (qd - q0)))
+        u, *_ = np.linalg.lstsq(G, velocity - f.ravel(), rcond=None)
+        values.append(u if np.all(np.isfinite(u)) else np.zeros(model.m))
+    values = np.array(values)
+    u0 = controls.piecewise_constant(grid, values)
+    if gram_verdict(model, u0, q0, rank_tolerance).regular:
+        return u0
+    amplitude = max(float(np.linalg.norm(velocity)), 0.05)
+    wiggle = np.column_stack([amplitude * np.sin(2 * np.pi * (i + 1) * mid / T)
+                              for i in range(model.m)])
+    return controls.piecewise_constant(grid, values + wiggle)
