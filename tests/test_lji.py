@@ -145,23 +145,34 @@ def test_history_is_written_to_result_json(src_paper, tmp_path):
     assert data["status"] == "converged"
 
 
+LARGE_MOTION = {"model": "src_manipulator", "horizon": 20, "start": [0, 0, "pi/8"],
+                "goal": [1.5, "-pi/2", 0.5], "initial_control": {"constant": [0.01, 0.02]}}
+
+
 def test_a_coarse_grid_is_caught_by_the_verification():
-    """A large motion: the collocated map is met to 1e-10 on N = 100, but the independent
-    re-simulation misses the goal; the status says so and how to refine, and N = 400 passes."""
-    pb = problem_from_dict({"model": "src_manipulator", "horizon": 20, "start": [0, 0, "pi/8"],
-                            "goal": [1.5, "-pi/2", 0.5],
-                            "initial_control": {"constant": [0.01, 0.02]}})
-    coarse = solve(pb, solver="lji", settings=QUIET)
+    """A large motion: without refinement the collocated map is met to 1e-10 on N = 8, but
+    the independent re-simulation misses the goal; the status says so and how to refine."""
+    pb = problem_from_dict(LARGE_MOTION)
+    coarse = solve(pb, solver="lji", settings={**QUIET, "N": 8, "degree": 2, "refine": False})
     assert coarse.planner_endpoint_error <= 1e-10
     assert coarse.status == "not_verified" and coarse.endpoint_error > 1e-8
     assert "raise N or degree" in coarse.message
-    fine = solve(pb, solver="lji", settings={**QUIET, "N": 400})
-    assert fine.success and fine.endpoint_error <= 1e-8
+
+
+def test_the_grid_is_refined_until_the_re_simulation_reaches_the_goal():
+    pb = problem_from_dict(LARGE_MOTION)
+    r = solve(pb, solver="lji", settings={**QUIET, "N": 8, "degree": 2})
+    assert r.success and r.endpoint_error <= 1e-8
+    grids = r.extra["grids"]
+    assert grids[0] == 8 and len(grids) > 1
+    assert grids == [8 * 2 ** k for k in range(len(grids))]
+    assert {h["N"] for h in r.history} == set(grids)
 
 
 def test_adaptive_steps_converge_and_report_their_length(src_paper):
     """A step of 2.5 overshoots (|1 - 2.5| > 1 would let e grow): the adaptive rule halves it."""
-    r = solve(src_paper, solver="lji", settings={**QUIET, "step": 2.5, "adaptive": True})
+    r = solve(src_paper, solver="lji", settings={**QUIET, "step": 2.5, "adaptive": True,
+                                                 "trust": 1e6})
     assert r.success and r.endpoint_error <= 1e-8
     steps = np.array([h["step"] for h in r.history if "step" in h])
     halvings = np.log2(2.5 / steps)

@@ -82,7 +82,7 @@ class CollocatedSystem:
         x_next = sum(sch.D[r] * X[r] for r in range(d + 1))
         residual = ca.Function("residual", [Z, ca.vertcat(x, U)], [R])
         solver = ca.rootfinder("collocation", "newton", residual,
-                               {"abstol": 1e-14, "abstolStep": 1e-16, "max_iter": 50,
+                               {"abstol": 1e-14, "abstolStep": 1e-16, "max_iter": 20,
                                 "error_on_fail": False})
         xs, Us = ca.MX.sym("x", n), ca.MX.sym("U", m * d)
         Zs = solver(ca.repmat(xs, d, 1), ca.vertcat(xs, Us))

@@ -51,7 +51,7 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     if reason:
         return PlanResult(Status.NOT_APPLICABLE, reason, problem, name, checked, None, None,
                           0, {}, [], None, {})
-    planner = cls(problem, checked, log)
+    planner = cls(problem, checked, log, lambda other: solve(problem, solver=other))
     times = {}
     t0 = time.perf_counter()
     planner.build()

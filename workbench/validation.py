@@ -156,6 +156,15 @@ class Schema:
                 out[name] = fld.default
         return out
 
+    def with_defaults(self, **defaults) -> "Schema":
+        """The same settings with other defaults (a variant of a planner)."""
+        from dataclasses import replace
+        unknown = set(defaults) - set(self.fields)
+        if unknown:
+            raise KeyError(f"no such settings: {sorted(unknown)}")
+        return Schema(*[replace(f, default=defaults.get(f.name, f.default))
+                        for f in self.fields.values()])
+
     def template(self) -> str:
         """A YAML template with every setting, its default and its meaning."""
         import yaml

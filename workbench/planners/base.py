@@ -71,10 +71,23 @@ class Planner:
     schema: ClassVar[Schema] = Schema()
     refine_hint: ClassVar[str] = "refine the planner's discretisation"
 
-    def __init__(self, problem: "Problem", settings: dict, log: Callable[[str], None]):
+    def __init__(self, problem: "Problem", settings: dict, log: Callable[[str], None],
+                 consult: Callable[[str], object] | None = None):
         self.problem = problem
         self.settings = settings
         self.log = log
+        self._consult = consult
+
+    def consult(self, planner: str):
+        """Another planner's verified result on the same problem (a warm start); given by
+        the driver, so that planners never import it."""
+        if self._consult is None:
+            raise RuntimeError("this planner was built without a driver to consult")
+        return self._consult(planner)
+
+    def consult_applies(self, planner: str) -> str | None:
+        """Why another planner does not apply to this problem (None: it does)."""
+        return planner_class(planner).applies(self.problem)
 
     @classmethod
     def check_settings(cls, settings: dict, problem: "Problem", where: str) -> None:

@@ -8,7 +8,13 @@ with u a polynomial of degree ``degree`` on each of N intervals (coefficients in
 the monomials of the local time tau in [0, 1]), so the energy is the exact
 quadrature sum_k h_k c_k^T H c_k, H the Hilbert matrix.  Each interval is
 integrated by M RK4 steps (or by a CasADi integrator); the interval end states are
-decision variables, initialised by simulating the problem's initial control.
+decision variables, initialised by simulating the initial guess: the problem's initial
+control, another planner's verified plan (``initial_guess: {planner: sinusoid}``) or a
+result file (``initial_guess: {result: run/result.json}``).
+
+Retry strategy (``retry_from``): if IPOPT fails from its initial guess, it is restarted
+once from the verified plan of the first planner in ``retry_from`` that applies and
+succeeds.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from .. import controls
+from ..control_files import from_result
 from ..errors import ProblemError
 from ..validation import (Field, Schema, boolean, choice, nonnegative_int, positive_int,
                           scalar_mapping, vector)
@@ -54,6 +61,22 @@ def _state_bounds(value, where):
     return {k: vector(v, 2, f"{where}.{k}", "[lo, hi]") for k, v in value.items()}
 
 
+def _guess(value, where):
+    if not isinstance(value, dict) or len(value) != 1 or next(iter(value)) not in ("planner",
+                                                                                   "result"):
+        raise ProblemError(f"{where}: expected {{planner: NAME}} (another planner's verified "
+                           f"plan) or {{result: path/to/result.json}}")
+    if not isinstance(next(iter(value.values())), str):
+        raise ProblemError(f"{where}: expected a planner name or a path")
+    return dict(value)
+
+
+def _planner_names(value, where):
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise ProblemError(f"{where}: expected a list of planner names, e.g. [sinusoid, lji]")
+    return list(value)
+
+
 SCHEMA = Schema(
     Field("N", positive_int, 100, "number of control intervals"),
     Field("degree", nonnegative_int, 0, "polynomial degree of the control on each interval"),
@@ -66,6 +89,10 @@ SCHEMA = Schema(
     Field("state_bounds", _state_bounds, None, "mapping state name -> [lo, hi]"),
     Field("ipopt", scalar_mapping, {}, "IPOPT options passed to casadi.nlpsol unchanged "
           f"(defaults: {DEFAULT_IPOPT_OPTIONS})"),
+    Field("initial_guess", _guess, None, "{planner: NAME}: start from that planner's verified "
+          "plan; {result: FILE}: from a result file; default: the problem's initial control"),
+    Field("retry_from", _planner_names, ["sinusoid", "lji"], "if IPOPT fails, restart once "
+          "from the verified plan of the first of these planners that applies and succeeds"),
 )
 
 
@@ -116,6 +143,37 @@ class IpoptPlanner(Planner):
     schema = SCHEMA
     refine_hint = "raise N or M, or use integrator: cvodes"
 
+    @classmethod
+    def check_settings(cls, settings: dict, problem, where: str) -> None:
+        from . import PLANNERS
+        model = problem.model
+        for name in settings["state_bounds"] or {}:
+            if name not in model.state_names:
+                raise ProblemError(f"{where}.state_bounds.{name}: unknown state (states: "
+                                   f"{', '.join(model.state_names)})")
+        cb = settings["control_bounds"]
+        if cb is not None and settings["degree"] > 0:
+            raise ProblemError(f"{where}.control_bounds: bounds are supported for degree 0 "
+                               f"(piecewise-constant) controls only")
+        if cb is not None and len(cb) not in (1, model.m):
+            raise ProblemError(f"{where}.control_bounds: give one [lo, hi] or {model.m}")
+        for key, (lo, hi) in [*(settings["state_bounds"] or {}).items(),
+                              *enumerate(cb or [])]:
+            if lo > hi:
+                raise ProblemError(f"{where}: bounds {key}: lower bound {lo:g} above upper "
+                                   f"bound {hi:g}")
+        others = list(settings["retry_from"])
+        guess = settings["initial_guess"]
+        if guess and "planner" in guess:
+            others.append(guess["planner"])
+        for other in others:
+            if other not in PLANNERS or other == cls.name:
+                raise ProblemError(f"{where}: {other!r} is not another planner (known: "
+                                   f"{', '.join(n for n in sorted(PLANNERS) if n != cls.name)})")
+        if guess and "result" in guess:
+            from_result(guess["result"], model.m, problem.T, problem.base_dir,
+                        f"{where}.initial_guess.result")
+
     def build(self) -> None:
         s, model, pb = self.settings, self.problem.model, self.problem
         N, d = s["N"], s["degree"]
@@ -149,9 +207,6 @@ class IpoptPlanner(Planner):
         xlo = np.full((n, N + 1), -np.inf)
         xhi = np.full((n, N + 1), np.inf)
         for name, (lo, hi) in (s["state_bounds"] or {}).items():
-            if name not in model.state_names:
-                raise ProblemError(f"solver.settings.state_bounds.{name}: unknown state "
-                                   f"(states: {', '.join(model.state_names)})")
             i = model.state_index(name)
             xlo[i], xhi[i] = lo, hi
         xlo[:, 0] = xhi[:, 0] = pb.q0
@@ -160,32 +215,65 @@ class IpoptPlanner(Planner):
         uhi = np.full((m * (d + 1), N), np.inf)
         cb = s["control_bounds"]
         if cb is not None:
-            if d > 0:
-                raise ProblemError("solver.settings.control_bounds: bounds are supported for "
-                                   "degree 0 (piecewise-constant) controls only")
-            if len(cb) not in (1, m):
-                raise ProblemError(f"solver.settings.control_bounds: give one [lo, hi] or {m}")
             pairs = cb * m if len(cb) == 1 else cb
             for i, (lo, hi) in enumerate(pairs):
                 ulo[i], uhi[i] = lo, hi
         self.lbx = np.concatenate([xlo.ravel(order="F"), ulo.ravel(order="F")])
         self.ubx = np.concatenate([xhi.ravel(order="F"), uhi.ravel(order="F")])
 
-    def initial_guess(self):
-        """Project u0 onto the grid and simulate it with the planner's own step."""
+    def initial_guess(self, control) -> np.ndarray:
+        """Project ``control`` onto the grid and simulate it with the planner's own step."""
         s, pb = self.settings, self.problem
         N, d = s["N"], s["degree"]
-        u0 = controls.project(pb.initial_control, self.grid, d)
+        u0 = controls.project(control, self.grid, d)
         coeffs = u0.params[:, 2:].T                          # (m (d+1), N)
         h = pb.T / N
         X = np.array(self.step.mapaccum(N)(pb.q0, coeffs, h))
         X = np.hstack([pb.q0[:, None], X])
         return np.concatenate([X.ravel(order="F"), coeffs.ravel(order="F")])
 
+    def _first_guess(self):
+        """The control to start from, and where it comes from."""
+        guess, pb = self.settings["initial_guess"], self.problem
+        if guess is None:
+            return pb.initial_control, "the initial control", None
+        if "result" in guess:
+            return (from_result(guess["result"], pb.model.m, pb.T, pb.base_dir,
+                                "solver.settings.initial_guess.result"),
+                    f"the control in {guess['result']}", None)
+        other = self.consult(guess["planner"])
+        if other.success:
+            return other.control, f"the verified {other.solver} plan", other.solver
+        self.log(f"ipopt: initial guess: {guess['planner']} did not give a verified plan "
+                 f"({other.status}); starting from the initial control")
+        return pb.initial_control, "the initial control", guess["planner"]
+
     def plan(self) -> PlanOutcome:
+        control, origin, used = self._first_guess()
+        outcome = self._solve_from(control, origin)
+        if outcome.success:
+            return outcome
+        for other in self.settings["retry_from"]:
+            if other == used or self.consult_applies(other) is not None:
+                continue
+            result = self.consult(other)
+            if not result.success:
+                continue
+            self.log(f"ipopt: {outcome.status} from {origin}; restarting from the verified "
+                     f"{other} plan")
+            second = self._solve_from(result.control, f"the verified {other} plan")
+            second.iterations += outcome.iterations
+            second.history = outcome.history + second.history
+            second.extra["retry"] = {"first_status": outcome.status.value,
+                                     "first_message": outcome.message, "restarted_from": other}
+            return second
+        return outcome
+
+    def _solve_from(self, control, origin: str) -> PlanOutcome:
         s, pb, model = self.settings, self.problem, self.problem.model
         N, d, n, m = s["N"], s["degree"], model.n, model.m
-        sol = self.solver(x0=self.initial_guess(), lbx=self.lbx, ubx=self.ubx, lbg=0, ubg=0)
+        sol = self.solver(x0=self.initial_guess(control), lbx=self.lbx, ubx=self.ubx, lbg=0,
+                          ubg=0)
         stats = self.solver.stats()
         w = np.array(sol["x"]).ravel()
         coeffs = w[n * (N + 1):].reshape(m * (d + 1), N, order="F")
@@ -196,9 +284,9 @@ class IpoptPlanner(Planner):
                    for k, (o, i) in enumerate(zip(its.get("obj", []), its.get("inf_pr", [])))]
         ret = stats.get("return_status", "unknown")
         status = IPOPT_STATUS.get(ret, Status.SOLVER_ERROR)
-        message = f"IPOPT: {ret}" + ("" if status.success else f" - {status.remedy}")
-        self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations, "
+        message = f"IPOPT from {origin}: {ret}" + ("" if status.success else
+                                                  f" - {status.remedy}")
+        self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations from {origin}, "
                  f"energy {float(sol['f']):.6e}")
-        return PlanOutcome(status, message, control,
-                           int(stats.get("iter_count", 0)), history,
-                           float(np.linalg.norm(x_end - pb.qd)))
+        return PlanOutcome(status, message, control, int(stats.get("iter_count", 0)), history,
+                           float(np.linalg.norm(x_end - pb.qd)), {"initial_guess": origin})

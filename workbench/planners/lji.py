@@ -5,6 +5,23 @@ of length gamma * dtheta = ``step`` (1: a Newton-like step) on the collocated
 end-point map of :mod:`workbench.collocation`, with J# a Lagrangian Jacobian inverse
 from :mod:`workbench.inverses`.  The error then decays as e <- (1 - step) e up to
 second-order terms, the discrete picture of (11).
+
+Three safeguards and one variant, all settings:
+
+* a trust region: a step that changes u by more than ``trust`` times
+  max(|u|, |qd - q0| / sqrt(T)) (energy norm) is shortened, and with ``adaptive`` a
+  step that does not reduce |e| is halved, so the homotopy cannot jump to a far, violent
+  control;
+* grid refinement (``refine``): a plan that meets the collocated map but misses the
+  goal in the independent re-simulation is continued on a grid twice as fine, up to
+  ``max_N``;
+* the energy-aware variant (``energy_step`` = eta > 0, registered as ``lji_energy``):
+  each step also removes eta times the part P u of the control that the end point does
+  not see, P = I - J+ J the projector onto the null space of the discrete Jacobian in
+  the energy metric (J+ its minimum-norm right inverse).  Since J P = 0 the error still
+  follows (11); a fixed point has e = 0 and P u = 0, i.e. u in the range of J+ : the
+  first-order condition of minimum energy int |u|^2 subject to the end point.  So
+  the LJI saves control energy by design.
 """
 
 from __future__ import annotations
@@ -37,9 +54,19 @@ SCHEMA = Schema(
     Field("formulation", choice(list(FORMULATIONS)), "discrete",
           "discrete (exact inverse of the discrete Jacobian) or pmp (closed form (16)-(17))"),
     Field("step", positive_number, 1.0, "Euler step gamma * dtheta of the homotopy (1: Newton-like)"),
-    Field("adaptive", boolean, False, "halve the step while the error does not decrease"),
+    Field("adaptive", boolean, True, "halve the step while the error does not decrease"),
+    Field("trust", positive_number, 2.0, "largest change of u in one step, relative to "
+          "max(|u|, |qd - q0|/sqrt(T)) in the energy norm; longer steps are shortened"),
+    Field("energy_step", nonnegative_number, 0.0, "eta: each step also removes eta P u, the "
+          "part of u the end point does not see (0: the paper's homotopy; 1: converge to a "
+          "minimum-energy plan)"),
+    Field("stationarity_tol", positive_number, 1e-4, "with energy_step > 0, stop only when "
+          "also |P u| <= stationarity_tol |u|"),
+    Field("refine", boolean, True, "when the plan misses the goal in the independent "
+          "re-simulation, double N and continue"),
+    Field("max_N", positive_int, 1600, "the finest grid refine may use"),
     Field("tol", positive_number, 1e-10, "stop when |e| = |H(u) - qd| <= tol"),
-    Field("max_iter", positive_int, 50, "maximal homotopy steps"),
+    Field("max_iter", positive_int, 50, "maximal homotopy steps (on all grids together)"),
     Field("damping", nonnegative_number, 0.0,
           "mu > 0: damped inverse (J J^T + mu I)^-1 style, to pass through singular controls"),
     Field("initial_control", _any, None,
@@ -78,6 +105,10 @@ def _check_custom(settings: dict, n: int, m: int, where: str) -> dict:
     return {"Q": Q, "S": S, "R": R}
 
 
+POLISH = 10
+"""Steps at the end of the iteration budget without the energy step."""
+
+
 @register("lji")
 class LJIPlanner(Planner):
     """Lagrangian Jacobian inverse homotopy on a collocation grid."""
@@ -106,72 +137,201 @@ class LJIPlanner(Planner):
         self.custom = (_check_custom(s, n, m, "solver.settings") if s["inverse"] == "custom"
                        else None)
         self.u0 = self._initial_control(s, pb, "solver.settings")
-        self.cs = CollocatedSystem(pb.model, pb.T, s["N"], scheme(s["degree"], s["nodes"]))
-        self.inverse = FORMULATIONS[s["formulation"]](self.cs)
 
-    def _variation(self, x, Z, U, e):
-        lin = self.cs.linearise(x, Z, U)
+    def _grid(self, N: int):
+        s, pb = self.settings, self.problem
+        cs = CollocatedSystem(pb.model, pb.T, N, scheme(s["degree"], s["nodes"]))
+        return cs, FORMULATIONS[s["formulation"]](cs)
+
+    def _variation(self, lin, e):
         Q, S, R = weights(self.settings["inverse"], lin["A"], lin["B"], self.custom)
         return self.inverse(lin, Q, S, R, e, self.settings["damping"])
 
+    def _null_part(self, lin, U):
+        """P U = U - J+ J U, J+ the minimum-norm right inverse of the discrete Jacobian in
+        the energy metric (the moore-penrose inverse on the node quadrature).  For the
+        control itself, P u is the gradient of int |u|^2 / 2 along the end-point
+        constraint."""
+        J = self.cs.jacobian_rows(lin)
+        JU = np.einsum("akc,kc->a", J, U.reshape(self.cs.N, -1))
+        Q, S, R = weights("moore-penrose", lin["A"], lin["B"])
+        return U - self.inverse(lin, Q, S, R, JU, 0.0).V
+
+    def _norm(self, U) -> float:
+        return float(np.sqrt(self.cs.energy(U)))
+
+    def _inner(self, a, b) -> float:
+        """<a, b> in the energy metric (the node quadrature of int a . b dt)."""
+        return float(self.cs.h * np.einsum("j,kjm,kjm->", self.cs.scheme.weights, a, b))
+
+    def _descent(self, lin, gradient):
+        """The quasi-Newton direction in the null space: L-BFGS (two-loop recursion, energy
+        metric) on the pairs of the last steps, projected by P; plain P u without pairs."""
+        q, alphas = gradient.copy(), []
+        for s_k, y_k in reversed(self._pairs):
+            a = self._inner(s_k, q) / self._inner(y_k, s_k)
+            alphas.append(a)
+            q = q - a * y_k
+        if self._pairs:
+            s_k, y_k = self._pairs[-1]
+            q = q * self._inner(s_k, y_k) / self._inner(y_k, y_k)
+        for (s_k, y_k), a in zip(self._pairs, reversed(alphas)):
+            b = self._inner(y_k, q) / self._inner(y_k, s_k)
+            q = q + (a - b) * s_k
+        return self._null_part(lin, q) if self._pairs else q
+
+    def _remember(self, U, gradient) -> None:
+        """Store (s, y) = (change of u, change of the reduced gradient) when curvature > 0."""
+        if self._last is not None:
+            s_k, y_k = U - self._last[0], gradient - self._last[1]
+            if self._inner(s_k, y_k) > 1e-12 * self._norm(s_k) * self._norm(y_k):
+                self._pairs = (self._pairs + [(s_k, y_k)])[-5:]
+        self._last = (U, gradient)
+
+    def _verified_error(self, U) -> float:
+        """|q(T) - qd| of the control re-simulated by CVODES (the check the driver makes)."""
+        from ..simulate import simulate
+        pb = self.problem
+        try:
+            _, q = simulate(pb.model.dynamics, self.cs.control(U), pb.q0)
+        except RuntimeError:
+            return np.inf
+        return float(np.linalg.norm(q[-1] - pb.qd))
+
     def plan(self) -> PlanOutcome:
-        s, pb, cs = self.settings, self.problem, self.cs
+        s, pb = self.settings, self.problem
         log = self.log if s["verbose"] else (lambda line: None)
-        U = cs.node_values(self.u0)
+        self.cs, self.inverse = self._grid(s["N"])
+        U = self.cs.node_values(self.u0)
+        history, used, grids = [], 0, [s["N"]]
+        log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'objective(15)':>14} "
+            f"{'condition':>10} {'step':>6}" + ("  |Pu|/|u|" if s["energy_step"] else ""))
+        while True:
+            status, message, U, used, err = self._homotopy(U, history, used, log)
+            if status is not Status.CONVERGED or not s["refine"]:
+                break
+            verified = self._verified_error(U)
+            if verified <= pb.tolerance:
+                break
+            if 2 * self.cs.N > s["max_N"]:
+                message += (f"; the re-simulation misses the goal by {verified:.2e} and N = "
+                            f"{self.cs.N} cannot be doubled within max_N = {s['max_N']}")
+                break
+            control = self.cs.control(U)
+            self.cs, self.inverse = self._grid(2 * self.cs.N)
+            U = self.cs.node_values(control)
+            grids.append(self.cs.N)
+            log(f"  the re-simulation misses the goal by {verified:.2e} > tolerance "
+                f"{pb.tolerance:g}: continuing on N = {self.cs.N}")
+        return PlanOutcome(status, message, self.cs.control(U), used, history, err,
+                           {"initial_control": self.u0.to_dict(), "grids": grids})
+
+    def _homotopy(self, U, history, used, log):
+        """Steps of (18) on the current grid until |e| <= tol (and, for the energy variant,
+        |P u| <= stationarity_tol |u|), a failure, or the iteration budget."""
+        s, pb, cs = self.settings, self.problem, self.cs
+        self._pairs, self._last = [], None          # quasi-Newton memory, per grid
         x, Z = cs.simulate(pb.q0, U)
         e = x[-1] - pb.qd
-        err0 = np.linalg.norm(e)
-        history = []
-        status, message = Status.MAX_ITERATIONS, (f"|e| still above tol = {s['tol']:g} after "
-                                             f"{s['max_iter']} steps; raise max_iter or step")
-        log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'objective(15)':>14} "
-            f"{'condition':>10} {'step':>6}")
-        it = 0
-        for it in range(s["max_iter"] + 1):
+        err0 = max(float(np.linalg.norm(e)), 1e-300)
+        reference = float(np.linalg.norm(pb.qd - pb.q0)) / np.sqrt(pb.T)
+        status, message = Status.MAX_ITERATIONS, (
+            f"|e| still above tol = {s['tol']:g} after {s['max_iter']} steps; raise max_iter")
+        while True:
             err = float(np.linalg.norm(e))
-            row = {"iteration": it, "error": err, "control_energy": cs.energy(U)}
-            if not np.isfinite(err) or err > 1e6 * max(err0, 1e-300):
-                status, message = Status.DIVERGED, (f"the end-point error grew to {err:.3e}; use a "
-                                               f"smaller or adaptive step, or another u0")
+            row = {"iteration": used, "N": cs.N, "error": err, "control_energy": cs.energy(U)}
+            if not np.isfinite(err) or err > 1e6 * err0:
                 history.append(row)
-                break
-            if err <= s["tol"]:
-                status, message = Status.CONVERGED, f"|e| = {err:.3e} <= tol = {s['tol']:g}"
+                return (Status.DIVERGED, f"the end-point error grew to {err:.3e}; use a smaller "
+                        f"step, or another initial control", U, used, err)
+            lin = cs.linearise(x, Z, U)
+            null = self._null_part(lin, U) if s["energy_step"] else None
+            # the last POLISH steps of the budget only drive the error down
+            descending = null is not None and used < s["max_iter"] - POLISH
+            if null is not None:
+                self._remember(U, null)
+                row["stationarity"] = self._norm(null) / max(self._norm(U), 1e-300)
+            stationary = null is None or row["stationarity"] <= s["stationarity_tol"]
+            if err <= s["tol"] and (stationary or not descending):
                 history.append(row)
-                log(f"{it:>4} {err:>10.3e} {row['control_energy']:>12.6e}")
-                break
-            if it == s["max_iter"]:
+                log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e}")
+                message = f"|e| = {err:.3e} <= tol = {s['tol']:g}"
+                if not stationary:
+                    message += (f"; the energy descent ran out of steps at |Pu|/|u| = "
+                                f"{row['stationarity']:.1e} > stationarity_tol = "
+                                f"{s['stationarity_tol']:g}: a verified plan, not yet a "
+                                f"minimum of the energy (raise max_iter)")
+                return Status.CONVERGED, message, U, used, err
+            if used >= s["max_iter"]:
                 history.append(row)
-                break
-            var = self._variation(x, Z, U, e)
+                return status, message, U, used, err
+            var = self._variation(lin, e)
             row.update(objective=var.objective, condition=var.condition)
             if s["damping"] == 0 and var.singular_values[-1] <= pb.rank_tolerance * var.singular_values[0]:
-                status = Status.SINGULAR_CONTROL
+                history.append(row)
                 what = ("Gram matrix of the discrete Jacobian" if s["formulation"] == "discrete"
                         else "phi12(T) of (16)")
-                message = (f"singular control: the {what} has lost rank (singular values "
-                           f"{', '.join(f'{v:.2e}' for v in var.singular_values)}; condition "
-                           f"{var.condition:.2e} > 1/rank_tolerance) - start from another "
-                           f"initial_control, or set damping > 0 to pass through")
-                history.append(row)
-                break
+                return (Status.SINGULAR_CONTROL,
+                        f"singular control: the {what} has lost rank (singular values "
+                        f"{', '.join(f'{v:.2e}' for v in var.singular_values)}; condition "
+                        f"{var.condition:.2e} > 1/rank_tolerance) - start from another "
+                        f"initial_control, or set damping > 0 to pass through", U, used, err)
             step = s["step"]
+            limit = s["trust"] * max(self._norm(U), reference)
+            length = self._norm(var.V)
+            if step * length > limit:
+                step = limit / length
             while True:
                 U_new = U - step * var.V
                 x_new, Z_new = cs.simulate(pb.q0, U_new)
                 e_new = x_new[-1] - pb.qd
-                if not s["adaptive"] or np.linalg.norm(e_new) < err or step < 1e-6:
+                better = np.linalg.norm(e_new) < err
+                if not s["adaptive"] or better or step < 1e-6 or err <= s["tol"]:
                     break
                 step /= 2
             row["step"] = step
+            if s["adaptive"] and not better and err > s["tol"]:
+                history.append(row)
+                log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e}")
+                return (Status.STALLED, f"no step down to {step:.1e} reduces |e| = {err:.3e}; "
+                        f"try another initial_control or damping", U, used + 1, err)
+            if descending:
+                U_new, x_new, Z_new, e_new, row["energy_step"] = self._energy_step(
+                    U_new, x_new, Z_new, e_new, self._descent(lin, null), err, lin)
             history.append(row)
-            log(f"{it:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>14.6e} "
-                f"{var.condition:>10.3e} {step:>6.3g}")
-            if s["adaptive"] and not np.linalg.norm(e_new) < err:
-                status, message = Status.STALLED, (f"no step down to {step:.1e} reduces |e| = "
-                                              f"{err:.3e}; try another initial_control or damping")
-                break
+            extra = (f"  {row['stationarity']:.2e} (eta {row.get('energy_step', 0):.3g})"
+                     if null is not None else "")
+            log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>14.6e} "
+                f"{var.condition:>10.3e} {step:>6.3g}{extra}")
+            used += 1
             U, x, Z, e = U_new, x_new, Z_new, e_new
-        control = cs.control(U)
-        return PlanOutcome(status, message, control, it, history,
-                           float(np.linalg.norm(e)), {"initial_control": self.u0.to_dict()})
+
+    def _energy_step(self, U, x, Z, e, null, err_before, lin):
+        """U - eta d (d the descent direction, P u without curvature pairs) followed by a second-order correction (one step of (18) with the
+        current Jacobian, which returns to the end-point constraint), eta halved from
+        ``energy_step`` until the energy falls and |e| stays below the middle of the
+        homotopy step's decrease, or within 1e-3 max(1, |qd - q0|), where the next
+        Newton-like step removes it quadratically."""
+        s, pb, cs = self.settings, self.problem, self.cs
+        err_after = float(np.linalg.norm(e))
+        newton_region = 1e-3 * max(1.0, float(np.linalg.norm(pb.qd - pb.q0)))
+        allowed = max(0.5 * (err_before + err_after), newton_region)
+        energy = cs.energy(U)
+        eta = s["energy_step"]
+        while eta >= 1 / 64:
+            U_new = U - eta * null
+            x_new, _ = cs.simulate(pb.q0, U_new)
+            U_new = U_new - self._variation(lin, x_new[-1] - pb.qd).V
+            x_new, Z_new = cs.simulate(pb.q0, U_new)
+            e_new = x_new[-1] - pb.qd
+            if cs.energy(U_new) < energy and np.linalg.norm(e_new) <= allowed:
+                return U_new, x_new, Z_new, e_new, eta
+            eta /= 2
+        return U, x, Z, e, 0.0
+
+
+@register("lji_energy")
+class EnergyLJIPlanner(LJIPlanner):
+    """The LJI homotopy with the null-space energy descent (energy_step = 1)."""
+
+    schema = SCHEMA.with_defaults(energy_step=1.0, max_iter=150)
