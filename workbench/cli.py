@@ -28,6 +28,7 @@ def _print_summary(result) -> None:
         rows.append(("reached q(T)", f"({end})"))
     rows.append(("iterations", str(result.iterations)))
     rows.append(("time", times))
+    rows += [("warning", w) for w in result.warnings]
     for key, value in rows:
         print(f"  {key:<16}{value}")
 

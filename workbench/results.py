@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from .controls import Control
 from .simulate import DEFAULT_TOLERANCE
@@ -46,6 +46,7 @@ class PlanResult:
     history: list[dict]
     planner_endpoint_error: float | None
     extra: dict
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def success(self) -> bool:
@@ -140,6 +141,7 @@ def result_dict(result: PlanResult) -> dict:
         "success": result.success,
         "status": result.status.value,
         "message": result.message,
+        "warnings": result.warnings,
         "metrics": result.metrics(),
         "stats": {"iterations": result.iterations, "times": result.times},
         "history": result.history,

@@ -15,6 +15,7 @@ import numpy as np
 from .errors import InputError
 from .planners import PLANNERS, planner_class
 from .problem import Problem
+from .quality import plan_warnings
 from .results import PlanResult
 from .status import Status
 from .verify import verify
@@ -77,6 +78,9 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
             message = (f"the planner reported convergence but the independent re-simulation "
                        f"ends {err:.3e} from the goal (tolerance {problem.tolerance:g}); "
                        f"{cls.refine_hint}, or loosen 'tolerance'")
-    return PlanResult(status, message, problem, name, checked, outcome.control, verification,
-                      outcome.iterations, times, outcome.history,
-                      outcome.planner_endpoint_error, outcome.extra)
+    result = PlanResult(status, message, problem, name, checked, outcome.control, verification,
+                        outcome.iterations, times, outcome.history,
+                        outcome.planner_endpoint_error, outcome.extra)
+    if status.success:
+        result.warnings = plan_warnings(result)
+    return result

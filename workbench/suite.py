@@ -15,6 +15,7 @@ from .errors import InputError
 from .planners import PLANNERS, planner_class
 from .solve import solve
 from .problem import load_problem
+from .quality import relative_warnings
 
 
 def problem_files(paths: list[str]) -> list[Path]:
@@ -34,7 +35,7 @@ def run(paths: list[str], solvers: list[str] | None = None, log=print) -> list[d
     problems = [(p, load_problem(p)) for p in problem_files(paths)]     # all inputs first
     rows = []
     for path, pb in problems:
-        task = []
+        task, results = [], []
         for name in names:
             row = {"problem": path.stem, "model": pb.model.name, "planner": name}
             reason = planner_class(name).applies(pb)
@@ -42,9 +43,13 @@ def run(paths: list[str], solvers: list[str] | None = None, log=print) -> list[d
                 task.append({**row, "status": "not_applicable", "success": False})
                 continue
             r = solve(pb, solver=name)
+            results.append(r)
             task.append({**row, "status": r.status, "success": r.success,
                          "error": r.endpoint_error, "energy": r.energy,
-                         "iterations": r.iterations, "time": sum(r.times.values())})
+                         "iterations": r.iterations, "time": sum(r.times.values()),
+                         "warnings": r.warnings})
+        for name, extra in relative_warnings(results).items():
+            next(t for t in task if t["planner"] == name)["warnings"] += extra
         best = min((t["energy"] for t in task if t["success"]), default=None)
         for t in task:
             if best and t.get("energy") is not None and t["success"]:
@@ -66,12 +71,14 @@ def _cell(row: dict, key: str) -> str:
         return f"{value:.3f}"
     if key == "time":
         return f"{value:.2f}"
+    if key == "warnings":
+        return str(len(value)) if value else ""
     return str(value)
 
 
 COLUMNS = [("problem", "problem"), ("planner", "planner"), ("status", "status"),
            ("error", "verified error"), ("energy", "∫|u|² dt"), ("ratio", "energy / best"),
-           ("iterations", "iterations"), ("time", "time [s]")]
+           ("iterations", "iterations"), ("time", "time [s]"), ("warnings", "warnings")]
 
 
 def table(rows: list[dict], header: bool = True) -> str:

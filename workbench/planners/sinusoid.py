@@ -30,13 +30,14 @@ from ..status import Status
 from .base import PlanOutcome, Planner, register
 
 SCHEMA = Schema(
-    Field("harmonics", positive_int, 3, "largest harmonic k tried (omega = 2 pi k / T)"),
+    Field("harmonics", positive_int, 24, "largest harmonic k tried (omega = 2 pi k / T): k "
+          "loops of the normal-form path, each smaller, so larger motions stay in the chart"),
     Field("margin", positive_number, 1e-2,
           "smallest admissible value of the feedback's domain function along the path "
           "(for (27): sin^2 theta2)"),
     Field("samples", positive_int, 24, "Gauss-Legendre points for the energy in the search"),
-    Field("grid", positive_int, 9, "amplitudes a tried per harmonic and sign (half-decade "
-          "log grid) before the refinement"),
+    Field("grid", positive_int, 25, "amplitudes a tried per harmonic and sign (half-decade "
+          "log grid, 12 decades by default) before the refinement"),
     Field("refinements", positive_int, 10, "halvings of the step in log|a| around the best "
           "admissible amplitude (it may lie on the domain boundary)"),
     Field("check_points", positive_int, 2001, "points of the final dense chart check"),
@@ -185,18 +186,25 @@ class SinusoidPlanner(Planner):
         c0, cd = fb.chart_of(pb.q0), fb.chart_of(pb.qd)
         dom0, domd = float(f["domain"](x0, c0)), float(f["domain"](xd, cd))
         if not np.array_equal(c0, cd) or min(dom0, domd) <= 0:
-            return self._refuse(f"start and goal lie in different charts of the feedback {fb.name}:"
-                                f" every path between them crosses the boundary of "
-                                f"{fb.domain}; split the task or use the lji or ipopt planner")
+            return self._refuse(f"the start and the goal lie on different sides of the set "
+                                f"where the feedback {fb.name} is undefined (it needs "
+                                f"{fb.domain}): every path from one to the other crosses it. "
+                                f"What may help: split the task there, or plan with lji or "
+                                f"ipopt, which do not use the normal form")
         if min(dom0, domd) < s["margin"]:
-            return self._refuse(f"start or goal lies within the margin {s['margin']:g} of the "
-                                f"boundary of {fb.domain}; lower 'margin'")
+            which = "start" if dom0 < s["margin"] else "goal"
+            return self._refuse(f"the {which} lies within the margin of the set where "
+                                f"{fb.domain} fails (domain function {min(dom0, domd):.3g} < "
+                                f"margin = {s['margin']:g}). What may help: lower 'margin'")
         fixed = np.concatenate([z0, c0])
         best = self._search(z0, zd, fixed)
         if best is None:
-            return self._refuse(f"every sinusoid with harmonic k <= {s['harmonics']} leaves "
-                                f"{fb.domain} (margin {s['margin']:g}); raise 'harmonics', "
-                                f"lower 'margin', or use the lji or ipopt planner")
+            return self._refuse(f"every sinusoid tried (harmonics 1 to {s['harmonics']}, "
+                                f"{s['grid']} amplitudes per harmonic) comes within the margin "
+                                f"{s['margin']:g} of the set where {fb.domain} fails, where "
+                                f"the feedback is undefined: this family cannot reach the goal "
+                                f"inside the chart. What may help: raise 'harmonics' or "
+                                f"'grid', lower 'margin', or plan with lji or ipopt")
         sinusoid, k, energy = best
         params = np.concatenate([sinusoid.as_vector(), fixed])
         control = controls.Control(np.array([0.0, pb.T]), params[None, :], self.signal,
@@ -205,9 +213,10 @@ class SinusoidPlanner(Planner):
         z, v, q = (np.asarray(a) for a in self.sampled(tt[None, :], np.repeat(params[:, None], 401,
                                                                             axis=1)))
         dom = np.asarray(self.chart_check(z, c0[:, None])[0]).ravel()
-        self.log(f"sinusoid: harmonic k = {k}, a0 = {sinusoid.a0:.4g}, a = {sinusoid.a:.4g}, "
-                 f"b0 = {sinusoid.b0:.4g}, b = {sinusoid.b:.4g}; planned energy {energy:.6e}, "
-                 f"min of the domain function {dom.min():.3e}")
+        self.log(f"sinusoid: {k} loop(s) of the normal form (harmonic k = {k}), planned "
+                 f"energy {energy:.6e}; closest to the chart boundary: domain function "
+                 f"{dom.min():.3g} (margin {s['margin']:g}); parameters in result.json "
+                 f"(extra.sinusoid)")
         extra = {"normal_form": fb.target.name, "feedback": fb.name, "harmonic": k,
                  "sinusoid": dict(zip(("a0", "a", "b0", "b", "omega"),
                                       sinusoid.as_vector().tolist())),
@@ -220,7 +229,7 @@ class SinusoidPlanner(Planner):
                            float(np.linalg.norm(q[:, -1] - pb.qd)), extra)
 
     def _refuse(self, message: str) -> PlanOutcome:
-        self.log(f"sinusoid: {message}")
+        self.log("sinusoid: no admissible sinusoid (chart_boundary)")
         return PlanOutcome(Status.CHART_BOUNDARY, message, None)
 
 

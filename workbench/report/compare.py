@@ -20,6 +20,7 @@ from ..planners import PLANNERS, planner_class
 from ..results import PlanResult
 from ..solve import solve
 from ..problem import Problem
+from ..quality import relative_warnings
 from ..results import jsonable, save, versions, write_atomic
 from . import plots
 
@@ -56,6 +57,12 @@ def run(problem: Problem, solvers: list[str] | None = None, log=print) -> list[E
             f"{'-' if err is None else f'{err:.2e}'}, energy "
             f"{'-' if result.energy is None else f'{result.energy:.4e}'}")
         entries.append(Entry(name, result, result.status, result.message))
+    for name, extra in relative_warnings([e.result for e in entries]).items():
+        entry = next(e for e in entries if e.solver == name)
+        entry.result.warnings += extra
+    for e in entries:
+        for w in (e.result.warnings if e.result is not None else []):
+            log(f"  {e.solver}: warning - {w}")
     return entries
 
 
@@ -143,8 +150,10 @@ def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
     lines = [f"# Planner comparison: {problem.name}", "", problem.description, "",
              f"Reproduce: `{cmd}`", "", markdown_table(rows, problem.model), ""]
     for e in entries:
-        if e.status not in ("solved", "converged"):
+        if not _succeeded(e):
             lines.append(f"- **{e.solver}** ({e.status}): {e.message}")
+        for w in (e.result.warnings if e.result is not None else []):
+            lines.append(f"- **{e.solver}** warning: {w}")
     lines += ["", "Every number comes from re-simulating the planner's control with CVODES "
               "(tolerance 1e-13); energies are integrated with the state.", ""]
     for stem, paths in figs.items():
@@ -168,7 +177,9 @@ def html_report(problem, entries, rows, figs, cmd) -> str:
         cells = "".join(f"<td>{esc(_fmt(k, r[k]))}</td>" for k, _ in cols)
         body += f"<tr style='border-left: 6px solid {plots.color(r['planner'])}'>{cells}</tr>"
     notes = "".join(f"<li><b>{esc(e.solver)}</b> ({esc(e.status)}): {esc(e.message)}</li>"
-                    for e in entries if e.status not in ("solved", "converged"))
+                    for e in entries if not _succeeded(e))
+    notes += "".join(f"<li><b>{esc(e.solver)}</b> warning: {esc(w)}</li>" for e in entries
+                     if e.result is not None for w in e.result.warnings)
     images = ""
     for stem, paths in figs.items():
         data = base64.b64encode(paths["png"].read_bytes()).decode("ascii")
@@ -199,6 +210,10 @@ energies are integrated with the state.</p>
 <h2>Versions</h2><pre>{esc(str(versions()))}</pre>
 </body></html>
 """
+
+
+def _succeeded(entry: Entry) -> bool:
+    return entry.result is not None and entry.result.success
 
 
 _plain = jsonable

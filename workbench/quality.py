@@ -1,0 +1,93 @@
+"""Plan-quality warnings: a verified plan can still be a bad one.
+
+Every check reads the independent re-simulation (never the planner's own numbers):
+
+* joint travel: an angle that turns more than a full turn although its start and goal are
+  less than half a turn apart;
+* energy against a cheap lower bound: where a state is driven directly by one control
+  (q_i' = u_j, as the SRC's joints), int u_j^2 dt >= (q_i(T) - q_i(0))^2 / T by
+  Cauchy-Schwarz; a plan spending 100 times the sum of these bounds is flagged (the
+  bound ignores the non-holonomic constraint: on the paper's task the minimum itself is
+  10.9 times it, so 10 times would flag good plans);
+* a nearly singular controllability Gramian (12) of the plan (condition number >= 1e6,
+  the square root of the default rank threshold): a control close to a singular one;
+* energy against another planner's verified plan of the same problem
+  (:func:`relative_warnings`, used by ``nhplan compare`` and ``nhplan suite``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+ENERGY_RATIO = 10.0          # against another planner's verified plan
+BOUND_RATIO = 100.0          # against energy_lower_bound
+GRAM_CONDITION = 1e6
+
+
+def direct_rows(model) -> list[tuple[int, int]]:
+    """(state i, control j) with q_i' = u_j exactly: f_i = 0 and row i of G the unit e_j."""
+    rows = []
+    for i in range(model.n):
+        ones = [j for j in range(model.m) if model.G[i, j].is_one()]
+        zeros = [j for j in range(model.m) if model.G[i, j].is_zero()]
+        if model.f[i].is_zero() and len(ones) == 1 and len(zeros) == model.m - 1:
+            rows.append((i, ones[0]))
+    return rows
+
+
+def energy_lower_bound(model, q0, qd, T: float) -> float:
+    """sum over controls j of max over states i driven by u_j of (qd_i - q0_i)^2 / T."""
+    best: dict[int, float] = {}
+    for i, j in direct_rows(model):
+        best[j] = max(best.get(j, 0.0), (qd[i] - q0[i]) ** 2 / T)
+    return float(sum(best.values()))
+
+
+def plan_warnings(result) -> list[str]:
+    """Warnings about one verified plan (empty if it has no re-simulated trajectory)."""
+    v, pb = result.verification, result.problem
+    if v is None:
+        return []
+    model, out = pb.model, []
+    for name in model.angles:
+        i = model.state_index(name)
+        travel = float(np.sum(np.abs(np.diff(v.q[:, i]))))
+        apart = abs(pb.qd[i] - pb.q0[i])
+        if travel > 2 * np.pi and apart < np.pi:
+            out.append(f"{name} turns {travel / (2 * np.pi):.1f} times ({travel:.3g} rad) "
+                       f"although its start and goal are {apart:.3g} rad apart")
+    bound = energy_lower_bound(model, pb.q0, pb.qd, pb.T)
+    if bound > 0 and v.energy >= BOUND_RATIO * bound:
+        out.append(f"control energy {v.energy:.4g} is {v.energy / bound:.0f} times the lower "
+                   f"bound {bound:.4g} of the directly driven coordinates' straight motion")
+    condition = gramian_condition(result)
+    if condition >= GRAM_CONDITION:
+        out.append(f"the controllability Gramian (12) of the plan is nearly singular "
+                   f"(condition number {condition:.2e}): a control close to a singular one")
+    return out
+
+
+def gramian_condition(result) -> float:
+    """Condition number of the Gramian (12) along the plan (inf where CVODES fails)."""
+    from .jacobian import gram_matrix
+    try:
+        W = gram_matrix(result.problem.model, result.control, result.problem.q0)
+    except RuntimeError:
+        return np.inf
+    s = np.linalg.svd(W, compute_uv=False)
+    return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
+
+
+def relative_warnings(results) -> dict[str, list[str]]:
+    """Planner -> warnings for energies ENERGY_RATIO times another verified plan's."""
+    verified = [r for r in results if r is not None and r.success]
+    out = {}
+    for r in verified:
+        best = min(verified, key=lambda o: o.energy)
+        if best is not r and r.energy >= ENERGY_RATIO * best.energy:
+            out[r.solver] = [f"control energy {r.energy:.4g} is {r.energy / best.energy:.0f} "
+                             f"times that of the {best.solver} plan ({best.energy:.4g})"]
+    return out
+
+
+__all__ = ["plan_warnings", "relative_warnings", "energy_lower_bound", "gramian_condition"]
