@@ -69,19 +69,3 @@ def test_a_coarse_plan_is_not_verified(src_paper):
     assert "re-simulation" in r.message
 
 
-def test_infeasible_bounds_are_reported(src_paper):
-    """|u| <= 1e-3 cannot turn theta2 by 3 pi/8 in T = 20 (it needs |u| >= 0.059)."""
-    r = solve(src_paper, settings={"control_bounds": [-1e-3, 1e-3]})
-    assert not r.success
-    assert r.status == "infeasible" and "loosen the bounds" in r.message
-
-
-def test_state_bounds_are_respected(src_paper):
-    free = solve(src_paper)
-    lowest = free.verification.q[:, 0].min()
-    bound = 0.5 * lowest
-    r = solve(src_paper, settings={"state_bounds": {"phi": [bound, 1.0]}})
-    assert r.success, r.message
-    grid_states = r.verification.q[::4, 0]        # samples include the interval ends
-    assert grid_states.min() >= bound - 1e-6
-    assert r.energy > free.energy

@@ -73,7 +73,7 @@ def cmd_compare(args) -> int:
     entries = compare.run(problem, solvers, log=print)
     paths = compare.write(problem, entries, args.out, args.problem, _formats(args))
     print(compare.markdown_table([compare.row(e, problem.model) for e in entries],
-                                problem.model))
+                                problem.model, bool(problem.constraints)))
     print(f"  wrote {len(paths)} files to {args.out} (report.html, report.md, figures/, one "
           f"folder per planner)")
     print(f"  reproduce: {compare.command(args.problem, [e.solver for e in entries], args.out)}")

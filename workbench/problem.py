@@ -25,6 +25,7 @@ from typing import Any, Mapping
 import numpy as np
 import yaml
 
+from . import constraints as constraint_files
 from . import controls
 from .control_files import default_initial_control, from_description
 from .errors import ModelError, ProblemError
@@ -34,7 +35,7 @@ from .reading import read_yaml
 from .validation import check_keys, did_you_mean, number, positive_number, vector
 
 TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
-            "tolerance", "rank_tolerance", "solver", "planner_settings")
+            "tolerance", "rank_tolerance", "constraints", "solver", "planner_settings")
 DEFAULT_TOLERANCE = 1e-8
 DEFAULT_RANK_TOLERANCE = 1e-8
 
@@ -60,6 +61,8 @@ class Problem:
         ``solver.settings`` of the named planner and the ``planner_settings`` of others.
     echo : dict
         The problem as read, for result files.
+    constraints : Constraints
+        Bounds and path constraints every planner honours and verification checks.
     """
 
     name: str
@@ -75,6 +78,7 @@ class Problem:
     settings: Mapping[str, Any]
     echo: Mapping[str, Any] = field(default_factory=dict)
     base_dir: Path = Path(".")
+    constraints: constraint_files.Constraints = field(default_factory=constraint_files.Constraints)
 
 
 def load_problem(path: str | Path) -> Problem:
@@ -147,9 +151,10 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
             raise ProblemError(f"planner_settings.{solver}: the settings of {solver} are given "
                                f"in solver.settings already; keep one of them")
         per_planner[solver] = settings
+    cons = constraint_files.from_dict(data.get("constraints"), model)
     problem = Problem(str(data.get("name", default_name)), str(data.get("description", "")),
                       model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data),
-                      base_dir)
+                      base_dir, cons)
     for name, values in per_planner.items():          # every planner's settings, at load
         where = "solver.settings" if name == solver else f"planner_settings.{name}"
         if name not in PLANNERS:

@@ -9,6 +9,8 @@ Every check reads the independent re-simulation (never the planner's own numbers
   Cauchy-Schwarz; a plan spending 100 times the sum of these bounds is flagged (the
   bound ignores the non-holonomic constraint: on the paper's task the minimum itself is
   10.9 times it, so 10 times would flag good plans);
+* controls at their bounds for more than a quarter of the horizon (the bound, not the
+  task, shapes the plan);
 * a nearly singular controllability Gramian (12) of the plan (condition number >= 1e6,
   the square root of the default rank threshold): a control close to a singular one;
 * energy against another planner's verified plan of the same problem
@@ -60,6 +62,12 @@ def plan_warnings(result) -> list[str]:
     if bound > 0 and v.energy >= BOUND_RATIO * bound:
         out.append(f"control energy {v.energy:.4g} is {v.energy / bound:.0f} times the lower "
                    f"bound {bound:.4g} of the directly driven coordinates' straight motion")
+    for name, (lo, hi) in pb.constraints.controls.items():
+        j = model.control_names.index(name)
+        scale = max(1.0, abs(lo), abs(hi))
+        at = np.mean((np.abs(v.u[:, j] - lo) < 1e-6 * scale) | (np.abs(v.u[:, j] - hi) < 1e-6 * scale))
+        if at > 0.25:
+            out.append(f"{name} is at its bound for {100 * at:.0f}% of the horizon")
     condition = gramian_condition(result)
     if condition >= GRAM_CONDITION:
         out.append(f"the controllability Gramian (12) of the plan is nearly singular "

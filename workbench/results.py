@@ -69,6 +69,7 @@ class PlanResult:
             "control_energy": None if v is None else v.energy,
             "state_energy": None if v is None else v.state_energy,
             "path_length": None if v is None else v.path_length,
+            "constraint_margins": None if v is None else v.margins,
             "tolerance": self.problem.tolerance,
         }
 

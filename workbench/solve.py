@@ -18,7 +18,7 @@ from .problem import Problem
 from .quality import plan_warnings
 from .results import PlanResult
 from .status import Status
-from .verify import verify
+from .verify import verify, violations
 
 
 def solve(problem: Problem, solver: str | None = None, settings: dict | None = None,
@@ -78,6 +78,13 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
             message = (f"the planner reported convergence but the independent re-simulation "
                        f"ends {err:.3e} from the goal (tolerance {problem.tolerance:g}); "
                        f"{cls.refine_hint}, or loosen 'tolerance'")
+        broken = violations(problem, verification) if verification is not None else []
+        if status.success and broken:
+            status = Status.NOT_VERIFIED
+            worst = min(broken, key=lambda m: m["margin"])
+            message = (f"the re-simulated motion violates {len(broken)} constraint(s): "
+                       f"{worst['constraint']} by {-worst['margin']:.3e} at t = "
+                       f"{worst['time']:.3g} (tolerance {problem.constraints.tolerance:g})")
     result = PlanResult(status, message, problem, name, checked, outcome.control, verification,
                         outcome.iterations, times, outcome.history,
                         outcome.planner_endpoint_error, outcome.extra)

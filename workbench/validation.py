@@ -142,11 +142,17 @@ class Field:
 class Schema:
     """The settings of one planner (or one section of a problem)."""
 
-    def __init__(self, *fields: Field):
+    def __init__(self, *fields: Field, moved: Mapping[str, str] | None = None):
         self.fields = {f.name: f for f in fields}
+        self.moved = dict(moved or {})
 
     def validate(self, data: Mapping | None, where: str) -> dict:
         data = {} if data is None else data
+        for key, place in self.moved.items():
+            if isinstance(data, Mapping) and key in data:
+                raise ProblemError(f"{_join(where, key)}: moved to the problem file's "
+                                   f"'{place}', where every planner honours it and the "
+                                   f"verification checks it")
         check_keys(data, self.fields, where)
         out = {}
         for name, fld in self.fields.items():
@@ -163,7 +169,7 @@ class Schema:
         if unknown:
             raise KeyError(f"no such settings: {sorted(unknown)}")
         return Schema(*[replace(f, default=defaults.get(f.name, f.default))
-                        for f in self.fields.values()])
+                        for f in self.fields.values()], moved=self.moved)
 
     def template(self) -> str:
         """A YAML template with every setting, its default and its meaning."""

@@ -7,7 +7,7 @@ a result come from this re-simulation, never from the planner's own scheme.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from .models import ControlAffineSystem
+from .constraints import margins
 from .controls import Control
 from .simulate import simulate
 
@@ -41,6 +42,9 @@ class Verification:
     path_length : float or None
         Length int |(x', y')| dt of the planar point the model declares as its ``path``
         role (for the SRC the end effector (x_e, y_e)); None if it declares none.
+    margins : list of dict
+        Per constraint of the problem: the smallest g >= 0 over the trajectory and when
+        (``path_length`` for a length budget: budget - length).
     """
     t: np.ndarray
     q: np.ndarray
@@ -49,6 +53,7 @@ class Verification:
     energy: float
     state_energy: float
     path_length: float | None
+    margins: list = field(default_factory=list)
 
     @property
     def endpoint(self) -> np.ndarray:
@@ -69,8 +74,19 @@ def verify(problem: "Problem", control: Control, samples: int | None = None) -> 
     q = x[:, :model.n]
     u = control(t)
     err = float(np.linalg.norm(q[-1] - problem.qd))
-    return Verification(t, q, u, err, control.energy(), float(x[-1, model.n]),
-                        float(x[-1, model.n + 1]) if "path" in model.roles else None)
+    length = float(x[-1, model.n + 1]) if "path" in model.roles else None
+    cons = problem.constraints
+    found = margins(cons, model, t, q, u)
+    if cons.path_length is not None:
+        found.append({"constraint": f"path length <= {cons.path_length:g}",
+                      "margin": cons.path_length - length, "time": float(t[-1])})
+    return Verification(t, q, u, err, control.energy(), float(x[-1, model.n]), length, found)
+
+
+def violations(problem: "Problem", verification: Verification) -> list[dict]:
+    """The constraints the verified trajectory violates by more than their tolerance."""
+    tol = problem.constraints.tolerance
+    return [m for m in verification.margins if m["margin"] < -tol]
 
 
 def named_expression(model: ControlAffineSystem, name: str) -> ca.SX:

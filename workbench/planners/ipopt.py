@@ -2,7 +2,11 @@
 
     minimise   int_0^T |u(t)|^2 dt
     subject to q' = f(q) + G(q) u,  q(0) = q0,  q(T) = qd,
-               optional bounds on the controls and on named states,
+               the problem's constraints: state bounds and path constraints g(q) >= 0 at
+               the N + 1 shooting nodes and at the M - 1 interior RK4 sub-steps of every
+               interval (at the nodes only with integrator: cvodes); control bounds on
+               the coefficients (degree 0) or at the sub-step times (degree > 0); the
+               path-length budget on the polyline through those points,
 
 with u a polynomial of degree ``degree`` on each of N intervals (coefficients in
 the monomials of the local time tau in [0, 1]), so the energy is the exact
@@ -46,21 +50,6 @@ IPOPT_STATUS = {
 """IPOPT's return statuses as nhplan statuses; any other is a solver error."""
 
 
-def _bounds(value, where):
-    """[lo, hi] for every control, or one [lo, hi] per control."""
-    if not isinstance(value, (list, tuple)) or not value:
-        raise ProblemError(f"{where}: expected [lo, hi] or a list of [lo, hi] per control")
-    if isinstance(value[0], (list, tuple)):
-        return [vector(v, 2, f"{where}[{i}]", "[lo, hi]") for i, v in enumerate(value)]
-    return [vector(value, 2, where, "[lo, hi]")]
-
-
-def _state_bounds(value, where):
-    if not isinstance(value, dict):
-        raise ProblemError(f"{where}: expected a mapping state name -> [lo, hi]")
-    return {k: vector(v, 2, f"{where}.{k}", "[lo, hi]") for k, v in value.items()}
-
-
 def _guess(value, where):
     if not isinstance(value, dict) or len(value) != 1 or next(iter(value)) not in ("planner",
                                                                                    "result"):
@@ -85,19 +74,19 @@ SCHEMA = Schema(
     Field("M", positive_int, 4, "RK4 steps per interval"),
     Field("expand", boolean, False, "expand the NLP to SX before solving: faster iterations, "
           "much slower build (0.6 s at N = 100); false keeps CasADi's mapped MX graph"),
-    Field("control_bounds", _bounds, None, "[lo, hi] for all controls or one pair per control"),
-    Field("state_bounds", _state_bounds, None, "mapping state name -> [lo, hi]"),
     Field("ipopt", scalar_mapping, {}, "IPOPT options passed to casadi.nlpsol unchanged "
           f"(defaults: {DEFAULT_IPOPT_OPTIONS})"),
     Field("initial_guess", _guess, None, "{planner: NAME}: start from that planner's verified "
           "plan; {result: FILE}: from a result file; default: the problem's initial control"),
     Field("retry_from", _planner_names, ["sinusoid", "lji"], "if IPOPT fails, restart once "
           "from the verified plan of the first of these planners that applies and succeeds"),
+    moved={"state_bounds": "constraints.states", "control_bounds": "constraints.controls"},
 )
 
 
 def rk4_interval(model, degree: int, steps: int) -> ca.Function:
-    """(x, c, h) -> x after one interval of length h with u(tau) = C [1, tau, .., tau^d]."""
+    """(x, c, h) -> (x after one interval of length h, the states after each of the M
+    sub-steps, shape (n, M)) with u(tau) = C [1, tau, .., tau^d]."""
     x = ca.SX.sym("x", model.n)
     c = ca.SX.sym("c", model.m * (degree + 1))
     h = ca.SX.sym("h")
@@ -108,7 +97,7 @@ def rk4_interval(model, degree: int, steps: int) -> ca.Function:
 
     f = model.dynamics
     dt = h / steps
-    xk = x
+    xk, sub = x, []
     for s in range(steps):
         tau0 = s / steps
         k1 = f(xk, u_at(tau0))
@@ -116,7 +105,9 @@ def rk4_interval(model, degree: int, steps: int) -> ca.Function:
         k3 = f(xk + dt / 2 * k2, u_at(tau0 + 0.5 / steps))
         k4 = f(xk + dt * k3, u_at(tau0 + 1.0 / steps))
         xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("rk4_interval", [x, c, h], [xk], ["x", "c", "h"], ["xf"])
+        sub.append(xk)
+    return ca.Function("rk4_interval", [x, c, h], [xk, ca.horzcat(*sub)], ["x", "c", "h"],
+                       ["xf", "sub"])
 
 
 def cvodes_interval(model, degree: int) -> ca.Function:
@@ -132,8 +123,9 @@ def cvodes_interval(model, degree: int) -> ca.Function:
                       {"abstol": 1e-12, "reltol": 1e-12, "disable_internal_warnings": True,
                        "show_eval_warnings": False})
     xs, cs, hs = ca.MX.sym("x", model.n), ca.MX.sym("c", c.numel()), ca.MX.sym("h")
-    return ca.Function("cvodes_interval", [xs, cs, hs], [F(x0=xs, p=ca.vertcat(cs, hs))["xf"]],
-                       ["x", "c", "h"], ["xf"])
+    xf = F(x0=xs, p=ca.vertcat(cs, hs))["xf"]
+    return ca.Function("cvodes_interval", [xs, cs, hs], [xf, xf], ["x", "c", "h"],
+                       ["xf", "sub"])
 
 
 @register("ipopt")
@@ -147,21 +139,6 @@ class IpoptPlanner(Planner):
     def check_settings(cls, settings: dict, problem, where: str) -> None:
         from . import PLANNERS
         model = problem.model
-        for name in settings["state_bounds"] or {}:
-            if name not in model.state_names:
-                raise ProblemError(f"{where}.state_bounds.{name}: unknown state (states: "
-                                   f"{', '.join(model.state_names)})")
-        cb = settings["control_bounds"]
-        if cb is not None and settings["degree"] > 0:
-            raise ProblemError(f"{where}.control_bounds: bounds are supported for degree 0 "
-                               f"(piecewise-constant) controls only")
-        if cb is not None and len(cb) not in (1, model.m):
-            raise ProblemError(f"{where}.control_bounds: give one [lo, hi] or {model.m}")
-        for key, (lo, hi) in [*(settings["state_bounds"] or {}).items(),
-                              *enumerate(cb or [])]:
-            if lo > hi:
-                raise ProblemError(f"{where}: bounds {key}: lower bound {lo:g} above upper "
-                                   f"bound {hi:g}")
         others = list(settings["retry_from"])
         guess = settings["initial_guess"]
         if guess and "planner" in guess:
@@ -182,18 +159,22 @@ class IpoptPlanner(Planner):
         h = pb.T / N
         if s["integrator"] == "rk4":
             step = rk4_interval(model, d, s["M"])
+            self._substeps = s["M"]
         else:
             step = cvodes_interval(model, d)
+            self._substeps = 1
         self.step = step
         nc = m * (d + 1)
         X = ca.MX.sym("X", n, N + 1)
         U = ca.MX.sym("U", nc, N)
-        gaps = step.map(N)(X[:, :-1], U, h) - X[:, 1:]
+        ends, sub = step.map(N)(X[:, :-1], U, h)
+        gaps = ends - X[:, 1:]
         hilbert = np.array([[1.0 / (i + j + 1) for j in range(d + 1)] for i in range(d + 1)])
         weight = h * np.kron(hilbert, np.eye(m))          # coefficient order: (power, control)
         energy = ca.sum2(ca.sum1(U * ca.mtimes(ca.DM(weight), U)))
         w = ca.vertcat(ca.vec(X), ca.vec(U))
-        nlp = {"x": w, "f": energy, "g": ca.vec(gaps)}
+        g, self.lbg, self.ubg = self._constraints(X, U, sub, gaps)
+        nlp = {"x": w, "f": energy, "g": g}
         opts = dict(DEFAULT_IPOPT_OPTIONS)
         opts.update(s["ipopt"])
         self.solver = ca.nlpsol("ms", "ipopt", nlp, {
@@ -201,22 +182,74 @@ class IpoptPlanner(Planner):
             "expand": s["expand"] and s["integrator"] == "rk4"})
         self._bounds(N, d)
 
+    def _constraints(self, X, U, sub, gaps):
+        """The NLP's constraint rows: continuity (= 0), then the problem's constraints
+        g >= 0 on the states at the interior nodes and sub-steps, the control bounds at the
+        sub-step times (degree > 0) and the path-length budget."""
+        s, model, pb = self.settings, self.problem.model, self.problem
+        cons, N, d, m = pb.constraints, s["N"], s["degree"], model.m
+        rows, lower = [ca.vec(gaps)], [np.zeros(gaps.numel())]
+        x, u = ca.SX.sym("x", model.n), ca.SX.sym("u", m)
+        points = ca.horzcat(X[:, 1:-1], sub[:, [k for k in range(sub.shape[1])
+                                                  if (k + 1) % self._substeps]])
+        gq = cons.state_g(model, x)
+        if gq.numel():
+            rows.append(ca.vec(ca.Function("gq", [x], [gq]).map(points.shape[1])(points)))
+            lower.append(np.zeros(rows[-1].numel()))
+        if cons.controls and d > 0:
+            taus = np.linspace(0.0, 1.0, self._substeps + 1)
+            C = ca.reshape(U, m * (d + 1), N)
+            gu = ca.Function("gu", [u], [cons.control_g(model, u)])
+            for tau in taus:
+                basis = np.kron([tau ** j for j in range(d + 1)], np.eye(m))
+                rows.append(ca.vec(gu.map(N)(ca.mtimes(ca.DM(basis), C))))
+                lower.append(np.zeros(rows[-1].numel()))
+        if cons.path_length is not None:
+            rows.append(cons.path_length - self._path_length(X, U, sub))
+            lower.append(np.zeros(1))
+        lbg = np.concatenate(lower)
+        ubg = np.concatenate([np.zeros(gaps.numel()), np.full(lbg.size - gaps.numel(), np.inf)])
+        return ca.vertcat(*rows), lbg, ubg
+
+    def _path_length(self, X, U, sub):
+        """int |p'| dt of the path point p, by Simpson's rule on the speed at the interval
+        start and the M sub-steps (trapezoid for odd M): O(h^4), where chords would always
+        fall short of the arc."""
+        s, model = self.settings, self.problem.model
+        N, d, M, m = s["N"], s["degree"], self._substeps, model.m
+        from ..verify import named_expression
+        point = ca.vertcat(*[named_expression(model, k) for k in model.roles["path"]])
+        speed = ca.Function("speed", [model.q, model.u], [ca.sqrt(ca.sumsqr(
+            ca.mtimes(ca.jacobian(point, model.q), model.rhs)) + 1e-24)])
+        taus = np.linspace(0.0, 1.0, M + 1)
+        if M % 2 == 0:
+            w = np.ones(M + 1)
+            w[1:-1:2], w[2:-1:2] = 4, 2
+            w = w / (3 * M)
+        else:
+            w = np.full(M + 1, 1.0 / M)
+            w[[0, -1]] = 0.5 / M
+        C = ca.reshape(U, m * (d + 1), N)
+        total = 0
+        for j, tau in enumerate(taus):
+            states = X[:, :-1] if j == 0 else sub[:, j - 1::M]
+            basis = np.kron([tau ** i for i in range(d + 1)], np.eye(m))
+            total += w[j] * ca.sum2(speed.map(N)(states, ca.mtimes(ca.DM(basis), C)))
+        return self.problem.T / N * total
+
     def _bounds(self, N, d):
+        """Start and goal fixed; control bounds on the coefficients of degree-0 controls."""
         s, model, pb = self.settings, self.problem.model, self.problem
         n, m = model.n, model.m
         xlo = np.full((n, N + 1), -np.inf)
         xhi = np.full((n, N + 1), np.inf)
-        for name, (lo, hi) in (s["state_bounds"] or {}).items():
-            i = model.state_index(name)
-            xlo[i], xhi[i] = lo, hi
         xlo[:, 0] = xhi[:, 0] = pb.q0
         xlo[:, -1] = xhi[:, -1] = pb.qd
         ulo = np.full((m * (d + 1), N), -np.inf)
         uhi = np.full((m * (d + 1), N), np.inf)
-        cb = s["control_bounds"]
-        if cb is not None:
-            pairs = cb * m if len(cb) == 1 else cb
-            for i, (lo, hi) in enumerate(pairs):
+        if d == 0:
+            for name, (lo, hi) in pb.constraints.controls.items():
+                i = model.control_names.index(name)
                 ulo[i], uhi[i] = lo, hi
         self.lbx = np.concatenate([xlo.ravel(order="F"), ulo.ravel(order="F")])
         self.ubx = np.concatenate([xhi.ravel(order="F"), uhi.ravel(order="F")])
@@ -228,7 +261,7 @@ class IpoptPlanner(Planner):
         u0 = controls.project(control, self.grid, d)
         coeffs = u0.params[:, 2:].T                          # (m (d+1), N)
         h = pb.T / N
-        X = np.array(self.step.mapaccum(N)(pb.q0, coeffs, h))
+        X = np.array(self.step.mapaccum(N)(pb.q0, coeffs, h)[0])
         X = np.hstack([pb.q0[:, None], X])
         return np.concatenate([X.ravel(order="F"), coeffs.ravel(order="F")])
 
@@ -272,13 +305,13 @@ class IpoptPlanner(Planner):
     def _solve_from(self, control, origin: str) -> PlanOutcome:
         s, pb, model = self.settings, self.problem, self.problem.model
         N, d, n, m = s["N"], s["degree"], model.n, model.m
-        sol = self.solver(x0=self.initial_guess(control), lbx=self.lbx, ubx=self.ubx, lbg=0,
-                          ubg=0)
+        sol = self.solver(x0=self.initial_guess(control), lbx=self.lbx, ubx=self.ubx,
+                          lbg=self.lbg, ubg=self.ubg)
         stats = self.solver.stats()
         w = np.array(sol["x"]).ravel()
         coeffs = w[n * (N + 1):].reshape(m * (d + 1), N, order="F")
         control = controls.piecewise_polynomial(self.grid, coeffs.T.reshape(N, d + 1, m))
-        x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, pb.T / N))[:, -1]
+        x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, pb.T / N)[0])[:, -1]
         its = stats.get("iterations", {})
         history = [{"iteration": k, "objective": float(o), "infeasibility": float(i)}
                    for k, (o, i) in enumerate(zip(its.get("obj", []), its.get("inf_pr", [])))]

@@ -117,6 +117,13 @@ class LJIPlanner(Planner):
     refine_hint = "raise N or degree (the collocation grid)"
 
     @classmethod
+    def applies(cls, problem) -> str | None:
+        if problem.constraints:
+            return ("the LJI does not honour constraints yet (bounds, path constraints, "
+                    "budgets); plan with ipopt, or the sinusoid where it applies")
+        return None
+
+    @classmethod
     def check_settings(cls, settings: dict, problem, where: str) -> None:
         cls._initial_control(settings, problem, where)
         if settings["inverse"] == "custom":

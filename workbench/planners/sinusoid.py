@@ -9,7 +9,10 @@
    sign;
 3. choose those free parameters to minimise int |u|^2 in the *original* controls
    u = alpha(q) + beta(q) v, among the sinusoids whose path keeps
-   ``domain_z`` (for (27): sin^2 theta2) above ``margin`` for the whole horizon;
+   ``domain_z`` (for (27): sin^2 theta2) above ``margin`` for the whole horizon and
+   meets the problem's constraints (checked on the search's quadrature nodes, then on
+   the dense check grid); if none does, refuse and name the constraint that the
+   least-energy admissible sinusoid violates;
 4. return u(t) = alpha(q(t)) + beta(q(t)) v(t) with q(t) = phi^-1(z(t)) in closed form.
 """
 
@@ -113,12 +116,16 @@ class SinusoidPlanner(Planner):
                                             [ca.sumsqr(u), domain]))
         self.chart_check = _batched(fb.functions["domain"])
         self.sampled = _batched(ca.Function("path", [t, params], [z, v, q]))
+        cons = pb.constraints
+        self.constraint_g = (_batched(ca.Function("g", [t, params], [cons.g(pb.model, q, u)]))
+                             if cons.states or cons.controls or cons.path else None)
         x, w = np.polynomial.legendre.leggauss(st["samples"])
         self.nodes, self.weights = pb.T * (x + 1) / 2, pb.T * w / 2
 
-    def _energies(self, log_a, k, sign, z0, zd, fixed):
+    def _energies(self, log_a, k, sign, z0, zd, fixed, constrained):
         """int |u|^2 by Gauss-Legendre for candidate amplitudes a = sign 10^log_a, shape
-        (series, points); inf where the path leaves the domain (margin) on the nodes."""
+        (series, points); inf where the path leaves the domain (margin) on the nodes, or,
+        if ``constrained``, violates a constraint there."""
         T, S = self.problem.T, len(self.nodes)
         a = sign * 10.0 ** log_a
         a0, b0, b, om = amplitudes(z0, zd, T, k, a, self.steering.drift)
@@ -130,9 +137,13 @@ class SinusoidPlanner(Planner):
         energy = usq @ self.weights
         dom = np.where(np.isfinite(dom), dom, -np.inf).min(axis=-1)
         bad = ~np.isfinite(energy) | (dom < self.settings["margin"])
+        if constrained and self.constraint_g is not None:
+            g = np.asarray(self.constraint_g(tt, P)[0])
+            g = np.where(np.isfinite(g), g, -np.inf).min(axis=0).reshape(a.shape + (S,))
+            bad |= g.min(axis=-1) < 0
         return np.where(bad, np.inf, energy)
 
-    def _search(self, z0, zd, fixed):
+    def _search(self, z0, zd, fixed, constrained=True):
         """Minimise the energy over k, the sign of a and log|a|: a half-decade grid, then
         parabolic steps in log|a|, all harmonics and signs in one batch."""
         st, T = self.settings, self.problem.T
@@ -143,7 +154,7 @@ class SinusoidPlanner(Planner):
         centre = 0.5 * np.log10(max(abs(c) * 2 * np.pi / T ** 2, 1e-12))
         half = (st["grid"] - 1) / 4
         log_a = centre + np.linspace(-half, half, st["grid"])[None, :] + 0 * k
-        J = self._energies(log_a, k, sign, z0, zd, fixed)
+        J = self._energies(log_a, k, sign, z0, zd, fixed, constrained)
         rows = np.arange(len(k))
         i = np.argmin(J, axis=1)
         x, fx, h = log_a[rows, i], J[rows, i], np.full(len(k), 0.5)
@@ -153,7 +164,7 @@ class SinusoidPlanner(Planner):
             # best admissible point converges to an interior minimum or to that boundary.
             h = h / 2
             trial = x[:, None] + h[:, None] * np.array([-1.0, 1.0])
-            Jt = self._energies(trial, k, sign, z0, zd, fixed)
+            Jt = self._energies(trial, k, sign, z0, zd, fixed, constrained)
             j = np.argmin(Jt, axis=1)
             better = Jt[rows, j] < fx
             x = np.where(better, trial[rows, j], x)
@@ -165,9 +176,22 @@ class SinusoidPlanner(Planner):
             a0, b0, b, om = amplitudes(z0, zd, T, int(k[r, 0]), sign[r, 0] * 10.0 ** x[r],
                                        self.steering.drift)
             cand = Sinusoid(a0, float(sign[r, 0] * 10.0 ** x[r]), b0, float(b), om)
-            if self._dense_check(cand, z0, fixed[3:]):
+            if self._dense_check(cand, z0, fixed[3:]) and (
+                    not constrained or self._worst_constraint(cand, fixed)[0] >= 0):
                 return cand, int(k[r, 0]), float(fx[r])
         return None
+
+    def _worst_constraint(self, sinusoid: Sinusoid, fixed):
+        """(smallest g, constraint name, time) on the dense check grid; (inf, '', 0) when
+        the problem has no constraints."""
+        if self.constraint_g is None:
+            return np.inf, "", 0.0
+        t = np.linspace(0.0, self.problem.T, self.settings["check_points"])
+        params = np.concatenate([sinusoid.as_vector(), fixed])
+        g = np.asarray(self.constraint_g(t[None, :], np.repeat(params[:, None], len(t), 1))[0])
+        g = np.where(np.isfinite(g), g, -np.inf)
+        i, j = np.unravel_index(np.argmin(g), g.shape)
+        return float(g[i, j]), self.problem.constraints.names()[i], float(t[j])
 
     def _dense_check(self, sinusoid: Sinusoid, z0, chart) -> bool:
         """The domain function on a dense grid, z(t) evaluated in closed form by numpy."""
@@ -198,6 +222,15 @@ class SinusoidPlanner(Planner):
                                 f"margin = {s['margin']:g}). What may help: lower 'margin'")
         fixed = np.concatenate([z0, c0])
         best = self._search(z0, zd, fixed)
+        free = self._search(z0, zd, fixed, constrained=False) \
+            if best is None and self.constraint_g is not None else None
+        if free is not None:
+            g, name, when = self._worst_constraint(free[0], fixed)
+            self.log("sinusoid: no admissible sinusoid meets the constraints")
+            return PlanOutcome(Status.INFEASIBLE, f"every sinusoid that stays in the chart "
+                               f"violates a constraint: the least-energy one (harmonic "
+                               f"{free[1]}) violates {name} by {-g:.3g} at t = {when:.3g}. "
+                               f"What may help: loosen {name}, or plan with ipopt", None)
         if best is None:
             return self._refuse(f"every sinusoid tried (harmonics 1 to {s['harmonics']}, "
                                 f"{s['grid']} amplitudes per harmonic) comes within the margin "

@@ -66,7 +66,7 @@ def run(problem: Problem, solvers: list[str] | None = None, log=print) -> list[E
     return entries
 
 
-def columns(model) -> list[tuple[str, str]]:
+def columns(model, constrained=False) -> list[tuple[str, str]]:
     """(key, label) of the table's columns; the orientation and path columns appear for
     models that declare those roles, labelled with the model's own names."""
     cols = [("planner", "planner"), ("status", "status"),
@@ -81,13 +81,14 @@ def columns(model) -> list[tuple[str, str]]:
         x, y = model.roles["path"]
         unit = model.unit(x)
         cols.append(("path_length", f"path of ({x}, {y})" + (f" [{unit}]" if unit else "")))
-    return cols + [("iterations", "iterations"), ("time_build", "build [s]"),
+    return cols + [("constraint_margin", "smallest constraint margin")] * bool(constrained) + [
+        ("iterations", "iterations"), ("time_build", "build [s]"),
                    ("time_solve", "solve [s]"), ("time_verify", "verify [s]")]
 
 
 def row(entry: Entry, model) -> dict:
     """The table row of an entry (None where a metric does not exist)."""
-    out = {key: None for key, _ in columns(model)}
+    out = {key: None for key, _ in columns(model, True)}
     out.update(planner=entry.solver, status=entry.status)
     r = entry.result
     if r is None:
@@ -98,6 +99,9 @@ def row(entry: Entry, model) -> dict:
     out["iterations"] = r.iterations
     for phase in ("build", "solve", "verify"):
         out[f"time_{phase}"] = r.times.get(phase)
+    if r.verification is not None and r.verification.margins:
+        worst = min(r.verification.margins, key=lambda m: m["margin"])
+        out["constraint_margin"] = f"{worst['margin']:.3g} ({worst['constraint']})"
     if r.verification is not None and "orientation" in model.roles:
         out["max_orientation"] = float(np.max(np.abs(plots.series(r, model.roles["orientation"]))))
     return out
@@ -138,8 +142,8 @@ def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_p
         p for f in figs.values() for p in f.values()]
 
 
-def markdown_table(rows: list[dict], model) -> str:
-    cols = columns(model)
+def markdown_table(rows: list[dict], model, constrained=False) -> str:
+    cols = columns(model, constrained)
     head = "| " + " | ".join(label for _, label in cols) + " |"
     rule = "|" + "---|" * len(cols)
     body = ["| " + " | ".join(_fmt(k, r[k]) for k, _ in cols) + " |" for r in rows]
@@ -148,7 +152,8 @@ def markdown_table(rows: list[dict], model) -> str:
 
 def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
     lines = [f"# Planner comparison: {problem.name}", "", problem.description, "",
-             f"Reproduce: `{cmd}`", "", markdown_table(rows, problem.model), ""]
+             f"Reproduce: `{cmd}`", "", markdown_table(rows, problem.model,
+                                                      bool(problem.constraints)), ""]
     for e in entries:
         if not _succeeded(e):
             lines.append(f"- **{e.solver}** ({e.status}): {e.message}")
@@ -170,7 +175,7 @@ def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
 
 def html_report(problem, entries, rows, figs, cmd) -> str:
     esc = html.escape
-    cols = columns(problem.model)
+    cols = columns(problem.model, bool(problem.constraints))
     head = "".join(f"<th>{esc(label)}</th>" for _, label in cols)
     body = ""
     for r in rows:

@@ -99,11 +99,21 @@ def planar_path(results, ax=None):
         goal = _point(model, r.problem.qd)
         ax.plot(series(r, xn)[0], series(r, yn)[0], "ko", markersize=6, label="start")
         ax.plot(goal[0], goal[1], "k*", markersize=11, label="goal")
+    keep_out_zones(ax, results[0].problem, (xn, yn))
     ax.set(xlabel=_axis_label(model, xn), ylabel=_axis_label(model, yn),
            title=f"Path of ({xn}, {yn})")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="best")
     return fig
+
+
+def keep_out_zones(ax, problem, of) -> None:
+    """The problem's keep-out circles around the point ``of`` = (x name, y name)."""
+    from matplotlib.patches import Circle
+    for c in problem.constraints.path:
+        if c.circle is not None and tuple(c.circle[3]) == tuple(of):
+            cx, cy, r, _ = c.circle
+            ax.add_patch(Circle((cx, cy), r, **ZONE_STYLE, label=f"keep out: {c.name}"))
 
 
 def _point(model, q) -> tuple[float, float]:
@@ -114,8 +124,14 @@ def _point(model, q) -> tuple[float, float]:
     return values[0], values[1]
 
 
-def _panels(results, names, values, unit, title, axes=None, staircase=lambda r: False):
-    """One panel per name, ``values(result)[:, i]`` over time for every plotted result."""
+BOUND_STYLE = {"color": "0.35", "linestyle": (0, (4, 3)), "linewidth": 1.0}
+ZONE_STYLE = {"facecolor": "0.85", "edgecolor": "0.35", "hatch": "///", "linewidth": 1.0}
+
+
+def _panels(results, names, values, unit, title, axes=None, staircase=lambda r: False,
+            bounds=None):
+    """One panel per name, ``values(result)[:, i]`` over time for every plotted result;
+    ``bounds`` (name -> (lo, hi)) drawn as dashed grey lines."""
     shown = _plotted(results)
     if axes is None:
         _, axes = _new(len(names), 1, size=(6.4, 2.3 * len(names)))
@@ -123,6 +139,9 @@ def _panels(results, names, values, unit, title, axes=None, staircase=lambda r: 
         for r in shown:
             ax.plot(r.verification.t, values(r)[:, i], **_line(r),
                     drawstyle="steps-post" if staircase(r) else "default")
+        if bounds and name in bounds:
+            for k, level in enumerate(bounds[name]):
+                ax.axhline(level, **BOUND_STYLE, label="bound" if k == 0 else None)
         ax.set(ylabel=f"{name} [{unit(name)}]" if unit(name) else name)
     axes[-1].set(xlabel="time t [s]")
     axes[0].set_title(title)
@@ -134,7 +153,7 @@ def states(results, axes=None):
     """Every state coordinate over time, one panel each."""
     model = results[0].problem.model
     return _panels(results, model.state_names, lambda r: r.verification.q, model.unit,
-                   "States over time", axes)
+                   "States over time", axes, bounds=results[0].problem.constraints.states)
 
 
 def control_signals(results, axes=None):
@@ -146,7 +165,8 @@ def control_signals(results, axes=None):
                 and r.control.params.shape[1] == 2 + model.m)
 
     return _panels(results, model.control_names, lambda r: r.verification.u, model.unit,
-                   "Controls over time", axes, piecewise_constant)
+                   "Controls over time", axes, piecewise_constant,
+                   bounds=results[0].problem.constraints.controls)
 
 
 def energy_history(results, ax=None):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plots import _axes, _line, _plotted
+from .plots import _axes, _line, _plotted, keep_out_zones
 
 
 def polylines(model, q) -> list[tuple[np.ndarray, bool]]:
@@ -38,6 +38,8 @@ def snapshots(results, count: int = 6, ax=None):
                  label=style["label"] if k == count - 1 else None)
     draw(ax, model, results[0].problem.qd, color="black", linestyle=":", linewidth=1.2,
          label="goal")
+    if "path" in model.roles:
+        keep_out_zones(ax, results[0].problem, model.roles["path"])
     ax.set(title=f"The robot at {count} instants", xlabel="x", ylabel="y")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="best")

@@ -1,0 +1,150 @@
+"""Constraints declared once in the problem, honoured by the planners, checked by the
+independent re-simulation, drawn in the figures."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from workbench import Status, load_problem, problem_from_dict, solve
+from workbench.constraints import margins
+from workbench.errors import ProblemError
+from workbench.planners import PLANNERS, Planner, PlanOutcome, register
+from workbench.report import plots
+from workbench.results import result_dict
+
+from conftest import ROOT, SRC_PAPER
+
+CONSTRAINED = ROOT / "problems" / "src_constrained.yaml"
+
+
+@pytest.fixture(scope="module")
+def constrained():
+    return load_problem(CONSTRAINED)
+
+
+@pytest.fixture(scope="module")
+def ipopt_plan(constrained):
+    return solve(constrained, solver="ipopt")
+
+
+def _with_constraints(constraints, path=SRC_PAPER):
+    data = yaml.safe_load(path.read_text())
+    data["constraints"] = constraints
+    return problem_from_dict(data, base_dir=path.parent)
+
+
+def test_every_unconstrained_plan_violates_the_constrained_file(src_paper, constrained):
+    """So that the constrained problem is not satisfied by accident: each of today's
+    unconstrained plans breaks the joint limit and crosses the keep-out circle."""
+    for name in sorted(PLANNERS):
+        r = solve(src_paper, solver=name)
+        assert r.success, name
+        v = r.verification
+        found = {m["constraint"]: m["margin"] for m in margins(constrained.constraints,
+                                                                constrained.model, v.t, v.q, v.u)}
+        assert found["theta1 <= 1.6"] < -0.1 and found["keep_out"] < 0, (name, found)
+
+
+def test_ipopt_meets_every_constraint_in_the_re_simulation(constrained, ipopt_plan, src_paper):
+    r = ipopt_plan
+    assert r.success, r.message
+    tol = constrained.constraints.tolerance
+    assert all(m["margin"] >= -tol for m in r.verification.margins)
+    assert {m["constraint"] for m in r.verification.margins} == set(constrained.constraints.names())
+    assert r.energy > solve(src_paper, solver="ipopt").energy        # constraints cost energy
+    saved = json.loads(json.dumps(result_dict(r)))
+    assert saved["metrics"]["constraint_margins"] == r.verification.margins
+
+
+def test_an_infeasible_constraint_gives_a_status_and_no_plan():
+    """|u| <= 1e-3 cannot turn theta2 by 3 pi/8 in T = 20 (it needs |u| >= 0.059)."""
+    pb = _with_constraints({"controls": {"dtheta1": [-1e-3, 1e-3], "dtheta2": [-1e-3, 1e-3]}})
+    r = solve(pb, solver="ipopt")
+    assert not r.success and r.status is Status.INFEASIBLE
+    assert "loosen the bounds" in r.message
+
+
+def test_the_re_simulation_rejects_a_plan_that_violates_a_constraint():
+    @register("ignores_constraints")
+    class IgnoresConstraints(Planner):
+        """Hands back the problem's initial control, whatever it violates."""
+
+        def plan(self):
+            return PlanOutcome(Status.SOLVED, "initial control", self.problem.initial_control)
+
+    try:
+        data = {"model": "unicycle", "horizon": 10, "start": [0, 0, 0], "goal": [0, 0, np.pi],
+                "constraints": {"states": {"theta": [-1, 3]}}}
+        pb = problem_from_dict(data)          # the straight-line u0 turns theta to pi > 3
+        r = solve(pb, solver="ignores_constraints")
+        assert r.endpoint_error < 1e-8                          # it does reach the goal ...
+        assert r.status is Status.NOT_VERIFIED and not r.success   # ... but breaks theta <= 3
+        assert "theta <= 3 by" in r.message and "at t =" in r.message
+    finally:
+        PLANNERS.pop("ignores_constraints")
+
+
+def test_the_old_ipopt_bounds_point_to_the_constraints_section(src_paper):
+    with pytest.raises(ProblemError, match="moved to the problem file's 'constraints.states'"):
+        solve(src_paper, solver="ipopt", settings={"state_bounds": {"phi": [-1, 1]}})
+
+
+@pytest.mark.parametrize("constraints, message", [
+    ({"states": {"theta3": [0, 1]}}, "constraints.states.theta3: unknown state"),
+    ({"states": {"theta1": [1, 0]}}, "lower bound 1 is above the upper bound 0"),
+    ({"controls": {"dtheta1": [0]}}, "constraints.controls.dtheta1: expected 2 numbers"),
+    ({"path": [{"formula": "x_f^2 - 1"}]}, "unknown name 'x_f'"),
+    ({"path": [{"formula": "2*p"}]}, "does not depend on the state"),
+    ({"path": [{"circle": {"center": [0, 0]}}]}, "circle.radius: missing"),
+    ({"path": [{"circle": {"center": [0, 0], "radius": 1}, "formula": "1"}]}, "exactly one"),
+    ({"path": [{"name": "a", "formula": "x_e"}, {"name": "a", "formula": "y_e"}]}, "share a name"),
+    ({"limits": {}}, "constraints.limits: unknown key"),
+])
+def test_bad_constraints_get_one_clear_line(constraints, message):
+    with pytest.raises(ProblemError) as info:
+        _with_constraints(constraints)
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_the_sinusoid_refuses_naming_the_constraint(constrained):
+    r = solve(constrained, solver="sinusoid")
+    assert r.status is Status.INFEASIBLE and r.control is None
+    assert "violates theta1 <= 1.6" in r.message
+
+
+def test_the_sinusoid_picks_a_sinusoid_that_meets_the_constraint(src_paper):
+    """The least-energy sinusoid of the paper's task reaches theta2 = 1.641; with theta2 <=
+    1.6 the planner must choose another amplitude or harmonic."""
+    free = solve(src_paper, solver="sinusoid")
+    assert free.verification.q[:, 2].max() > 1.6
+    r = solve(_with_constraints({"states": {"theta2": [0, 1.6]}}), solver="sinusoid")
+    assert r.success, r.message
+    assert r.verification.q[:, 2].max() <= 1.6 + 1e-6 and r.energy > free.energy
+
+
+def test_a_path_length_budget(src_paper):
+    free = solve(src_paper, solver="ipopt")
+    budget = 0.9 * free.verification.path_length
+    r = solve(_with_constraints({"path_length": budget}), solver="ipopt")
+    assert r.success, r.message
+    assert r.verification.path_length <= budget * (1 + 1e-6)
+
+
+def test_the_lji_says_it_does_not_apply(constrained):
+    r = solve(constrained, solver="lji")
+    assert r.status is Status.NOT_APPLICABLE and "does not honour constraints" in r.message
+
+
+def test_bounds_and_zones_are_drawn(ipopt_plan):
+    from matplotlib.patches import Circle
+    figs = plots.figures([ipopt_plan])
+    bound_lines = [l for ax in figs["states"].axes for l in ax.lines if l.get_label() == "bound"]
+    assert len(bound_lines) == 1                        # theta1's panel, labelled once
+    levels = sorted({float(l.get_ydata()[0]) for ax in figs["controls"].axes for l in ax.lines
+                     if l.get_linestyle() == "--" and l.get_color() == "0.35"})
+    assert levels == [-0.25, 0.25]
+    circles = [p for p in figs["path"].axes[0].patches if isinstance(p, Circle)]
+    assert len(circles) == 1 and circles[0].radius == pytest.approx(0.15)
+    assert circles[0].center == pytest.approx((0.4, 1.0))

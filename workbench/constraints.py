@@ -1,0 +1,210 @@
+"""Constraints of a task, declared once in the problem file and honoured by every planner.
+
+::
+
+    constraints:
+      states: {theta1: [-0.5, 1.6]}                 # bounds by name
+      controls: {dtheta1: [-0.2, 0.2], dtheta2: [-0.2, 0.2]}
+      path:                                          # g(q) >= 0 along the whole motion
+        - {name: keep_out, circle: {center: [0.45, 1.05], radius: 0.12}}   # the path point
+        - {name: above_base, formula: y_e + 0.3}     # a formula of states and outputs
+      path_length: 5.0                               # budget for the path point's length
+      tolerance: 1e-6                                # accepted violation in verification
+
+Every constraint is a scalar g >= 0: a state or control bound gives two (q_i - lo,
+hi - q_i); a circle around (c_x, c_y) of radius r for the model's ``path`` point (x, y)
+gives (x - c_x)^2 + (y - c_y)^2 - r^2.  Formulas go through the safe parser.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import casadi as ca
+import numpy as np
+
+from .errors import ProblemError
+from .expressions import evaluate
+from .models.files import CASADI_FUNCTIONS
+from .validation import check_keys, did_you_mean, nonnegative_number, positive_number, vector
+
+DEFAULT_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class PathConstraint:
+    """g(q) >= 0; ``circle`` = (c_x, c_y, r, (x name, y name)) where it is a keep-out circle."""
+    name: str
+    expr: ca.SX                # in model.q, numerical parameters
+    text: str
+    circle: tuple | None = None
+
+
+@dataclass(frozen=True)
+class Constraints:
+    """The constraints of a task (all optional)."""
+    states: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    controls: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    path: tuple[PathConstraint, ...] = ()
+    path_length: float | None = None
+    tolerance: float = DEFAULT_TOLERANCE
+
+    def __bool__(self) -> bool:
+        return bool(self.states or self.controls or self.path or self.path_length is not None)
+
+    def names(self) -> list[str]:
+        """One name per scalar g of :meth:`g`, in order."""
+        out = []
+        for n in self.states:
+            out += [f"{n} >= {self.states[n][0]:g}", f"{n} <= {self.states[n][1]:g}"]
+        for n in self.controls:
+            out += [f"{n} >= {self.controls[n][0]:g}", f"{n} <= {self.controls[n][1]:g}"]
+        return out + [c.name for c in self.path]
+
+    def state_g(self, model, q) -> ca.SX:
+        """The constraints on the state (bounds, then path constraints) as g(q) >= 0."""
+        rows = []
+        for n, (lo, hi) in self.states.items():
+            x = q[model.state_index(n)]
+            rows += [x - lo, hi - x]
+        rows += [ca.substitute(c.expr, model.q, q) for c in self.path]
+        return ca.vertcat(*rows) if rows else ca.SX(0, 1)
+
+    def control_g(self, model, u) -> ca.SX:
+        """The control bounds as g(u) >= 0."""
+        rows = []
+        for n, (lo, hi) in self.controls.items():
+            x = u[model.control_names.index(n)]
+            rows += [x - lo, hi - x]
+        return ca.vertcat(*rows) if rows else ca.SX(0, 1)
+
+    def g(self, model, q, u) -> ca.SX:
+        """All constraints as one column g(q, u) >= 0, in the order of :meth:`names`."""
+        gs, gu = self.state_g(model, q), self.control_g(model, u)
+        nb = 2 * len(self.states)
+        return ca.vertcat(gs[:nb], gu, gs[nb:])
+
+    def function(self, model) -> ca.Function:
+        """(q, u) -> g, the constraints as a CasADi Function."""
+        return ca.Function("constraints", [model.q, model.u], [self.g(model, model.q, model.u)],
+                           ["q", "u"], ["g"])
+
+    def state_only(self) -> bool:
+        return not self.controls
+
+
+def margins(constraints: Constraints, model, t: np.ndarray, q: np.ndarray,
+            u: np.ndarray) -> list[dict]:
+    """Per constraint: the smallest g over the samples and when (negative: violated)."""
+    if not constraints:
+        return []
+    fn = constraints.function(model).map(len(t))
+    g = np.array(fn(q.T, u.T))
+    out = []
+    for i, name in enumerate(constraints.names()):
+        k = int(np.argmin(g[i]))
+        out.append({"constraint": name, "margin": float(g[i, k]), "time": float(t[k])})
+    return out
+
+
+def from_dict(data: Any, model, where: str = "constraints") -> Constraints:
+    """Validate the ``constraints`` section of a problem file."""
+    if data is None:
+        return Constraints()
+    check_keys(data, ("states", "controls", "path", "path_length", "tolerance"), where)
+    states = _bounds(data.get("states"), model.state_names, f"{where}.states", "state")
+    controls = _bounds(data.get("controls"), model.control_names, f"{where}.controls", "control")
+    path = tuple(_path(c, model, f"{where}.path[{i}]", i)
+                 for i, c in enumerate(_list(data.get("path"), f"{where}.path")))
+    names = [c.name for c in path]
+    if len(set(names)) != len(names):
+        raise ProblemError(f"{where}.path: two constraints share a name; name them apart")
+    length = data.get("path_length")
+    if length is not None:
+        if "path" not in model.roles:
+            raise ProblemError(f"{where}.path_length: model {model.name} declares no path "
+                               f"point (roles.path) whose length could be bounded")
+        length = positive_number(length, f"{where}.path_length")
+    tol = nonnegative_number(data.get("tolerance", DEFAULT_TOLERANCE), f"{where}.tolerance")
+    return Constraints(states, controls, path, length, tol)
+
+
+def _list(value: Any, where: str) -> list:
+    if value is None:
+        return []
+    if not isinstance(value, list):
+        raise ProblemError(f"{where}: expected a list of constraints")
+    return value
+
+
+def _bounds(value: Any, names, where: str, what: str) -> dict:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ProblemError(f"{where}: expected a mapping {what} name -> [lo, hi]")
+    out = {}
+    for k, b in value.items():
+        if k not in names:
+            raise ProblemError(f"{where}.{k}: unknown {what} (known: {', '.join(names)})"
+                               f"{did_you_mean(k, names)}")
+        lo, hi = vector(b, 2, f"{where}.{k}", "[lo, hi]")
+        if lo > hi:
+            raise ProblemError(f"{where}.{k}: the lower bound {lo:g} is above the upper "
+                               f"bound {hi:g}")
+        out[k] = (lo, hi)
+    return out
+
+
+def _symbols(model) -> dict:
+    names = {n: model.q[i] for i, n in enumerate(model.state_names)}
+    names.update({k: model.substitute_parameters(v) for k, v in model.outputs.items()})
+    names.update({n: ca.SX(v) for n, v in model.parameter_values.items()})
+    names.update({k: model.substitute_parameters(v) for k, v in model.named.items()})
+    return names
+
+
+def _path(spec: Any, model, where: str, index: int) -> PathConstraint:
+    if isinstance(spec, str):
+        spec = {"formula": spec}
+    check_keys(spec, ("name", "formula", "circle", "of"), where)
+    kinds = [k for k in ("formula", "circle") if k in spec]
+    if len(kinds) != 1:
+        raise ProblemError(f"{where}: give exactly one of formula (g >= 0) or circle "
+                           f"(a keep-out circle)")
+    name = str(spec.get("name", f"path[{index}]"))
+    if "formula" in spec:
+        if "of" in spec:
+            raise ProblemError(f"{where}.of: only a circle names the point it keeps out")
+        text = spec["formula"]
+        if isinstance(text, bool) or not isinstance(text, (str, int, float)):
+            raise ProblemError(f"{where}.formula: expected a formula of the states and outputs")
+        try:
+            expr = evaluate(str(text), _symbols(model), CASADI_FUNCTIONS, f"{where}.formula")
+        except (ValueError, TypeError, RuntimeError) as exc:
+            raise ProblemError(str(exc).splitlines()[0]) from None
+        expr = expr if isinstance(expr, ca.SX) else ca.SX(expr)
+        if not ca.depends_on(expr, model.q):
+            raise ProblemError(f"{where}.formula: {text!r} does not depend on the state")
+        return PathConstraint(name, expr, f"{text} >= 0")
+    circle = check_keys(spec["circle"], ("center", "radius"), f"{where}.circle",
+                        required=("center", "radius"))
+    cx, cy = vector(circle["center"], 2, f"{where}.circle.center", "[x, y]")
+    r = positive_number(circle["radius"], f"{where}.circle.radius")
+    of = spec.get("of", model.roles.get("path"))
+    if of is None:
+        raise ProblemError(f"{where}.of: model {model.name} declares no path point; name "
+                           f"the two states or outputs the circle keeps out, e.g. of: [x, y]")
+    if not isinstance(of, (list, tuple)) or len(of) != 2:
+        raise ProblemError(f"{where}.of: expected two names of states or outputs")
+    symbols = _symbols(model)
+    for n in of:
+        if n not in symbols or n in model.parameter_values:
+            raise ProblemError(f"{where}.of: {n!r} is neither a state nor an output")
+    x, y = symbols[of[0]], symbols[of[1]]
+    expr = (x - cx) ** 2 + (y - cy) ** 2 - r ** 2
+    return PathConstraint(name, expr, f"({of[0]}, {of[1]}) outside the circle of radius {r:g} "
+                          f"around ({cx:g}, {cy:g})", (cx, cy, r, tuple(of)))
+
+
+__all__ = ["Constraints", "PathConstraint", "from_dict", "margins"]
