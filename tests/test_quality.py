@@ -5,20 +5,10 @@ import json
 import pytest
 
 from workbench import load_problem, problem_from_dict, solve
-from workbench.quality import energy_lower_bound
 from workbench.report import compare
 from workbench.results import result_dict
 
 from conftest import ROOT
-
-
-def test_the_energy_bound_is_cauchy_schwarz_on_the_joints(src_paper):
-    """For the SRC, theta1' = u1 and theta2' = u2: bound = (dtheta1^2 + dtheta2^2) / T, and
-    every verified plan spends at least that."""
-    dq = src_paper.qd - src_paper.q0
-    bound = energy_lower_bound(src_paper.model, src_paper.q0, src_paper.qd, src_paper.T)
-    assert bound == pytest.approx((dq[1] ** 2 + dq[2] ** 2) / src_paper.T, rel=1e-14)
-    assert solve(src_paper, solver="ipopt").energy >= bound
 
 
 def test_a_wandering_lji_plan_is_flagged():
@@ -30,7 +20,6 @@ def test_a_wandering_lji_plan_is_flagged():
                                           "refine": False, "verbose": False})
     assert r.success and r.energy > 100
     assert any("theta2 turns" in w for w in r.warnings)
-    assert any("times the lower bound" in w for w in r.warnings)
     assert json.loads(json.dumps(result_dict(r)))["warnings"] == r.warnings
     default = solve(pb, solver="lji", settings={"verbose": False})
     assert default.success and default.energy < 2 and default.warnings == []

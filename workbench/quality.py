@@ -4,11 +4,6 @@ Every check reads the independent re-simulation (never the planner's own numbers
 
 * joint travel: an angle that turns more than a full turn although its start and goal are
   less than half a turn apart;
-* energy against a cheap lower bound: where a state is driven directly by one control
-  (q_i' = u_j, as the SRC's joints), int u_j^2 dt >= (q_i(T) - q_i(0))^2 / T by
-  Cauchy-Schwarz; a plan spending 100 times the sum of these bounds is flagged (the
-  bound ignores the non-holonomic constraint: on the paper's task the minimum itself is
-  10.9 times it, so 10 times would flag good plans);
 * controls at their bounds for more than a quarter of the horizon (the bound, not the
   task, shapes the plan);
 * a nearly singular controllability Gramian (12) of the plan (condition number >= 1e6,
@@ -22,27 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 ENERGY_RATIO = 10.0          # against another planner's verified plan
-BOUND_RATIO = 100.0          # against energy_lower_bound
 GRAM_CONDITION = 1e6
-
-
-def direct_rows(model) -> list[tuple[int, int]]:
-    """(state i, control j) with q_i' = u_j exactly: f_i = 0 and row i of G the unit e_j."""
-    rows = []
-    for i in range(model.n):
-        ones = [j for j in range(model.m) if model.G[i, j].is_one()]
-        zeros = [j for j in range(model.m) if model.G[i, j].is_zero()]
-        if model.f[i].is_zero() and len(ones) == 1 and len(zeros) == model.m - 1:
-            rows.append((i, ones[0]))
-    return rows
-
-
-def energy_lower_bound(model, q0, qd, T: float) -> float:
-    """sum over controls j of max over states i driven by u_j of (qd_i - q0_i)^2 / T."""
-    best: dict[int, float] = {}
-    for i, j in direct_rows(model):
-        best[j] = max(best.get(j, 0.0), (qd[i] - q0[i]) ** 2 / T)
-    return float(sum(best.values()))
 
 
 def plan_warnings(result) -> list[str]:
@@ -58,10 +33,6 @@ def plan_warnings(result) -> list[str]:
         if travel > 2 * np.pi and apart < np.pi:
             out.append(f"{name} turns {travel / (2 * np.pi):.1f} times ({travel:.3g} rad) "
                        f"although its start and goal are {apart:.3g} rad apart")
-    bound = energy_lower_bound(model, pb.q0, pb.qd, pb.T)
-    if bound > 0 and v.energy >= BOUND_RATIO * bound:
-        out.append(f"control energy {v.energy:.4g} is {v.energy / bound:.0f} times the lower "
-                   f"bound {bound:.4g} of the directly driven coordinates' straight motion")
     for name, (lo, hi) in pb.constraints.controls.items():
         j = model.control_names.index(name)
         scale = max(1.0, abs(lo), abs(hi))
@@ -98,4 +69,4 @@ def relative_warnings(results) -> dict[str, list[str]]:
     return out
 
 
-__all__ = ["plan_warnings", "relative_warnings", "energy_lower_bound", "gramian_condition"]
+__all__ = ["plan_warnings", "relative_warnings", "gramian_condition"]

@@ -144,6 +144,7 @@ class LJIPlanner(Planner):
         self.custom = (_check_custom(s, n, m, "solver.settings") if s["inverse"] == "custom"
                        else None)
         self.u0 = self._initial_control(s, pb, "solver.settings")
+        self.cs, self.inverse = self._grid(s["N"])        # the first grid; refine adds more
 
     def _grid(self, N: int):
         s, pb = self.settings, self.problem
@@ -208,7 +209,6 @@ class LJIPlanner(Planner):
     def plan(self) -> PlanOutcome:
         s, pb = self.settings, self.problem
         log = self.log if s["verbose"] else (lambda line: None)
-        self.cs, self.inverse = self._grid(s["N"])
         U = self.cs.node_values(self.u0)
         history, used, grids = [], 0, [s["N"]]
         log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'objective(15)':>14} "

@@ -1,0 +1,76 @@
+"""Independent oracles for the planners off the paper's task: a plain CasADi Opti script
+with IPOPT's own defaults, and the minimum energy that IPOPT finds for the LJI variant."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from workbench import load_problem, solve
+
+from conftest import ROOT
+
+HARD = ROOT / "problems" / "hard"
+
+
+def opti_minimum_energy(pb, N: int, M: int = 4):
+    """Minimum int |u|^2 by multiple shooting, written from scratch with casadi.Opti: RK4
+    with M steps per interval, piecewise-constant u, zero initial guess, IPOPT defaults."""
+    model, h = pb.model, pb.T / N
+    opti = ca.Opti()
+    X, U = opti.variable(model.n, N + 1), opti.variable(model.m, N)
+    f = model.dynamics
+    for k in range(N):
+        x, dt = X[:, k], h / M
+        for _ in range(M):
+            k1 = f(x, U[:, k])
+            k2 = f(x + dt / 2 * k1, U[:, k])
+            k3 = f(x + dt / 2 * k2, U[:, k])
+            k4 = f(x + dt * k3, U[:, k])
+            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        opti.subject_to(X[:, k + 1] == x)
+    opti.subject_to(X[:, 0] == pb.q0)
+    opti.subject_to(X[:, N] == pb.qd)
+    opti.minimize(h * ca.sumsqr(U))
+    opti.solver("ipopt", {"print_time": False}, {"print_level": 0, "sb": "yes"})
+    try:
+        sol = opti.solve()
+    except RuntimeError:
+        return None
+    return float(sol.value(opti.f))
+
+
+def test_the_issues_base_rotation_is_solved_like_a_plain_opti_script():
+    """Base rotation by -pi from u = 0, N = 200: 0.1 stopped at its own 200-iteration cap.
+    With IPOPT's own limits it is solved; a plain Opti script from a zero guess finds a
+    neighbouring local minimum (62.90 against 63.37: the NLP is not convex)."""
+    pb = load_problem(HARD / "base_rotation_minus_pi.yaml")
+    ours = solve(pb, solver="ipopt", settings={"N": 200})
+    reference = opti_minimum_energy(pb, 200)
+    assert reference is not None and ours.success, ours.message
+    assert ours.energy == pytest.approx(reference, rel=0.01)
+
+
+@pytest.mark.parametrize("task", ["large_momentum", "short_horizon", "across_theta2_zero",
+                                  "three_link_rotation"])
+def test_ipopt_solves_what_opti_solves(task):
+    pb = load_problem(HARD / f"{task}.yaml")
+    reference = opti_minimum_energy(pb, 100)
+    ours = solve(pb, solver="ipopt")
+    if reference is not None:
+        assert ours.success, ours.message
+        # different initial guesses may end in different local minima (three_link_rotation:
+        # 4.61 here, 3.19 from Opti's zero states); both are verified plans of the task
+        assert ours.energy <= 2 * reference
+
+
+@pytest.mark.parametrize("task", [ROOT / "problems" / "src_paper.yaml", HARD / "new_task.yaml",
+                                  HARD / "small_momentum.yaml", HARD / "pfaff_darboux_far.yaml"],
+                         ids=lambda p: p.stem)
+def test_the_energy_aware_lji_is_within_one_percent_of_the_ipopt_minimum(task):
+    """The null-space descent makes the LJI a minimum-energy planner: its verified energy is
+    within 1 % of IPOPT's (its degree-2 controls can even do slightly better)."""
+    pb = load_problem(task)
+    lji, ipopt = solve(pb, solver="lji_energy"), solve(pb, solver="ipopt")
+    assert lji.success and ipopt.success
+    assert abs(lji.energy - ipopt.energy) <= 0.01 * ipopt.energy
+    assert solve(pb, solver="lji").energy > lji.energy       # the paper's LJI spends more
