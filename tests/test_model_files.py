@@ -119,3 +119,25 @@ def test_problem_model_section_errors(write_problem):
         with pytest.raises(ProblemError) as info:
             load_problem(write_problem(model + base))
         assert message in str(info.value)
+
+
+def test_declared_feedbacks_equal_the_python_reference():
+    """The library files declare (27) and (27) o (22) as data; the Python reference builds
+    them from the paper's formulas: the same maps at random points of their domain."""
+    from workbench.models.feedback import compose
+    pd = build_model("pfaff_darboux")
+    reduced = src.reduced_model()
+    references = {"src_reduced": src.feedback_27(reduced, pd),
+                  "src_manipulator": compose(src.feedback_22(src.joint_model(), reduced),
+                                             src.feedback_27(reduced, pd))}
+    rng = np.random.default_rng(8)
+    for name, ref in references.items():
+        fb = build_model(name).feedbacks["pfaff_darboux"]
+        for q in rng.uniform(-3, 3, (20, 3)):
+            if abs(np.sin(q[2])) < 0.05:
+                continue
+            for key in ("phi", "alpha", "beta"):
+                np.testing.assert_allclose(np.array(fb.functions[key](q)),
+                                           np.array(ref.functions[key](q)), rtol=1e-10,
+                                           atol=1e-10)
+            np.testing.assert_array_equal(fb.chart_of(q), ref.chart_of(q))

@@ -2,7 +2,6 @@
 with IPOPT's own defaults, and the minimum energy that IPOPT finds for the LJI variant."""
 
 import casadi as ca
-import numpy as np
 import pytest
 
 from workbench import load_problem, solve

@@ -2,7 +2,6 @@
 
 import json
 
-import pytest
 
 from workbench import load_problem, problem_from_dict, solve
 from workbench.report import compare

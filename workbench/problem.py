@@ -17,13 +17,11 @@ by :mod:`workbench.expressions`.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-import yaml
 
 from . import constraints as constraint_files
 from . import controls

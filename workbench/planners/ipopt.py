@@ -30,7 +30,7 @@ from .. import controls
 from ..control_files import from_result
 from ..errors import ProblemError
 from ..validation import (Field, Schema, boolean, choice, nonnegative_int, positive_int,
-                          scalar_mapping, vector)
+                          scalar_mapping)
 from ..status import Status
 from .base import PlanOutcome, Planner, register
 
@@ -239,7 +239,7 @@ class IpoptPlanner(Planner):
 
     def _bounds(self, N, d):
         """Start and goal fixed; control bounds on the coefficients of degree-0 controls."""
-        s, model, pb = self.settings, self.problem.model, self.problem
+        model, pb = self.problem.model, self.problem
         n, m = model.n, model.m
         xlo = np.full((n, N + 1), -np.inf)
         xhi = np.full((n, N + 1), np.inf)

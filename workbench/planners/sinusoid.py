@@ -24,7 +24,6 @@ import casadi as ca
 import numpy as np
 
 from .. import controls
-from ..errors import ProblemError
 from ..models import feedback_to
 from ..sinusoids import Sinusoid, amplitudes, endpoint_constraint, path
 from ..validation import Field, Schema, positive_int, positive_number
