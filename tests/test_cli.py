@@ -82,7 +82,7 @@ goal: [0, 0, pi/2]
 initial_control: {constant: [0, 0]}
 """
     assert main(["singular", str(write_problem(text))]) == 1
-    assert "singular control: the Gram matrix has rank 2 < 3" in capsys.readouterr().out
+    assert "singular control: the controllability Gramian of the linearisation (12) has rank 2 < 3" in capsys.readouterr().out
 
 
 def test_settings_template_is_valid_yaml(capsys):
@@ -115,3 +115,37 @@ def json_control_values(path):
     r = solve(load_problem(SRC_PAPER), solver="sinusoid")
     np.testing.assert_allclose(r.control.params.ravel(), np.array(data["control"]["params"]).ravel())
     return r.control(np.linspace(0, 20, 7))
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["solve", str(SRC_PAPER), "--pdf"], "--pdf: figures are written only with --plot"),
+    (["solve", str(SRC_PAPER), "--out", ""], "--out: give a folder name"),
+    (["solve", str(SRC_PAPER), "--out", str(SRC_PAPER)], "exists and is not a folder"),
+    (["check", "--out", "x.md"], "--out: only the --paper report"),
+    (["check", "--paper", str(SRC_PAPER)], "--paper: the paper report takes no files"),
+    (["bench", "--repeat", "0"], "--repeat: expected a number of runs >= 1, got 0"),
+    (["bench", "--repeat", "-1"], "got -1"),
+    (["bench", "--solvers", "foo"], "unknown planner 'foo'"),
+])
+def test_flags_that_cannot_work_are_refused_before_any_work(argv, message, capsys, tmp_path):
+    assert main(argv) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and message in err and err.count("\n") == 1
+
+
+def test_version(capsys):
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0 and capsys.readouterr().out.startswith("nhplan ")
+
+
+def test_compare_clears_what_an_earlier_report_left(tmp_path, capsys):
+    out = tmp_path / "report"
+    assert main(["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]) == 0
+    assert (out / "sinusoid" / "result.json").exists()
+    (out / "notes.txt").write_text("mine")                 # not nhplan's: kept
+    assert main(["compare", str(SRC_PAPER), "--solvers", "ipopt", "--out", str(out)]) == 0
+    assert not (out / "sinusoid").exists() and (out / "notes.txt").exists()
+    text = capsys.readouterr().out
+    line = next(l for l in text.splitlines() if "reproduce:" in l)
+    assert str(SRC_PAPER.resolve()) in line and str(out.resolve()) in line

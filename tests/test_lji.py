@@ -95,7 +95,7 @@ def reduced_problem(u0):
                               "goal": [0.3, 0.2, 1.2], "initial_control": {"constant": u0}})
 
 
-@pytest.mark.parametrize("formulation, what", [("discrete", "Gram matrix"), ("pmp", "phi12(T)")])
+@pytest.mark.parametrize("formulation, what", [("discrete", "Gramian of the discrete Jacobian"), ("pmp", "phi12(T)")])
 def test_singular_start_is_refused(formulation, what):
     r = solve(reduced_problem([0, 0]), solver="lji", settings={**QUIET, "formulation": formulation})
     assert not r.success and r.status == "singular_control"

@@ -81,7 +81,10 @@ def test_compare_report_matches_the_result_files(tmp_path):
         assert float(cells[3]) == pytest.approx(m["control_energy"], rel=1e-5)
         assert float(cells[4]) == pytest.approx(m["state_energy"], rel=1e-5)
         assert float(cells[6]) == pytest.approx(m["path_length"], rel=1e-5)
-        assert int(cells[7]) == data["stats"]["iterations"]
+        if cells[0] == "sinusoid":                     # a closed form: no iterations to count
+            assert cells[7] == "–" and data["stats"]["iterations"] == 0
+        else:
+            assert int(cells[7]) == data["stats"]["iterations"]
         traj = np.loadtxt(out / cells[0] / "trajectories.csv", delimiter=",", skiprows=1)
         assert float(cells[5]) == pytest.approx(np.abs(traj[:, 1]).max(), rel=1e-5)
     html = (out / "report.html").read_text()
@@ -136,3 +139,18 @@ def test_robot_snapshots_draw_the_declared_drawing_at_start_and_goal(results):
     np.testing.assert_allclose(arm_lines[0].get_xydata().T, start[1][0], atol=1e-12)
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert labels == [r.solver for r in results] + ["goal"]
+
+
+def test_report_md_renders_as_a_table(tmp_path):
+    """Rendered by a Markdown library, the comparison table is a table with one column per
+    label (an unescaped | in 'verified |q(T) - qd|' would split it)."""
+    import markdown
+    out = tmp_path / "r"
+    assert main(["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]) == 0
+    html = markdown.markdown((out / "report.md").read_text(), extensions=["tables"])
+    table = html[html.index("<table>"):html.index("</table>")]
+    head = re.findall(r"<th[^>]*>(.*?)</th>", table)
+    assert "verified |q(T) − qd|" in head and "largest |phi| [rad]" in head
+    rows = re.findall(r"<tr>(.*?)</tr>", table, re.S)[1:]
+    assert len(rows) == 2
+    assert all(len(re.findall(r"<td[^>]*>", r)) == len(head) for r in rows)

@@ -11,9 +11,10 @@ The flow:  problem file -> :class:`~workbench.problem.Problem` -> model -> plann
 from .errors import InputError, ModelError, NhplanError, ProblemError
 from .planners import PLANNERS
 from .problem import Problem, load_problem, problem_from_dict
-from .results import PlanResult
+from .results import PlanResult, Trajectory, load_result
 from .solve import solve
 from .status import Status
 
 __all__ = ["InputError", "ModelError", "NhplanError", "ProblemError", "PLANNERS", "PlanResult",
-           "Status", "solve", "Problem", "load_problem", "problem_from_dict"]
+           "Status", "Trajectory", "load_result", "solve", "Problem", "load_problem",
+           "problem_from_dict"]

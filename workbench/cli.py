@@ -26,11 +26,28 @@ def _print_summary(result) -> None:
         rows.append(("control energy", f"{m['control_energy']:.6e}  (int_0^T |u|^2 dt)"))
         end = ", ".join(f"{x:.6f}" for x in m["verified_endpoint"])
         rows.append(("reached q(T)", f"({end})"))
-    rows.append(("iterations", str(result.iterations)))
+    from .planners import planner_class
+    rows.append(("iterations", str(result.iterations) if planner_class(result.solver).iterative
+                 else "– (closed form)"))
     rows.append(("time", times))
     rows += [("warning", w) for w in result.warnings]
     for key, value in rows:
         print(f"  {key:<16}{value}")
+
+
+def _check_out(out: str | None, flag: str = "--out") -> None:
+    """An output folder the user named: not empty, not an existing file, writable."""
+    if out is None:
+        return
+    if not out.strip():
+        raise InputError(f"{flag}: give a folder name (got an empty string)")
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{flag}: {out} exists and is not a folder; name a folder")
+    parent = path if path.exists() else next((p for p in path.parents if p.exists()), Path("."))
+    import os
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"{flag}: {parent} is not writable; name a folder you can write to")
 
 
 def cmd_solve(args) -> int:
@@ -38,6 +55,9 @@ def cmd_solve(args) -> int:
     from .problem import load_problem
     if args.plot and not args.out:
         raise InputError("--plot: give --out DIR for the figures")
+    if args.pdf and not args.plot:
+        raise InputError("--pdf: figures are written only with --plot; add --plot")
+    _check_out(args.out)
     problem = load_problem(args.problem)
     log = (lambda line: None) if args.quiet else (lambda line: print(f"  {line}"))
     name = args.solver or problem.solver
@@ -54,6 +74,7 @@ def cmd_solve(args) -> int:
             print(f"  wrote {path}")
         if args.plot:
             from .report import plots
+            print("  writing figures ...", flush=True)
             figs = plots.save_figures(plots.figures([result]), Path(args.out) / "figures",
                                       _formats(args))
             print(f"  wrote {len(figs)} figures to {Path(args.out) / 'figures'}")
@@ -67,6 +88,7 @@ def _formats(args) -> tuple:
 def cmd_compare(args) -> int:
     from .problem import load_problem
     from .report import compare
+    _check_out(args.out)
     problem = load_problem(args.problem)
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else None
     print(f"nhplan compare {args.problem}: model {problem.model.name}, T = {problem.T:g}")
@@ -95,7 +117,7 @@ def cmd_singular(args) -> int:
         control = problem.initial_control
         source = "the problem's initial control"
     verdict = gram_verdict(problem.model, control, problem.q0, problem.rank_tolerance)
-    print(f"nhplan singular {args.problem}: Gram matrix (12) of {source}, model "
+    print(f"nhplan singular {args.problem}: controllability Gramian (12) of {source}, model "
           f"{problem.model.name}, T = {problem.T:g}")
     print(f"  {verdict.message}")
     return EXIT_OK if verdict.regular else EXIT_FAILED
@@ -151,6 +173,10 @@ def _equivalences(files: list[str]):
 
 def cmd_check(args) -> int:
     from .equivalence import check_equivalence
+    if args.out and not args.paper:
+        raise InputError("--out: only the --paper report is written to a file; add --paper")
+    if args.paper and args.files:
+        raise InputError("--paper: the paper report takes no files; check them without --paper")
     if args.paper:
         from . import paper
         rows = paper.rows()
@@ -182,6 +208,12 @@ def cmd_check(args) -> int:
 
 def cmd_bench(args) -> int:
     from .benchmark import run
+    from .planners import planner_class
+    if args.repeat < 1:
+        raise InputError(f"--repeat: expected a number of runs >= 1, got {args.repeat}")
+    for name in (args.solvers or "").split(","):
+        if name.strip():
+            planner_class(name.strip())             # unknown names fail before any output
     run(args.problem, args.repeat, args.solvers)
     return EXIT_OK
 
@@ -198,16 +230,19 @@ def cmd_suite(args) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
+    from .planners import PLANNERS
     ap = argparse.ArgumentParser(prog="nhplan", description="Motion planning for non-holonomic "
                                  "robotic systems (Tchon & Ratajczak), built on CasADi.")
+    ap.add_argument("--version", action="version", version=f"nhplan {_version()}")
     sub = ap.add_subparsers(dest="command", required=True)
+    planners = ", ".join(sorted(PLANNERS))
     p = sub.add_parser("solve", help="plan a motion and verify it")
     p.add_argument("problem", help="problem file (YAML)")
-    p.add_argument("--solver", help="planner to use instead of the problem's")
+    p.add_argument("--solver", help=f"planner to use instead of the problem's ({planners})")
     p.add_argument("--out", help="folder for result.json and trajectories.csv")
     p.add_argument("--quiet", action="store_true", help="no progress log")
     p.add_argument("--plot", action="store_true", help="also write the figures to OUT/figures")
-    p.add_argument("--pdf", action="store_true", help="figures also as PDF")
+    p.add_argument("--pdf", action="store_true", help="with --plot: figures also as PDF")
     p.set_defaults(run=cmd_solve)
     p = sub.add_parser("compare", help="run several planners on one problem and write a report")
     p.add_argument("problem")
@@ -221,7 +256,7 @@ def parser() -> argparse.ArgumentParser:
                    "(default: the problem's initial control)")
     p.set_defaults(run=cmd_singular)
     p = sub.add_parser("settings", help="print a planner's settings template")
-    p.add_argument("planner")
+    p.add_argument("planner", help=planners)
     p.set_defaults(run=cmd_settings)
     p = sub.add_parser("check", help="prove or refute feedback equivalences (14); "
                        "--paper: a verdict on every checkable equation of the paper")
@@ -246,6 +281,14 @@ def parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("nhplan")
+    except PackageNotFoundError:
+        return "unknown"
+
+
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
@@ -256,6 +299,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("nhplan: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:            # the reader went away (e.g. | head): stop quietly
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 if __name__ == "__main__":

@@ -49,22 +49,30 @@ def from_description(data: Any, m: int, T: float, base_dir: Path,
     return from_result(spec, m, T, base_dir, f"{where}.result")
 
 
+def from_dict_checked(data: Any, m: int, T: float, where: str) -> controls.Control:
+    """A control as stored in a result file, checked against the problem's m and T."""
+    try:
+        control = controls.from_dict(data)
+    except (ValueError, KeyError, TypeError, AttributeError) as exc:
+        raise ProblemError(f"{where} holds no readable control ({exc})") from None
+    if control.m != m or abs(control.T - T) > 1e-12 * max(1.0, T):
+        raise ProblemError(f"{where}: the control has {control.m} inputs on [0, "
+                           f"{control.T:g}], the problem needs {m} on [0, {T:g}]")
+    return control
+
+
 def from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> controls.Control:
     """The control of a result.json written by ``nhplan solve --out``."""
     if not isinstance(spec, str):
         raise ProblemError(f"{where}: expected the path of a result.json")
     path = Path(spec) if Path(spec).is_absolute() else base_dir / spec
     try:
-        data = json.loads(path.read_text())
-        control = controls.from_dict(data["control"])
+        data = json.loads(path.read_text())["control"]
     except OSError as exc:
         raise ProblemError(f"{where}: cannot read {path}: {exc.strerror}") from None
     except (ValueError, KeyError, TypeError) as exc:
         raise ProblemError(f"{where}: {path} holds no readable control ({exc})") from None
-    if control.m != m or abs(control.T - T) > 1e-12 * max(1.0, T):
-        raise ProblemError(f"{where}: the control in {path} has {control.m} inputs on [0, "
-                           f"{control.T:g}], the problem needs {m} on [0, {T:g}]")
-    return control
+    return from_dict_checked(data, m, T, f"{where}: {path}")
 
 
 def default_initial_control(model, q0, qd, T: float, rank_tolerance: float = 1e-8):

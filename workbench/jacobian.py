@@ -138,9 +138,11 @@ class GramVerdict:
     def message(self) -> str:
         s = ", ".join(f"{x:.3e}" for x in self.singular_values)
         if self.regular:
-            return (f"regular control: the Gram matrix has full rank {self.n} "
+            return (f"regular control: the controllability Gramian of the linearisation (12) "
+                    f"has full rank {self.n} "
                     f"(singular values {s}; condition {self.condition:.3e})")
-        return (f"singular control: the Gram matrix has rank {self.rank} < {self.n} "
+        return (f"singular control: the controllability Gramian of the linearisation (12) "
+                f"has rank {self.rank} < {self.n} "
                 f"(singular values {s}; rank counts values above {self.rank_tolerance:g} x the "
                 f"largest) - the Jacobian is not onto; start from another control")
 

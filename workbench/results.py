@@ -52,6 +52,19 @@ class PlanResult:
     def success(self) -> bool:
         return self.status.success
 
+    def __repr__(self) -> str:
+        err, energy = self.endpoint_error, self.energy
+        return (f"PlanResult(solver={self.solver!r}, status={self.status.value!r}, "
+                f"verified_error={'None' if err is None else f'{err:.2e}'}, "
+                f"energy={'None' if energy is None else f'{energy:.6g}'}, "
+                f"iterations={self.iterations}, time={sum(self.times.values()):.3f} s, "
+                f"warnings={len(self.warnings)})")
+
+    @property
+    def trajectory(self) -> "Trajectory | None":
+        """The verified motion as named arrays (None if there is no re-simulation)."""
+        return None if self.verification is None else Trajectory.of(self)
+
     @property
     def endpoint_error(self) -> float | None:
         return None if self.verification is None else self.verification.endpoint_error
@@ -85,6 +98,39 @@ def versions() -> dict:
         own = "unknown"
     return {"nhplan": own, "python": platform.python_version(), "casadi": casadi.__version__,
             "numpy": np.__version__, "matplotlib": matplotlib.__version__, "pyyaml": yaml.__version__}
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """The re-simulated motion by name: ``traj["theta2"]``, ``traj.t``, ``traj.outputs``.
+
+    Attributes
+    ----------
+    t : ndarray, shape (K,)
+    states, controls, outputs : dict of name -> ndarray, shape (K,)
+    """
+    t: np.ndarray
+    states: dict
+    controls: dict
+    outputs: dict
+
+    @classmethod
+    def of(cls, result: "PlanResult") -> "Trajectory":
+        v, model = result.verification, result.problem.model
+        outputs = {}
+        if model.outputs:
+            values = model.output_function.map(len(v.t))(v.q.T)
+            values = [values] if len(model.outputs) == 1 else list(values)
+            outputs = {k: np.array(o).ravel() for k, o in zip(model.outputs, values)}
+        return cls(v.t, {n: v.q[:, i] for i, n in enumerate(model.state_names)},
+                   {n: v.u[:, i] for i, n in enumerate(model.control_names)}, outputs)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        for table in (self.states, self.controls, self.outputs):
+            if name in table:
+                return table[name]
+        known = [*self.states, *self.controls, *self.outputs]
+        raise KeyError(f"{name!r} is no state, control or output (known: {', '.join(known)})")
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -133,7 +179,8 @@ def result_dict(result: PlanResult) -> dict:
     pb = result.problem
     model = pb.model
     return jsonable({
-        "problem": {"name": pb.name, "echo": pb.echo, "model": model.name,
+        "problem": {"name": pb.name, "echo": pb.echo, "base_dir": str(pb.base_dir.resolve()),
+                    "model": model.name,
                     "parameters": dict(model.parameter_values), "horizon": pb.T,
                     "start": pb.q0, "goal": pb.qd, "states": list(model.state_names),
                     "controls": list(model.control_names)},
@@ -184,3 +231,38 @@ def save(result: PlanResult, out_dir: str | Path) -> list[Path]:
     for path, text in files:
         write_atomic(path, text)
     return [p for p, _ in files]
+
+
+def load_result(path: str | Path) -> PlanResult:
+    """A result file written by ``save`` read back as a :class:`PlanResult`.
+
+    The problem is rebuilt from the echo in the file (relative paths resolved against the
+    problem's folder recorded at save time) and the stored control is re-simulated, so the
+    trajectory and every metric are recomputed, not trusted from the file.
+    """
+    from .control_files import from_dict_checked
+    from .errors import ProblemError
+    from .problem import problem_from_dict
+    from .status import Status
+    from .verify import verify
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+        info = data["problem"]
+        base = Path(info.get("base_dir") or path.parent)
+        problem = problem_from_dict(info["echo"], base_dir=base, default_name=info["name"])
+        status = Status(data["status"])
+    except OSError as exc:
+        raise ProblemError(f"{path}: cannot read: {exc.strerror}") from None
+    except (ValueError, KeyError, TypeError) as exc:
+        raise ProblemError(f"{path}: not a result file of nhplan ({exc})") from None
+    control = None if data.get("control") is None else from_dict_checked(
+        data["control"], problem.model.m, problem.T, str(path))
+    verification = None if control is None else verify(problem, control)
+    stats = data.get("stats", {})
+    return PlanResult(status, data.get("message", ""), problem, data.get("solver", ""),
+                      data.get("settings", {}), control, verification,
+                      int(stats.get("iterations", 0)), dict(stats.get("times", {})),
+                      list(data.get("history", [])),
+                      data.get("metrics", {}).get("planner_endpoint_error"),
+                      dict(data.get("extra", {})), list(data.get("warnings", [])))

@@ -46,7 +46,8 @@ def run(paths: list[str], solvers: list[str] | None = None, log=print) -> list[d
             results.append(r)
             task.append({**row, "status": r.status, "success": r.success,
                          "error": r.endpoint_error, "energy": r.energy,
-                         "iterations": r.iterations, "time": sum(r.times.values()),
+                         "iterations": r.iterations if planner_class(name).iterative else None,
+                         "time": sum(r.times.values()),
                          "warnings": r.warnings})
         for name, extra in relative_warnings(results).items():
             next(t for t in task if t["planner"] == name)["warnings"] += extra

@@ -70,6 +70,7 @@ class Planner:
     name: ClassVar[str] = ""
     schema: ClassVar[Schema] = Schema()
     refine_hint: ClassVar[str] = "refine the planner's discretisation"
+    iterative: ClassVar[bool] = True          # False: a closed form, no iterations to count
 
     def __init__(self, problem: "Problem", settings: dict, log: Callable[[str], None],
                  consult: Callable[[str], object] | None = None):

@@ -305,6 +305,8 @@ class IpoptPlanner(Planner):
     def _solve_from(self, control, origin: str) -> PlanOutcome:
         s, pb, model = self.settings, self.problem, self.problem.model
         N, d, n, m = s["N"], s["degree"], model.n, model.m
+        self.log(f"ipopt: {N} intervals ({s['integrator']}), {self.lbx.size} unknowns, "
+                 f"{self.lbg.size} constraints; IPOPT iterating from {origin}")
         sol = self.solver(x0=self.initial_guess(control), lbx=self.lbx, ubx=self.ubx,
                           lbg=self.lbg, ubg=self.ubg)
         stats = self.solver.stats()

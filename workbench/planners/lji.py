@@ -211,8 +211,8 @@ class LJIPlanner(Planner):
         log = self.log if s["verbose"] else (lambda line: None)
         U = self.cs.node_values(self.u0)
         history, used, grids = [], 0, [s["N"]]
-        log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'objective(15)':>14} "
-            f"{'condition':>10} {'step':>6}" + ("  |Pu|/|u|" if s["energy_step"] else ""))
+        log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'LJI obj. (15)':>14} "
+            f"{'cond(Gram)':>10} {'step':>6}" + ("  |Pu|/|u|" if s["energy_step"] else ""))
         while True:
             status, message, U, used, err = self._homotopy(U, history, used, log)
             if status is not Status.CONVERGED or not s["refine"]:
@@ -276,7 +276,8 @@ class LJIPlanner(Planner):
             row.update(objective=var.objective, condition=var.condition)
             if s["damping"] == 0 and var.singular_values[-1] <= pb.rank_tolerance * var.singular_values[0]:
                 history.append(row)
-                what = ("Gram matrix of the discrete Jacobian" if s["formulation"] == "discrete"
+                what = ("Gramian of the discrete Jacobian (the discrete (12))"
+                        if s["formulation"] == "discrete"
                         else "phi12(T) of (16)")
                 return (Status.SINGULAR_CONTROL,
                         f"singular control: the {what} has lost rank (singular values "

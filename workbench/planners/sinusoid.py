@@ -89,6 +89,7 @@ class SinusoidPlanner(Planner):
     """Closed-form sinusoids on a normal form, mapped back through the model's feedback."""
 
     schema = SCHEMA
+    iterative = False
 
     @classmethod
     def applies(cls, problem) -> str | None:

@@ -96,7 +96,7 @@ def row(entry: Entry, model) -> dict:
     m = r.metrics()
     out.update({k: m[k] for k in ("verified_endpoint_error", "control_energy", "state_energy",
                                   "path_length")})
-    out["iterations"] = r.iterations
+    out["iterations"] = r.iterations if planner_class(r.solver).iterative else None
     for phase in ("build", "solve", "verify"):
         out[f"time_{phase}"] = r.times.get(phase)
     if r.verification is not None and r.verification.margins:
@@ -120,8 +120,26 @@ def _fmt(key: str, value) -> str:
 
 
 def command(problem_path: str, solvers: list[str], out_dir: str) -> str:
-    return (f"nhplan compare {shlex.quote(str(problem_path))} --solvers {','.join(solvers)} "
-            f"--out {shlex.quote(str(out_dir))}")
+    """The command that rebuilds the report, with absolute paths: it works from any folder."""
+    return (f"nhplan compare {shlex.quote(str(Path(problem_path).resolve()))} --solvers "
+            f"{','.join(solvers)} --out {shlex.quote(str(Path(out_dir).resolve()))}")
+
+
+def _clear_stale(out: Path, solvers: list[str], figures: dict) -> None:
+    """Remove what an earlier report left in ``out`` and this one does not rewrite: planner
+    folders (a registered planner's name, holding a result.json) and figure files."""
+    import shutil
+    if not out.is_dir():
+        return
+    for d in out.iterdir():
+        if d.is_dir() and d.name in PLANNERS and d.name not in solvers and \
+                (d / "result.json").exists():
+            shutil.rmtree(d)
+    kept = {p.name for f in figures.values() for p in f.values()}
+    folder = out / "figures"
+    for f in folder.glob("*") if folder.is_dir() else []:
+        if f.suffix in (".png", ".svg", ".pdf") and f.name not in kept:
+            f.unlink()
 
 
 def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_path: str,
@@ -134,6 +152,7 @@ def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_p
             written += save(e.result, out / e.solver)
     results = [e.result for e in entries if e.result is not None]
     figs = plots.save_figures(plots.figures(results), out / "figures", formats) if results else {}
+    _clear_stale(out, [e.solver for e in entries], figs)
     rows = [row(e, problem.model) for e in entries]
     cmd = command(problem_path, [e.solver for e in entries], str(out_dir))
     write_atomic(out / "report.md", markdown(problem, entries, rows, figs, cmd, out))
@@ -142,11 +161,16 @@ def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_p
         p for f in figs.values() for p in f.values()]
 
 
+def _md(text: str) -> str:
+    """A table cell of Markdown: a literal | must be escaped, or it splits the cell."""
+    return text.replace("|", "\\|")
+
+
 def markdown_table(rows: list[dict], model, constrained=False) -> str:
     cols = columns(model, constrained)
-    head = "| " + " | ".join(label for _, label in cols) + " |"
+    head = "| " + " | ".join(_md(label) for _, label in cols) + " |"
     rule = "|" + "---|" * len(cols)
-    body = ["| " + " | ".join(_fmt(k, r[k]) for k, _ in cols) + " |" for r in rows]
+    body = ["| " + " | ".join(_md(_fmt(k, r[k])) for k, _ in cols) + " |" for r in rows]
     return "\n".join([head, rule, *body])
 
 
@@ -168,7 +192,7 @@ def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
               "", "## Settings", ""]
     for e in entries:
         if e.result is not None:
-            lines += [f"- {e.solver}: `{_plain(e.result.settings)}`"]
+            lines += [f"### {e.solver}", "", "```yaml", _yaml(e.result.settings).rstrip(), "```", ""]
     lines += ["", "## Versions", "", f"`{versions()}`", ""]
     return "\n".join(lines)
 
@@ -188,33 +212,41 @@ def html_report(problem, entries, rows, figs, cmd) -> str:
     images = ""
     for stem, paths in figs.items():
         data = base64.b64encode(paths["png"].read_bytes()).decode("ascii")
-        images += (f"<figure><img alt='{esc(stem)}' src='data:image/png;base64,{data}'>"
-                   f"<figcaption>{esc(stem.replace('_', ' '))}</figcaption></figure>")
-    settings = "".join(f"<li>{esc(e.solver)}: <code>{esc(str(_plain(e.result.settings)))}</code></li>"
-                       for e in entries if e.result is not None)
+        images += (f"<figure><img alt='{esc(stem.replace('_', ' '))}' "
+                   f"src='data:image/png;base64,{data}'></figure>")
+    settings = "".join(
+        f"<h3>{esc(e.solver)}</h3><pre>{esc(_yaml(e.result.settings))}</pre>"
+        for e in entries if e.result is not None)
+    notes = f"<ul>{notes}</ul>" if notes else ""
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>nhplan comparison: {esc(problem.name)}</title>
 <style>
 body {{ font-family: sans-serif; max-width: 1100px; margin: 2em auto; color: #222; }}
+.wide {{ overflow-x: auto; }}
 table {{ border-collapse: collapse; font-size: 0.9em; }}
 th, td {{ border: 1px solid #ccc; padding: 4px 8px; text-align: right; }}
-th {{ background: #f2f2f2; }} td:nth-child(-n+2) {{ text-align: left; }}
-figure {{ display: inline-block; margin: 1em; }} img {{ max-width: 520px; }}
-pre, code {{ background: #f7f7f7; }}
+th {{ background: #f2f2f2; white-space: nowrap; }} td:nth-child(-n+2) {{ text-align: left; }}
+.grid {{ display: grid; grid-template-columns: 1fr 1fr; gap: 1em; }}
+figure {{ margin: 0; }} img {{ width: 100%; }}
+pre, code {{ background: #f7f7f7; }} pre {{ padding: 0.5em; }}
 </style></head><body>
 <h1>Planner comparison: {esc(problem.name)}</h1>
 <p>{esc(problem.description)}</p>
 <p>Reproduce: <code>{esc(cmd)}</code></p>
-<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>
-<ul>{notes}</ul>
+<div class="wide"><table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>
+{notes}
 <p>Every number comes from re-simulating the planner's control with CVODES (tolerance 1e-13);
 energies are integrated with the state.</p>
-{images}
+<div class="grid">{images}</div>
 <h2>Problem</h2><pre>{esc(yaml.safe_dump(_plain(problem.echo), sort_keys=False))}</pre>
-<h2>Settings</h2><ul>{settings}</ul>
+<h2>Settings</h2>{settings}
 <h2>Versions</h2><pre>{esc(str(versions()))}</pre>
 </body></html>
 """
+
+
+def _yaml(value) -> str:
+    return yaml.safe_dump(_plain(value), sort_keys=False, default_flow_style=None)
 
 
 def _succeeded(entry: Entry) -> bool:

@@ -2,7 +2,7 @@
 # become (23) under (22): this check must be refuted.
 name: printed_joint_to_reduced
 paper: "(21) as printed, (22) -> (23)"
-description: the joint system of the printed constraint (21), through (22), is not (23)
+description: the joint system of the printed constraint (21) becomes (23) under (22)
 source: src_printed_21
 target: src_reduced
 coordinates:
