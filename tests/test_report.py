@@ -23,8 +23,9 @@ def _labels(ax):
 
 def test_figures_have_one_labelled_line_per_planner(results):
     figs = plots.figures(results)
-    assert set(figs) == {"orientation", "path", "states", "controls",
-                         "energy_history", "robot"}
+    # phi is a state: its panel is in "states", no separate orientation figure
+    assert set(figs) == {"path", "states", "controls", "energy_history", "homotopy_error",
+                         "robot"}
     colours = {}
     for name, fig in figs.items():
         for ax in fig.axes:
@@ -35,7 +36,8 @@ def test_figures_have_one_labelled_line_per_planner(results):
                 if label in ("ipopt", "lji", "sinusoid"):
                     colours.setdefault(label, line.get_color())
                     assert line.get_color() == colours[label]      # same colour everywhere
-        assert _labels(fig.axes[0])[:3] == ["ipopt", "lji", "sinusoid"]
+        if name not in ("energy_history", "homotopy_error"):      # checked below
+            assert _labels(fig.axes[0])[:3] == ["ipopt", "lji", "sinusoid"]
     ee = figs["path"].axes[0]
     assert _labels(ee) == ["ipopt", "lji", "sinusoid", "start", "goal"]
     # the drawn path is the verified trajectory: it ends at the goal marker
@@ -44,7 +46,14 @@ def test_figures_have_one_labelled_line_per_planner(results):
         np.testing.assert_allclose(line.get_xydata()[-1], goal, atol=1e-8)
     energy = figs["energy_history"].axes[0]
     counts = {line.get_label(): len(line.get_xdata()) for line in energy.get_lines()}
-    assert counts["sinusoid"] == 1 and counts["lji"] == results[1].iterations + 1
+    assert counts["sinusoid (closed form)"] == 2                 # a level line
+    assert counts["lji"] == results[1].iterations + 1
+    feasible = [h for h in results[0].history if h["infeasibility"] <= plots.FEASIBLE]
+    assert counts["ipopt"] == len(feasible) < len(results[0].history)
+    errors = figs["homotopy_error"].axes[0]
+    assert errors.get_yscale() == "log"
+    lji = next(line for line in errors.get_lines() if line.get_label() == "lji")
+    np.testing.assert_allclose(lji.get_ydata(), [h["error"] for h in results[1].history])
     assert len(figs["states"].axes) == 3 and len(figs["controls"].axes) == 2
 
 
@@ -88,10 +97,11 @@ def test_compare_report_matches_the_result_files(tmp_path):
         traj = np.loadtxt(out / cells[0] / "trajectories.csv", delimiter=",", skiprows=1)
         assert float(cells[5]) == pytest.approx(np.abs(traj[:, 1]).max(), rel=1e-5)
     html = (out / "report.html").read_text()
-    assert html.count("data:image/png;base64,") == 6
+    assert html.count("data:image/png;base64,") == 6     # path, robot, states, controls,
+    #                                                       energy and error histories
     assert "http" not in html.replace("http-equiv", "")          # readable offline
     assert "nhplan compare" in html and "nhplan compare" in md
-    for stem in ("orientation", "path", "energy_history"):
+    for stem in ("path", "energy_history", "homotopy_error"):
         assert (out / "figures" / f"{stem}.png").stat().st_size > 10000
         assert (out / "figures" / f"{stem}.svg").exists()
 

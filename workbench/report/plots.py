@@ -93,7 +93,9 @@ def planar_path(results, ax=None):
     xn, yn = model.roles["path"]
     shown = _plotted(results)
     for r in shown:
-        ax.plot(series(r, xn), series(r, yn), **_line(r))
+        x, y = series(r, xn), series(r, yn)
+        ax.plot(x, y, **_line(r))
+        _time_marks(ax, r.verification.t, x, y, _line(r)["color"])
     if shown:
         r = shown[0]
         goal = _point(model, r.problem.qd)
@@ -105,6 +107,18 @@ def planar_path(results, ax=None):
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="best")
     return fig
+
+
+def _time_marks(ax, t, x, y, color) -> None:
+    """Arrows along the path at a quarter, half and three quarters of the horizon."""
+    for frac in (0.25, 0.5, 0.75):
+        i = int(np.searchsorted(t, frac * t[-1]))
+        j = min(i + 1, len(t) - 1)
+        if i < j and (x[j] != x[i] or y[j] != y[i]):
+            ax.annotate("", xy=(x[j], y[j]), xytext=(x[i], y[i]),
+                        arrowprops={"arrowstyle": "-|>", "color": color, "lw": 1.2})
+            ax.annotate(f"t={t[i]:.3g}", (x[i], y[i]), textcoords="offset points",
+                        xytext=(4, 4), fontsize=7, color=color)
 
 
 def keep_out_zones(ax, problem, of) -> None:
@@ -169,28 +183,55 @@ def control_signals(results, axes=None):
                    bounds=results[0].problem.constraints.controls)
 
 
+FEASIBLE = 1e-6
+"""Iterates of an NLP solver with a larger constraint violation are not plans: not drawn."""
+
+
+def _energy_unit(model) -> str:
+    units = {model.unit(n) for n in model.control_names}
+    return f" [({units.pop()})² s]" if len(units) == 1 and "" not in units else ""
+
+
 def energy_history(results, ax=None):
     """Control energy int |u|^2 at consecutive iterations (paper Fig. 3): the LJI's
-    iterates, IPOPT's objective at its iterates; one marker, the verified energy, for
-    planners without iterations (the sinusoid)."""
+    iterates, IPOPT's objective at its feasible iterates (infeasibility <= 1e-6); a level
+    line at the verified energy for a closed-form plan (the sinusoid)."""
+    from ..planners import planner_class
     fig, ax = _axes(ax)
     for r in results:
-        if r.iterations == 0:
-            energies = [] if r.energy is None else [r.energy]
-        else:
-            energies = [h.get("control_energy", h.get("objective")) for h in r.history]
-            energies = [e for e in energies if e is not None]
-        if not energies:
-            continue
         style = _line(r)
-        if len(energies) == 1:
-            ax.plot([0], energies, marker="D", linestyle="none", color=style["color"],
-                    label=style["label"], markersize=7)
-        else:
-            ax.plot(range(len(energies)), energies, marker="o", markersize=3.5, **style)
-    ax.set(xlabel="iteration", ylabel="control energy ∫|u|² dt", title="Control energy at "
-           "consecutive iterations", yscale="log")
+        if not planner_class(r.solver).iterative:
+            if r.energy is not None:
+                ax.axhline(r.energy, color=style["color"], linestyle=":", linewidth=1.4,
+                           label=f"{style['label']} (closed form)")
+            continue
+        points = [(h["iteration"], h.get("control_energy", h.get("objective")))
+                  for h in r.history if h.get("infeasibility", 0.0) <= FEASIBLE]
+        points = [(i, e) for i, e in points if e is not None]
+        if points:
+            ax.plot(*zip(*points), marker="o", markersize=3.5, **style)
+    ax.set(xlabel="iteration", ylabel="control energy ∫|u|² dt" +
+           _energy_unit(results[0].problem.model),
+           title="Control energy at consecutive iterations", yscale="log")
     ax.legend(loc="best")
+    return fig
+
+
+def homotopy_error(results, ax=None):
+    """|e| = |H(u) - qd| of the collocated end-point map at each iteration (log scale): how
+    the homotopy (18) converges, (11) predicting the factor (1 - step) per step."""
+    fig, ax = _axes(ax)
+    shown = False
+    for r in results:
+        points = [(h["iteration"], h["error"]) for h in r.history
+                  if "error" in h and h["error"] > 0]
+        if points:
+            ax.plot(*zip(*points), marker="o", markersize=3.5, **_line(r))
+            shown = True
+    ax.set(xlabel="iteration", ylabel="end-point error |H(u) − qd|",
+           title="End-point error of the homotopy", yscale="log")
+    if shown:
+        ax.legend(loc="best")
     return fig
 
 
@@ -198,8 +239,8 @@ def figures(results) -> dict:
     """All figures that apply to the results' model, by file stem."""
     model = results[0].problem.model
     out = {}
-    if "orientation" in model.roles:
-        out["orientation"] = orientation(results)
+    if "orientation" in model.roles and model.roles["orientation"] not in model.state_names:
+        out["orientation"] = orientation(results)          # a state is in the states figure
     if "path" in model.roles:
         out["path"] = planar_path(results)
     if model.drawing:
@@ -208,6 +249,8 @@ def figures(results) -> dict:
     out["states"] = states(results)
     out["controls"] = control_signals(results)
     out["energy_history"] = energy_history(results)
+    if any("error" in h for r in results for h in r.history):
+        out["homotopy_error"] = homotopy_error(results)
     return out
 
 
