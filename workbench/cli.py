@@ -57,6 +57,8 @@ def cmd_solve(args) -> int:
         raise InputError("--plot: give --out DIR for the figures")
     if args.pdf and not args.plot:
         raise InputError("--pdf: figures are written only with --plot; add --plot")
+    if args.animate and not args.out:
+        raise InputError("--animate: give --out DIR for the animation")
     _check_out(args.out)
     problem = load_problem(args.problem)
     log = (lambda line: None) if args.quiet else (lambda line: print(f"  {line}"))
@@ -78,7 +80,22 @@ def cmd_solve(args) -> int:
             figs = plots.save_figures(plots.figures([result]), Path(args.out) / "figures",
                                       _formats(args))
             print(f"  wrote {len(figs)} figures to {Path(args.out) / 'figures'}")
+        if args.animate:
+            _animate([result], Path(args.out) / "animation")
     return EXIT_OK if result.success else EXIT_FAILED
+
+
+def _animate(results, folder: Path) -> dict:
+    from .report.animation import can_animate, save_animations
+    if not can_animate(results[0].problem.model):
+        print(f"  no animation: model {results[0].problem.model.name} declares neither a "
+              f"drawing nor a path point")
+        return {}
+    print("  writing animations ...", flush=True)
+    written = save_animations(results, folder)
+    for files in written.values():
+        print(f"  wrote {files['gif']} and {files['filmstrip'].name}")
+    return written
 
 
 def _formats(args) -> tuple:
@@ -93,12 +110,15 @@ def cmd_compare(args) -> int:
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else None
     print(f"nhplan compare {args.problem}: model {problem.model.name}, T = {problem.T:g}")
     entries = compare.run(problem, solvers, log=print)
-    paths = compare.write(problem, entries, args.out, args.problem, _formats(args))
+    animations = (_animate([e.result for e in entries if e.result is not None],
+                           Path(args.out) / "animation") if args.animate else {})
+    paths = compare.write(problem, entries, args.out, args.problem, _formats(args), animations)
     print(compare.markdown_table([compare.row(e, problem.model) for e in entries],
                                 problem.model, bool(problem.constraints)))
     print(f"  wrote {len(paths)} files to {args.out} (report.html, report.md, figures/, one "
           f"folder per planner)")
-    print(f"  reproduce: {compare.command(args.problem, [e.solver for e in entries], args.out)}")
+    solvers = [e.solver for e in entries]
+    print(f"  reproduce: {compare.command(args.problem, solvers, args.out, args.animate)}")
     ok = all(e.result is not None and e.result.success for e in entries
              if e.status != "not_applicable")
     return EXIT_OK if ok else EXIT_FAILED
@@ -243,12 +263,16 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress log")
     p.add_argument("--plot", action="store_true", help="also write the figures to OUT/figures")
     p.add_argument("--pdf", action="store_true", help="with --plot: figures also as PDF")
+    p.add_argument("--animate", action="store_true", help="write a GIF and a filmstrip of the "
+                   "robot to OUT/animation")
     p.set_defaults(run=cmd_solve)
     p = sub.add_parser("compare", help="run several planners on one problem and write a report")
     p.add_argument("problem")
     p.add_argument("--solvers", help="comma-separated planners (default: all that apply)")
     p.add_argument("--out", default="report", help="report folder (default: report)")
     p.add_argument("--pdf", action="store_true", help="figures also as PDF")
+    p.add_argument("--animate", action="store_true", help="animations of every plan, side by "
+                   "side in report.html")
     p.set_defaults(run=cmd_compare)
     p = sub.add_parser("singular", help="Gram-matrix singularity test (12) of a control")
     p.add_argument("problem")

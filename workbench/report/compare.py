@@ -119,10 +119,11 @@ def _fmt(key: str, value) -> str:
     return f"{value:.4e}" if key in ("verified_endpoint_error",) else f"{value:.6g}"
 
 
-def command(problem_path: str, solvers: list[str], out_dir: str) -> str:
+def command(problem_path: str, solvers: list[str], out_dir: str, animate: bool = False) -> str:
     """The command that rebuilds the report, with absolute paths: it works from any folder."""
     return (f"nhplan compare {shlex.quote(str(Path(problem_path).resolve()))} --solvers "
-            f"{','.join(solvers)} --out {shlex.quote(str(Path(out_dir).resolve()))}")
+            f"{','.join(solvers)} --out {shlex.quote(str(Path(out_dir).resolve()))}"
+            + (" --animate" if animate else ""))
 
 
 def _clear_stale(out: Path, solvers: list[str], figures: dict) -> None:
@@ -143,7 +144,7 @@ def _clear_stale(out: Path, solvers: list[str], figures: dict) -> None:
 
 
 def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_path: str,
-          formats=("png", "svg")) -> list[Path]:
+          formats=("png", "svg"), animations: dict | None = None) -> list[Path]:
     """Write result files, figures, report.md and report.html into ``out_dir``."""
     out = Path(out_dir)
     written = []
@@ -154,9 +155,10 @@ def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_p
     figs = plots.save_figures(plots.figures(results), out / "figures", formats) if results else {}
     _clear_stale(out, [e.solver for e in entries], figs)
     rows = [row(e, problem.model) for e in entries]
-    cmd = command(problem_path, [e.solver for e in entries], str(out_dir))
+    cmd = command(problem_path, [e.solver for e in entries], str(out_dir), bool(animations))
     write_atomic(out / "report.md", markdown(problem, entries, rows, figs, cmd, out))
-    write_atomic(out / "report.html", html_report(problem, entries, rows, figs, cmd))
+    write_atomic(out / "report.html", html_report(problem, entries, rows, figs, cmd,
+                                                  animations or {}))
     return written + [out / "report.md", out / "report.html"] + [
         p for f in figs.values() for p in f.values()]
 
@@ -197,7 +199,7 @@ def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
     return "\n".join(lines)
 
 
-def html_report(problem, entries, rows, figs, cmd) -> str:
+def html_report(problem, entries, rows, figs, cmd, animations=None) -> str:
     esc = html.escape
     cols = columns(problem.model, bool(problem.constraints))
     head = "".join(f"<th>{esc(label)}</th>" for _, label in cols)
@@ -218,6 +220,11 @@ def html_report(problem, entries, rows, figs, cmd) -> str:
         f"<h3>{esc(e.solver)}</h3><pre>{esc(_yaml(e.result.settings))}</pre>"
         for e in entries if e.result is not None)
     notes = f"<ul>{notes}</ul>" if notes else ""
+    movies = "".join(
+        f"<figure><img alt='{esc(name)} animation' src='data:image/gif;base64,"
+        f"{base64.b64encode(files['gif'].read_bytes()).decode('ascii')}'></figure>"
+        for name, files in (animations or {}).items())
+    movies = f"<h2>The robot moving</h2><div class='grid'>{movies}</div>" if movies else ""
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>nhplan comparison: {esc(problem.name)}</title>
 <style>
@@ -238,6 +245,7 @@ pre, code {{ background: #f7f7f7; }} pre {{ padding: 0.5em; }}
 <p>Every number comes from re-simulating the planner's control with CVODES (tolerance 1e-13);
 energies are integrated with the state.</p>
 <div class="grid">{images}</div>
+{movies}
 <h2>Problem</h2><pre>{esc(yaml.safe_dump(_plain(problem.echo), sort_keys=False))}</pre>
 <h2>Settings</h2>{settings}
 <h2>Versions</h2><pre>{esc(str(versions()))}</pre>

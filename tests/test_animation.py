@@ -1,0 +1,54 @@
+"""Animations: a GIF and a filmstrip of the robot, drawn from the model's declared drawing."""
+
+import io
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from workbench import load_problem, solve
+from workbench.cli import main
+from workbench.report import animation
+from workbench.report.robot import polylines
+
+from conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def plan():
+    return solve(load_problem(ROOT / "problems" / "library" / "unicycle.yaml"), solver="ipopt")
+
+
+def test_frames_start_at_the_start_and_end_at_the_goal(plan):
+    model, pb = plan.problem.model, plan.problem
+    shots = animation.frames(plan, 12)
+    assert len(shots) == 12 and shots[0]["t"] == 0 and shots[-1]["t"] == pytest.approx(pb.T)
+    for (got, _), (want, _) in zip(shots[0]["robot"], polylines(model, pb.q0)):
+        np.testing.assert_allclose(got, want, atol=1e-14)
+    for (got, _), (want, _) in zip(shots[-1]["robot"], polylines(model, pb.qd)):
+        np.testing.assert_allclose(got, want, atol=1e-8)          # the verified end point
+    assert shots[-1]["trace"].shape[1] == len(plan.verification.t)
+
+
+def test_the_gif_has_its_frames_and_the_filmstrip_its_snapshots(plan):
+    gif = Image.open(io.BytesIO(animation.gif(plan, count=20)))
+    assert gif.format == "GIF" and gif.n_frames == 20
+    strip = Image.open(io.BytesIO(animation.filmstrip(plan, count=5)))
+    assert strip.format == "PNG" and strip.width > 4 * strip.height
+
+
+def test_compare_embeds_the_animations(tmp_path, capsys):
+    out = tmp_path / "r"
+    problem = ROOT / "problems" / "library" / "unicycle.yaml"
+    assert main(["compare", str(problem), "--solvers", "ipopt,sinusoid", "--out", str(out),
+                 "--animate"]) == 0
+    html = (out / "report.html").read_text()
+    assert html.count("data:image/gif;base64,") == 2
+    assert (out / "animation" / "sinusoid_filmstrip.png").exists()
+    assert "--animate" in next(l for l in capsys.readouterr().out.splitlines()
+                               if "reproduce:" in l)
+
+
+def test_animate_needs_an_output_folder(capsys):
+    assert main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--animate"]) == 2
+    assert "--animate: give --out DIR" in capsys.readouterr().err
