@@ -211,8 +211,8 @@ class LJIPlanner(Planner):
         log = self.log if s["verbose"] else (lambda line: None)
         U = self.cs.node_values(self.u0)
         history, used, grids = [], 0, [s["N"]]
-        log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'LJI obj. (15)':>14} "
-            f"{'cond(Gram)':>10} {'step':>6}" + ("  |Pu|/|u|" if s["energy_step"] else ""))
+        log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'J-inverse objective (15)':>24} "
+            f"{'cond(Gramian)':>13} {'step':>6}" + ("  |Pu|/|u|" if s["energy_step"] else ""))
         while True:
             status, message, U, used, err = self._homotopy(U, history, used, log)
             if status is not Status.CONVERGED or not s["refine"]:
@@ -309,8 +309,8 @@ class LJIPlanner(Planner):
             history.append(row)
             extra = (f"  {row['stationarity']:.2e} (eta {row.get('energy_step', 0):.3g})"
                      if null is not None else "")
-            log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>14.6e} "
-                f"{var.condition:>10.3e} {step:>6.3g}{extra}")
+            log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>24.6e} "
+                f"{var.condition:>13.3e} {step:>6.3g}{extra}")
             used += 1
             U, x, Z, e = U_new, x_new, Z_new, e_new
 
