@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import ProblemError
 from .expressions import evaluate
-from .models.files import CASADI_FUNCTIONS
+from .models.formulas import CASADI_FUNCTIONS
 from .validation import check_keys, did_you_mean, nonnegative_number, positive_number, vector
 
 DEFAULT_TOLERANCE = 1e-6

@@ -29,7 +29,7 @@ from .errors import ProblemError
 from .expressions import evaluate
 from .models.feedback import Feedback
 from .models import ControlAffineSystem, build_model, library
-from .models.files import CASADI_FUNCTIONS
+from .models.formulas import CASADI_FUNCTIONS
 from .reading import read_yaml
 from .symbolic import is_zero, to_sympy
 from .validation import check_keys, choice, vector

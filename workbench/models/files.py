@@ -1,5 +1,8 @@
 """Model files: a robot as data, read into a :class:`ControlAffineSystem`.
 
+Formulas are evaluated by :mod:`workbench.models.formulas`; declared feedbacks are read by
+:mod:`workbench.models.feedback_files`.
+
 A model file (YAML, formulas parsed by :mod:`workbench.expressions`, never ``eval``-ed)
 declares the states, controls, parameters (with defaults and the signs proofs may
 assume), named expressions, the dynamics in one of three forms, outputs and their roles,
@@ -35,27 +38,17 @@ import casadi as ca
 import numpy as np
 
 from ..errors import ModelError, ProblemError
-from ..expressions import MATH_CONSTANTS, evaluate
 from ..reading import read_yaml
 from ..validation import boolean, check_keys, choice, did_you_mean, number
 from .base import ControlAffineSystem, from_pfaffian, parameter_symbols, symbols
-from .feedback import Feedback, induced_inputs
-
-CASADI_FUNCTIONS: dict[str, Callable] = {
-    **{name: getattr(ca, name) for name in ("sin", "cos", "tan", "asin", "acos", "atan",
-                                             "atan2", "sinh", "cosh", "tanh", "exp", "log",
-                                             "sqrt", "sign", "floor")},
-    "abs": ca.fabs,
-}
-"""Functions a model formula may call."""
+from .feedback_files import declared_feedback
+from .formulas import Scope
 
 TOP_KEYS = ("name", "description", "states", "controls", "parameters", "named", "lagrangian",
             "pfaffian", "affine", "outputs", "roles", "drawing", "feedbacks")
 DYNAMICS = ("lagrangian", "pfaffian", "affine")
 SIGNS = ("positive", "nonzero", "real")
 ROLES = ("path", "orientation")
-FEEDBACK_KEYS = ("description", "coordinates", "inputs", "domain", "inverse", "charts", "expect")
-RESERVED = set(MATH_CONSTANTS) | set(CASADI_FUNCTIONS)
 
 
 def load_model_file(path: str | Path, targets: Callable[[str], ControlAffineSystem]):
@@ -66,48 +59,6 @@ def load_model_file(path: str | Path, targets: Callable[[str], ControlAffineSyst
         raise ProblemError(f"{path}: the model file is empty")
     return model_from_dict(data, where=path.name, default_name=path.stem, source=str(path),
                            targets=targets)
-
-
-class _Scope:
-    """The names formulas of one model file may use, and the file name for messages."""
-
-    def __init__(self, where: str):
-        self.where = where
-        self.table: dict[str, ca.SX] = {}
-        self.kind: dict[str, str] = {}
-
-    def add(self, name: str, value: ca.SX, kind: str, at: str) -> None:
-        if not isinstance(name, str) or not name.isidentifier():
-            raise ProblemError(f"{self.where}: {at}: {name!r} is not a valid name (letters, "
-                               f"digits and _; not starting with a digit)")
-        if name in RESERVED:
-            raise ProblemError(f"{self.where}: {at}: {name!r} is reserved for a constant or "
-                               f"function; choose another name")
-        if name in self.table:
-            raise ProblemError(f"{self.where}: {at}: {name!r} is already a {self.kind[name]}")
-        self.table[name] = value
-        self.kind[name] = kind
-
-    def formula(self, text: Any, at: str, extra: Mapping[str, ca.SX] | None = None) -> ca.SX:
-        if isinstance(text, bool) or not isinstance(text, (str, int, float)):
-            raise ProblemError(f"{self.where}: {at}: expected a formula, got "
-                               f"{type(text).__name__}")
-        names = dict(self.table)
-        names.update(extra or {})
-        try:
-            value = evaluate(str(text), names, CASADI_FUNCTIONS, f"{self.where}: {at}")
-        except (TypeError, RuntimeError) as exc:       # e.g. a function called with 3 arguments
-            raise ProblemError(f"{self.where}: {at}: cannot evaluate {text!r}: "
-                               f"{str(exc).splitlines()[0][:120]}") from None
-        except ValueError as exc:
-            raise ProblemError(str(exc)) from None
-        return value if isinstance(value, ca.SX) else ca.SX(value)
-
-    def formulas(self, items: Any, length: int, at: str, what: str) -> list[ca.SX]:
-        if not isinstance(items, list) or len(items) != length:
-            raise ProblemError(f"{self.where}: {at}: expected a list of {length} formulas "
-                               f"({what})")
-        return [self.formula(x, f"{at}[{i}]") for i, x in enumerate(items)]
 
 
 def _entries(value: Any, where: str, at: str, allow_angle: bool) -> list[dict]:
@@ -163,7 +114,7 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
                            f"{', '.join(DYNAMICS)} (found {', '.join(forms) or 'none'})")
     form = forms[0]
     name = str(data.get("name", default_name))
-    scope = _Scope(where)
+    scope = Scope(where)
     states = _entries(data["states"], where, "states", allow_angle=True)
     state_names = [s["name"] for s in states]
     q = symbols(state_names)
@@ -230,12 +181,12 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
             target = targets(str(target_name))
         except ModelError as exc:
             raise ProblemError(f"{where}: {at}: {exc}") from None
-        feedbacks[str(target_name)] = _feedback(spec, model, target, scope, at)
+        feedbacks[str(target_name)] = declared_feedback(spec, model, target, scope, at)
     object.__setattr__(model, "feedbacks", feedbacks)
     return model
 
 
-def _named(value: Any, scope: _Scope, params: ca.SX, values: dict, signs: dict) -> dict:
+def _named(value: Any, scope: Scope, params: ca.SX, values: dict, signs: dict) -> dict:
     """Named expressions, in order; those of the parameters alone are the model's named
     coefficients (symbols of their own in proofs, like D, E, F of (20))."""
     if value is None:
@@ -265,7 +216,7 @@ def _named(value: Any, scope: _Scope, params: ca.SX, values: dict, signs: dict) 
     return coefficients
 
 
-def _affine(spec: Any, scope: _Scope, control_names: list[str], n: int):
+def _affine(spec: Any, scope: Scope, control_names: list[str], n: int):
     where = scope.where
     check_keys(spec, ("f", "G"), f"{where}: affine", required=("G",))
     f = ca.vertcat(*scope.formulas(spec["f"], n, "affine.f", "one per state")) \
@@ -293,7 +244,7 @@ def _state_list(value: Any, state_names: list[str], at: str, where: str) -> list
     return out
 
 
-def _lagrangian(spec: Any, scope: _Scope, q: ca.SX, dq: ca.SX, state_names: list[str]):
+def _lagrangian(spec: Any, scope: Scope, q: ca.SX, dq: ca.SX, state_names: list[str]):
     """A(q) q' = b(q) from dL/dc' = p for each cyclic coordinate c ((19) -> (21))."""
     where = scope.where
     check_keys(spec, ("energy", "momentum", "actuated"), f"{where}: lagrangian",
@@ -338,7 +289,7 @@ def _vanishes(expr: ca.SX) -> bool:
     return True
 
 
-def _pfaffian(spec: Any, scope: _Scope, state_names: list[str]):
+def _pfaffian(spec: Any, scope: Scope, state_names: list[str]):
     where, n = scope.where, len(state_names)
     check_keys(spec, ("A", "b", "actuated"), f"{where}: pfaffian", required=("A", "actuated"))
     rows = spec["A"]
@@ -375,7 +326,7 @@ def _check_solvable(A, actuated, q, params, values, state_names, where, form) ->
                            f"{np.round(points[0], 3).tolist()}; actuate other coordinates")
 
 
-def _outputs(value: Any, scope: _Scope) -> tuple[dict, dict]:
+def _outputs(value: Any, scope: Scope) -> tuple[dict, dict]:
     if value is None:
         return {}, {}
     if not isinstance(value, Mapping):
@@ -413,7 +364,7 @@ def _roles(value: Any, where: str, state_names: list[str], outputs: dict) -> dic
     return roles
 
 
-def _drawing(value: Any, scope: _Scope) -> dict:
+def _drawing(value: Any, scope: Scope) -> dict:
     if value is None:
         return {}
     if not isinstance(value, Mapping):
@@ -438,101 +389,3 @@ def _no_velocities(where: str, dq: ca.SX, exprs: dict) -> None:
         if ca.depends_on(e, dq):
             raise ProblemError(f"{where}: {what} uses a velocity (d<state>); velocities may "
                                f"appear only in lagrangian.energy")
-
-
-def _feedback(spec: Any, model: ControlAffineSystem, target: ControlAffineSystem,
-              scope: _Scope, at: str) -> Feedback:
-    """A declared feedback z = phi(q), u = alpha + beta v to ``target`` ((3), (14))."""
-    where = scope.where
-    check_keys(spec, FEEDBACK_KEYS, f"{where}: {at}", required=("coordinates", "inputs"))
-    coords = check_keys(spec["coordinates"], target.state_names, f"{where}: {at}.coordinates",
-                        required=target.state_names)
-    phi = ca.vertcat(*[scope.formula(coords[z], f"{at}.coordinates.{z}")
-                       for z in target.state_names])
-    if spec["inputs"] == "induced":
-        alpha, beta = induced_inputs(model, target, phi)
-    else:
-        v = {n: target.u[i] for i, n in enumerate(target.control_names)}
-        clash = set(v) & set(scope.table)
-        if clash:
-            raise ProblemError(f"{where}: {at}.inputs: the input {sorted(clash)[0]!r} of "
-                               f"{target.name} is also a name of this model")
-        inputs = check_keys(spec["inputs"], model.control_names, f"{where}: {at}.inputs",
-                            required=model.control_names)
-        u_of_v = ca.vertcat(*[scope.formula(inputs[c], f"{at}.inputs.{c}", v)
-                              for c in model.control_names])
-        beta = ca.jacobian(u_of_v, target.u)
-        if ca.depends_on(beta, target.u):
-            raise ProblemError(f"{where}: {at}.inputs: u must be affine in the inputs of "
-                               f"{target.name} ({', '.join(target.control_names)})")
-        alpha = ca.substitute(u_of_v, target.u, ca.DM.zeros(target.m))
-    domain = spec.get("domain") or {}
-    check_keys(domain, ("nonzero", "positive"), f"{where}: {at}.domain")
-    if len(domain) > 1:
-        raise ProblemError(f"{where}: {at}.domain: give one of nonzero, positive")
-    kind, text = next(iter(domain.items())) if domain else ("nonzero", None)
-    domain_q = None if text is None else scope.formula(text, f"{at}.domain.{kind}")
-    domain_text = "everywhere" if text is None else (f"{text} != 0" if kind == "nonzero"
-                                                       else f"{text} > 0")
-    charts = spec.get("charts") or {}
-    if not isinstance(charts, Mapping):
-        raise ProblemError(f"{where}: {at}.charts: expected a mapping name -> formula of the "
-                           f"states")
-    chart = symbols([str(c) for c in charts])
-    chart_q = ca.vertcat(*[scope.formula(f, f"{at}.charts.{c}") for c, f in charts.items()]) \
-        if charts else ca.SX(0, 1)
-    inverse = None
-    if "inverse" in spec:
-        inverse = _inverse(spec["inverse"], model, target, chart, scope, at)
-    if inverse is None or domain_q is None:
-        domain_z = ca.SX(1)
-    else:
-        back = ca.substitute(domain_q, model.q, inverse)
-        domain_z = back ** 2 if kind == "nonzero" else back
-    fb = Feedback(f"{model.name} -> {target.name}", model, target, phi, alpha, beta, inverse,
-                  chart, chart_q, domain_z, domain_text, domain_q, kind)
-    if inverse is not None:
-        _check_inverse(fb, f"{where}: {at}.inverse")
-    return fb
-
-
-def _inverse(value, model, target, chart, scope, at) -> ca.SX:
-    """q as formulas of z and the chart parameters; an entry may use the ones before it."""
-    where = scope.where
-    check_keys(value, model.state_names, f"{where}: {at}.inverse", required=model.state_names)
-    names = {n: target.q[i] for i, n in enumerate(target.state_names)}
-    names.update({chart[i].name(): chart[i] for i in range(chart.numel())})
-    names.update({k: v for k, v in scope.table.items() if scope.kind[k] in ("parameter",)})
-    names.update({k: v for k, v in scope.table.items()
-                  if scope.kind[k] == "named expression" and not ca.depends_on(v, model.q)})
-    solved = {}
-    for state, text in value.items():
-        inner = dict(names)
-        inner.update(solved)
-        try:
-            expr = evaluate(str(text), inner, CASADI_FUNCTIONS, f"{where}: {at}.inverse.{state}")
-        except ValueError as exc:
-            raise ProblemError(str(exc)) from None
-        solved[state] = expr if isinstance(expr, ca.SX) else ca.SX(expr)
-    return ca.vertcat(*[solved[n] for n in model.state_names])
-
-
-def _check_inverse(fb: Feedback, at: str) -> None:
-    """inverse(phi(q), chart(q)) = q at random points of the domain."""
-    f = fb.functions
-    dom = None if fb.domain_q is None else ca.Function("d", [fb.source.q],
-                                                        [fb.numeric(fb.domain_q)])
-    rng = np.random.default_rng(4)
-    tried = 0
-    for _ in range(200):
-        q = rng.uniform(-2.5, 2.5, fb.source.n)
-        if dom is not None and abs(float(dom(q))) < 1e-2:
-            continue
-        tried += 1
-        back = np.array(f["inverse"](f["phi"](q), fb.chart_of(q))).ravel()
-        if not np.allclose(back, q, atol=1e-8 * max(1.0, np.abs(q).max())):
-            raise ProblemError(f"{at}: does not invert the coordinates: at q = "
-                               f"{np.round(q, 4).tolist()} it gives {np.round(back, 4).tolist()}"
-                               f"; check the formulas and the charts")
-        if tried >= 20:
-            break

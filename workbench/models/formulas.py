@@ -1,0 +1,67 @@
+"""Formulas of a model file: the functions they may call and the names they may use.
+
+A :class:`Scope` collects the names one model file defines (parameters, states, their
+velocities, named expressions, outputs) and evaluates formulas against them through the
+safe parser of :mod:`workbench.expressions` (never ``eval``), as CasADi expressions.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Mapping
+
+import casadi as ca
+
+from ..errors import ProblemError
+from ..expressions import MATH_CONSTANTS, evaluate
+
+CASADI_FUNCTIONS: dict[str, Callable] = {
+    **{name: getattr(ca, name) for name in ("sin", "cos", "tan", "asin", "acos", "atan",
+                                             "atan2", "sinh", "cosh", "tanh", "exp", "log",
+                                             "sqrt", "sign", "floor")},
+    "abs": ca.fabs,
+}
+"""Functions a model formula may call."""
+
+RESERVED = set(MATH_CONSTANTS) | set(CASADI_FUNCTIONS)
+
+
+class Scope:
+    """The names formulas of one model file may use, and the file name for messages."""
+
+    def __init__(self, where: str):
+        self.where = where
+        self.table: dict[str, ca.SX] = {}
+        self.kind: dict[str, str] = {}
+
+    def add(self, name: str, value: ca.SX, kind: str, at: str) -> None:
+        if not isinstance(name, str) or not name.isidentifier():
+            raise ProblemError(f"{self.where}: {at}: {name!r} is not a valid name (letters, "
+                               f"digits and _; not starting with a digit)")
+        if name in RESERVED:
+            raise ProblemError(f"{self.where}: {at}: {name!r} is reserved for a constant or "
+                               f"function; choose another name")
+        if name in self.table:
+            raise ProblemError(f"{self.where}: {at}: {name!r} is already a {self.kind[name]}")
+        self.table[name] = value
+        self.kind[name] = kind
+
+    def formula(self, text: Any, at: str, extra: Mapping[str, ca.SX] | None = None) -> ca.SX:
+        if isinstance(text, bool) or not isinstance(text, (str, int, float)):
+            raise ProblemError(f"{self.where}: {at}: expected a formula, got "
+                               f"{type(text).__name__}")
+        names = dict(self.table)
+        names.update(extra or {})
+        try:
+            value = evaluate(str(text), names, CASADI_FUNCTIONS, f"{self.where}: {at}")
+        except (TypeError, RuntimeError) as exc:       # e.g. a function called with 3 arguments
+            raise ProblemError(f"{self.where}: {at}: cannot evaluate {text!r}: "
+                               f"{str(exc).splitlines()[0][:120]}") from None
+        except ValueError as exc:
+            raise ProblemError(str(exc)) from None
+        return value if isinstance(value, ca.SX) else ca.SX(value)
+
+    def formulas(self, items: Any, length: int, at: str, what: str) -> list[ca.SX]:
+        if not isinstance(items, list) or len(items) != length:
+            raise ProblemError(f"{self.where}: {at}: expected a list of {length} formulas "
+                               f"({what})")
+        return [self.formula(x, f"{at}[{i}]") for i, x in enumerate(items)]
