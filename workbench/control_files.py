@@ -11,7 +11,6 @@ allow, made regular by a small sinusoid where it is singular.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +18,7 @@ import numpy as np
 
 from . import controls
 from .errors import ProblemError
+from .reading import read_json
 from .validation import check_keys, matrix, vector
 
 DEFAULT_SEGMENTS = 40
@@ -66,13 +66,10 @@ def from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> cont
     if not isinstance(spec, str):
         raise ProblemError(f"{where}: expected the path of a result.json")
     path = Path(spec) if Path(spec).is_absolute() else base_dir / spec
-    try:
-        data = json.loads(path.read_text())["control"]
-    except OSError as exc:
-        raise ProblemError(f"{where}: cannot read {path}: {exc.strerror}") from None
-    except (ValueError, KeyError, TypeError) as exc:
-        raise ProblemError(f"{where}: {path} holds no readable control ({exc})") from None
-    return from_dict_checked(data, m, T, f"{where}: {path}")
+    data = read_json(path, where)
+    if not isinstance(data, dict) or "control" not in data:
+        raise ProblemError(f"{where}: {path} holds no control (not a result file of nhplan)")
+    return from_dict_checked(data["control"], m, T, f"{where}: {path}")
 
 
 def default_initial_control(model, q0, qd, T: float, rank_tolerance: float = 1e-8):

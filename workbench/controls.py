@@ -190,12 +190,22 @@ def project(control: Control, breakpoints, degree: int = 0, points: int = 8) -> 
 
 def from_dict(data: dict) -> Control:
     """Rebuild a control written by :meth:`Control.to_dict` (for closed-form kinds: its
-    piecewise-cubic projection)."""
+    piecewise-cubic projection).  Breakpoints must start at 0 and increase strictly, and
+    every number must be finite."""
+    if not isinstance(data, dict):
+        raise ValueError(f"expected a mapping, got {type(data).__name__}")
     if data.get("kind") != "piecewise_polynomial":
-        if "projection" not in data:
+        if not isinstance(data.get("projection"), dict):
             raise ValueError(f"a control of kind {data.get('kind')!r} cannot be read back")
         data = data["projection"]
-    return piecewise_polynomial(data["breakpoints"], data["coefficients"])
+    bp = np.asarray(data["breakpoints"], float)
+    c = np.asarray(data["coefficients"], float)
+    if bp.ndim != 1 or bp.size < 2 or not np.all(np.isfinite(bp)) or bp[0] != 0 \
+            or not np.all(np.diff(bp) > 0):
+        raise ValueError("breakpoints must be finite, start at 0 and increase strictly")
+    if c.ndim != 3 or c.shape[0] != bp.size - 1 or not np.all(np.isfinite(c)):
+        raise ValueError("coefficients must be finite, of shape (segments, degree + 1, m)")
+    return piecewise_polynomial(bp, c)
 
 
 def stack(first: Control, second: Control) -> Control:

@@ -39,6 +39,8 @@ MATH_FUNCTIONS: dict[str, Callable[..., Any]] = {
                  "sinh", "cosh", "tanh", "exp", "log", "sqrt")
 }
 MATH_CONSTANTS = {"pi": math.pi, "e": math.e}
+MAX_LENGTH = 2000
+"""The longest formula accepted (a problem file's formulas are a line each)."""
 
 
 def evaluate(text: str, names: Mapping[str, Any] | None = None,
@@ -61,10 +63,13 @@ def evaluate(text: str, names: Mapping[str, Any] | None = None,
     table = dict(MATH_CONSTANTS)
     table.update(names or {})
     funcs = MATH_FUNCTIONS if functions is None else functions
+    if len(str(text)) > MAX_LENGTH:
+        raise ExpressionError(f"{where}: a formula of {len(str(text))} characters; formulas "
+                              f"are limited to {MAX_LENGTH}")
     try:
         # "^" means a power, as in the paper; replacing it keeps the precedence of "**".
         tree = ast.parse(str(text).strip().replace("^", "**"), mode="eval")
-    except SyntaxError:
+    except (SyntaxError, RecursionError, MemoryError, ValueError):
         raise ExpressionError(f"{where}: cannot parse {text!r} as a formula") from None
 
     def walk(node: ast.AST) -> Any:
@@ -93,6 +98,8 @@ def evaluate(text: str, names: Mapping[str, Any] | None = None,
 
     try:
         return walk(tree)
+    except RecursionError:
+        raise ExpressionError(f"{where}: the formula nests too deeply") from None
     except ZeroDivisionError:
         raise ExpressionError(f"{where}: division by zero in {text!r}") from None
     except (OverflowError, ValueError, TypeError) as exc:

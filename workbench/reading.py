@@ -1,11 +1,25 @@
-"""Reading the YAML files a user names (problem, settings, model, equivalence files).
+"""Reading the files a user names: problem, settings, model, equivalence and result files.
 
-YAML goes through ``yaml.safe_load`` only: no tags that build Python objects, no code.
-Every error names the file and, where the parser knows it, the line and column.
+One layer, so that every file meets the same checks before it is parsed:
+
+* a regular file (a FIFO, a device such as /dev/zero or a folder is refused: no hang, no
+  endless read) of at most :data:`MAX_BYTES`;
+* UTF-8 text (a byte-order mark is accepted; anything else gets "not UTF-8 text");
+* YAML through ``yaml.safe_load`` semantics only (no tags that build Python objects), with
+  at most :data:`MAX_ALIASES` aliases, no alias to a node that contains it, and at most
+  :data:`MAX_VALUES` values once aliases are expanded (a "billion laughs" file is refused,
+  not expanded), and duplicate keys refused with both line numbers (YAML would keep the
+  last silently);
+* JSON likewise with duplicate keys refused, and nesting deeper than Python can parse
+  reported as an error.
+
+Every error is one line naming the file.
 """
 
 from __future__ import annotations
 
+import json
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -13,17 +27,145 @@ import yaml
 
 from .errors import ProblemError
 
+MAX_BYTES = 16 * 2 ** 20
+MAX_ALIASES = 100
+MAX_VALUES = 100_000
+
+
+def read_text(path: str | Path, where: str = "") -> str:
+    """The UTF-8 text of a regular file of at most MAX_BYTES."""
+    label = where or str(path)
+    if "\0" in str(path):
+        raise ProblemError(f"{label}: a file name cannot contain a NUL character")
+    path = Path(path)
+    try:
+        info = path.stat()
+    except OSError as exc:
+        raise ProblemError(f"{label}: cannot read {path}: {exc.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise ProblemError(f"{label}: {path} is not a regular file (a folder, pipe or device); "
+                           f"name a file")
+    if info.st_size > MAX_BYTES:
+        raise ProblemError(f"{label}: {path} has {info.st_size} bytes; input files are limited "
+                           f"to {MAX_BYTES} bytes")
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_BYTES + 1)
+    except OSError as exc:
+        raise ProblemError(f"{label}: cannot read {path}: {exc.strerror}") from None
+    if len(data) > MAX_BYTES:
+        raise ProblemError(f"{label}: {path} is larger than {MAX_BYTES} bytes")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ProblemError(f"{label}: {path} is not UTF-8 text (byte {exc.start}); save it "
+                           f"as UTF-8") from None
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader with an alias budget and duplicate keys refused."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self.aliases = 0
+        self.open_anchors = set()
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            self.aliases += 1
+            line = event.start_mark.line + 1
+            if self.aliases > MAX_ALIASES:
+                raise yaml.YAMLError(f"more than {MAX_ALIASES} aliases (line {line}); write "
+                                     f"the values out")
+            if event.anchor in self.open_anchors:
+                raise yaml.YAMLError(f"the alias *{event.anchor} on line {line} refers to a "
+                                     f"value that contains it")
+            return super().compose_node(parent, index)
+        anchor = getattr(event, "anchor", None)
+        if anchor is not None:
+            self.open_anchors.add(anchor)
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self.open_anchors.discard(anchor)
+
+    def get_single_node(self):
+        node = super().get_single_node()
+        if node is not None and _expanded_size(node) > MAX_VALUES:
+            raise yaml.YAMLError(f"the file expands to more than {MAX_VALUES} values through "
+                                 f"its aliases")
+        return node
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue                  # "<<: *base": merged keys may be overridden
+            key = self.construct_object(key_node, deep=True)
+            try:
+                hash(key)
+            except TypeError:
+                raise yaml.YAMLError(f"a mapping key on line {key_node.start_mark.line + 1} "
+                                     f"is not a plain value") from None
+            if key in seen:
+                raise yaml.YAMLError(f"duplicate key {str(key)[:40]!r} on lines {seen[key]} and "
+                                     f"{key_node.start_mark.line + 1}; keep one")
+            seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep)
+
+
+def _expanded_size(node) -> int:
+    """The number of values the node graph stands for with every alias expanded (shared
+    nodes counted once per use), computed without expanding it."""
+    memo = {}
+
+    def size(n) -> int:
+        if id(n) in memo:
+            return memo[id(n)]
+        if isinstance(n, yaml.SequenceNode):
+            total = 1 + sum(size(c) for c in n.value)
+        elif isinstance(n, yaml.MappingNode):
+            total = 1 + sum(size(k) + size(v) for k, v in n.value)
+        else:
+            total = 1
+        memo[id(n)] = total
+        return total
+    return size(node)
+
 
 def read_yaml(path: str | Path, where: str = "") -> Any:
     """Read a YAML file safely; errors name the file."""
-    path = Path(path)
+    text = read_text(path, where)
+    loader = _Loader(text)
     try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ProblemError(f"{where or path}: cannot read {path}: {exc.strerror}") from None
-    try:
-        return yaml.safe_load(text)
+        return loader.get_single_data()
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        raise ProblemError(f"{path}: not valid YAML{at}: {getattr(exc, 'problem', exc)}") from None
+        reason = str(getattr(exc, "problem", None) or exc).splitlines()[0][:200]
+        raise ProblemError(f"{path}: not valid YAML{at}: {reason}") from None
+    except RecursionError:
+        raise ProblemError(f"{path}: the YAML nests too deeply (or refers to itself)") from None
+    finally:
+        loader.dispose()
+
+
+def read_json(path: str | Path, where: str = "") -> Any:
+    """Read a JSON file (a result file) safely: duplicate keys and deep nesting refused."""
+    text = read_text(path, where)
+
+    def pairs(items):
+        out = {}
+        for k, v in items:
+            if k in out:
+                raise ValueError(f"duplicate key {k[:40]!r}")
+            out[k] = v
+        return out
+
+    try:
+        return json.loads(text, object_pairs_hook=pairs)
+    except RecursionError:
+        raise ProblemError(f"{where or path}: the JSON nests too deeply") from None
+    except ValueError as exc:
+        raise ProblemError(f"{where or path}: not valid JSON: {str(exc)[:200]}") from None

@@ -245,15 +245,14 @@ def load_result(path: str | Path) -> PlanResult:
     from .problem import problem_from_dict
     from .status import Status
     from .verify import verify
+    from .reading import read_json
     path = Path(path)
+    data = read_json(path)
     try:
-        data = json.loads(path.read_text())
         info = data["problem"]
         base = Path(info.get("base_dir") or path.parent)
         problem = problem_from_dict(info["echo"], base_dir=base, default_name=info["name"])
         status = Status(data["status"])
-    except OSError as exc:
-        raise ProblemError(f"{path}: cannot read: {exc.strerror}") from None
     except (ValueError, KeyError, TypeError) as exc:
         raise ProblemError(f"{path}: not a result file of nhplan ({exc})") from None
     control = None if data.get("control") is None else from_dict_checked(

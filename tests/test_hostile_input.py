@@ -1,0 +1,135 @@
+"""Hostile input gets one line, promptly: encodings, special files, YAML bombs, duplicate
+keys, huge formulas, broken result files (classes found by the fuzz run of issue 14)."""
+
+import json
+import os
+import threading
+
+import pytest
+
+from workbench import load_problem, load_result
+from workbench.cli import main
+from workbench.errors import ProblemError
+from workbench.reading import MAX_ALIASES, MAX_BYTES
+
+from conftest import paper_text
+
+TASK = "model: unicycle\nhorizon: 10\nstart: [0, 0, 0]\ngoal: [1, 0.5, 0]\n"
+
+
+def _one_line_error(path, message):
+    with pytest.raises(ProblemError) as info:
+        load_problem(path)
+    text = str(info.value)
+    assert message in text and "\n" not in text and len(text) < 1000, text
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-32", "cp1252"])
+def test_a_file_that_is_not_utf8(tmp_path, encoding):
+    path = tmp_path / "p.yaml"
+    path.write_bytes(("# é\n" + TASK).encode(encoding))
+    _one_line_error(path, "is not UTF-8 text")
+
+
+def test_a_utf8_byte_order_mark_is_fine(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_bytes(b"\xef\xbb\xbf" + TASK.encode())
+    assert load_problem(path).model.name == "unicycle"
+
+
+def test_binary_garbage(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_bytes(bytes(range(256)) * 4)
+    _one_line_error(path, str(path))
+
+
+def test_a_fifo_does_not_hang(tmp_path):
+    path = tmp_path / "pipe.yaml"
+    os.mkfifo(path)
+    done = []
+    worker = threading.Thread(target=lambda: done.append(pytest.raises(ProblemError,
+                                                                         load_problem, path)))
+    worker.start()
+    worker.join(5)
+    assert done and "not a regular file" in str(done[0].value)
+
+
+@pytest.mark.parametrize("path", ["/dev/zero", "/tmp"])
+def test_devices_and_folders_are_refused(path):
+    _one_line_error(path, "is not a regular file")
+
+
+def test_a_huge_file_is_refused_before_reading(tmp_path):
+    path = tmp_path / "big.yaml"
+    with open(path, "wb") as fh:
+        fh.truncate(MAX_BYTES + 1)                 # sparse: nothing is written or read
+    _one_line_error(path, "input files are limited")
+
+
+def test_a_nul_in_a_settings_path(write_problem):
+    _one_line_error(write_problem(TASK + "solver: {name: ipopt, settings: \"a\\0b.yaml\"}\n"),
+                    "cannot contain a NUL")
+
+
+def test_billion_laughs_is_refused(write_problem):
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 10) + "]" for i in range(1, 10)]
+    _one_line_error(write_problem("\n".join(lines) + "\n" + TASK), "expands to more than")
+
+
+def test_too_many_aliases(write_problem):
+    lines = ["a: &a 1"] + [f"b{i}: *a" for i in range(MAX_ALIASES + 1)]
+    _one_line_error(write_problem("\n".join(lines) + "\n" + TASK),
+                    f"more than {MAX_ALIASES} aliases")
+
+
+def test_a_self_referencing_alias(write_problem):
+    _one_line_error(write_problem(TASK + "description: &d [*d]\n"), "refers to a value that "
+                    "contains it")
+
+
+def test_duplicate_keys_name_both_lines(write_problem):
+    _one_line_error(write_problem(TASK + "horizon: 20\n"), "duplicate key 'horizon' on lines 2 and 5")
+
+
+def test_a_million_character_formula(write_problem):
+    _one_line_error(write_problem(TASK.replace("horizon: 10", "horizon: " + "1+" * 500000 + "1")),
+                    "formulas are limited to")
+
+
+@pytest.mark.parametrize("control, message", [
+    (None, "no readable control"), ("x", "no readable control"), (3, "no readable control"),
+    ({"kind": "piecewise_polynomial", "breakpoints": [0, float("nan"), 10],
+      "coefficients": [[[0.1, 0.1]], [[0.1, 0.1]]]}, "breakpoints must be finite"),
+    ({"kind": "piecewise_polynomial", "breakpoints": [0, 6, 4, 10],
+      "coefficients": [[[0.1, 0.1]]] * 3}, "increase strictly"),
+])
+def test_warm_start_files_are_checked(write_problem, tmp_path, control, message):
+    (tmp_path / "r.json").write_text(json.dumps({"control": control}))
+    _one_line_error(write_problem(TASK + "initial_control: {result: r.json}\n"), message)
+
+
+def test_deeply_nested_json(write_problem, tmp_path):
+    (tmp_path / "r.json").write_text("[" * 100000 + "]" * 100000)
+    _one_line_error(write_problem(TASK + "initial_control: {result: r.json}\n"), "nests too deeply")
+
+
+def test_a_duplicate_key_in_a_result_file(tmp_path):
+    path = tmp_path / "result.json"
+    path.write_text('{"status": "solved", "status": "failed"}')
+    with pytest.raises(ProblemError, match="duplicate key 'status'"):
+        load_result(path)
+
+
+def test_the_cli_gives_exit_2_and_one_line(tmp_path, capsys):
+    path = tmp_path / "p.yaml"
+    path.write_bytes(paper_text().encode("utf-16"))
+    assert main(["solve", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("nhplan: error:") and err.count("\n") == 1
+
+
+def test_ordinary_anchors_and_merge_keys_still_work(write_problem):
+    pb = load_problem(write_problem(TASK + "solver: {name: ipopt, settings: &s {N: 50}}\n"
+                                    "planner_settings: {lji: {<<: *s, degree: 2}}\n"))
+    assert pb.settings["ipopt"] == {"N": 50} and pb.settings["lji"] == {"N": 50, "degree": 2}
