@@ -133,3 +133,20 @@ def test_ordinary_anchors_and_merge_keys_still_work(write_problem):
     pb = load_problem(write_problem(TASK + "solver: {name: ipopt, settings: &s {N: 50}}\n"
                                     "planner_settings: {lji: {<<: *s, degree: 2}}\n"))
     assert pb.settings["ipopt"] == {"N": 50} and pb.settings["lji"] == {"N": 50, "degree": 2}
+
+
+@pytest.mark.parametrize("options, message", [
+    ("{output_file: out.txt}", "file options are refused"),
+    ("{option_file_name: /etc/passwd}", "file options are refused"),
+    ("{tol: -1}", "ipopt.tol: IPOPT refuses -1"),
+    ("{max_iter: -1}", "ipopt.max_iter: IPOPT refuses -1"),
+    ("{TOL: 1.0e-8}", "No such IPOPT option: TOL"),
+    ("{print_level: high}", "ipopt.print_level: IPOPT refuses 'high'"),
+    ("{tol: 1.0e-9, max_iter: -5}", "ipopt.max_iter: IPOPT refuses -5"),
+    ("{print_level: 2.5}", "expected a whole number"),
+])
+def test_ipopt_options_are_checked_at_load(write_problem, tmp_path, options, message):
+    """Even in the settings of a planner that is not run; nothing is written."""
+    _one_line_error(write_problem(TASK + f"solver: lji\nplanner_settings: {{ipopt: {{ipopt: "
+                                         f"{options}}}}}\n"), message)
+    assert not (tmp_path / "out.txt").exists() and not os.path.exists("out.txt")

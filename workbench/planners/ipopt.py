@@ -50,6 +50,75 @@ IPOPT_STATUS = {
 """IPOPT's return statuses as nhplan statuses; any other is a solver error."""
 
 
+INTEGER_OPTIONS = ("print_level", "max_iter", "max_soc", "acceptable_iter",
+                   "watchdog_shortened_iter_trigger", "limited_memory_max_history")
+"""IPOPT's integer options a float could be mistaken for (CasADi would truncate 2.5)."""
+
+
+def _ipopt_options(value, where):
+    """IPOPT options, checked at load: IPOPT parses them on a one-variable NLP (its console
+    output captured), and its file options are refused, since a problem file must not make
+    nhplan read or write files it does not declare."""
+    options = scalar_mapping(value, where)
+    for key in options:
+        if "file" in str(key).lower():
+            raise ProblemError(f"{where}.{key}: IPOPT's file options are refused (a problem "
+                               f"file may not make nhplan read or write other files)")
+    if options:
+        for key, v in options.items():
+            if isinstance(v, float) and not v.is_integer() and key in INTEGER_OPTIONS:
+                raise ProblemError(f"{where}.{key}: expected a whole number, got {v!r}")
+        if _ipopt_rejects(options):
+            for key, v in options.items():              # which one: each alone
+                complaint = _ipopt_rejects({key: v})
+                if complaint:
+                    raise ProblemError(f"{where}.{key}: IPOPT refuses {v!r}: {complaint}")
+            raise ProblemError(f"{where}: IPOPT refuses this combination of options")
+    return options
+
+
+def _ipopt_rejects(options: dict) -> str | None:
+    """IPOPT's first complaint about ``options`` (None if it accepts them)."""
+    import os
+    import sys
+    import tempfile
+    x = ca.SX.sym("x")
+    with tempfile.TemporaryFile() as console:
+        sys.stdout.flush()
+        saved = os.dup(1)
+        os.dup2(console.fileno(), 1)
+        try:
+            ca.nlpsol("check", "ipopt", {"x": x, "f": x ** 2},
+                      {"ipopt": {**DEFAULT_IPOPT_OPTIONS, **options}, "print_time": False})
+            error = None
+        except RuntimeError as exc:
+            error = str(exc)
+        finally:
+            _flush_c_stdout()                    # IPOPT prints through C's buffered stdout
+            os.dup2(saved, 1)
+            os.close(saved)
+        console.seek(0)
+        text = console.read().decode("utf-8", "replace")
+    if error is None:
+        return None
+    import re
+    lines = [re.sub(r"^\S*\.(cpp|hpp):\d+:\s*", "", line).strip()
+             for line in (text + "\n" + error).splitlines()]
+    for line in lines:
+        if "not a valid" in line or "no such ipopt option" in line.lower() or \
+                "type mismatch" in line:
+            return line[:200]
+    return "not a valid value or option (see IPOPT's option documentation)"
+
+
+def _flush_c_stdout() -> None:
+    import ctypes
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):
+        pass
+
+
 def _guess(value, where):
     if not isinstance(value, dict) or len(value) != 1 or next(iter(value)) not in ("planner",
                                                                                    "result"):
@@ -74,7 +143,8 @@ SCHEMA = Schema(
     Field("M", positive_int, 4, "RK4 steps per interval"),
     Field("expand", boolean, False, "expand the NLP to SX before solving: faster iterations, "
           "much slower build (0.6 s at N = 100); false keeps CasADi's mapped MX graph"),
-    Field("ipopt", scalar_mapping, {}, "IPOPT options passed to casadi.nlpsol unchanged "
+    Field("ipopt", _ipopt_options, {}, "IPOPT options passed to casadi.nlpsol (checked by "
+          "IPOPT at load; its file options are refused) "
           f"(defaults: {DEFAULT_IPOPT_OPTIONS})"),
     Field("initial_guess", _guess, None, "{planner: NAME}: start from that planner's verified "
           "plan; {result: FILE}: from a result file; default: the problem's initial control"),
