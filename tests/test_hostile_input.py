@@ -150,3 +150,14 @@ def test_ipopt_options_are_checked_at_load(write_problem, tmp_path, options, mes
     _one_line_error(write_problem(TASK + f"solver: lji\nplanner_settings: {{ipopt: {{ipopt: "
                                          f"{options}}}}}\n"), message)
     assert not (tmp_path / "out.txt").exists() and not os.path.exists("out.txt")
+
+
+@pytest.mark.parametrize("planner, setting, message", [
+    ("lji", "{degree: 10}", "from 1 to 9 (CasADi's collocation nodes go up to 9)"),
+    ("lji", "{N: 1000000000000}", "from 1 to 20000"),
+    ("ipopt", "{M: 1000000000000000000}", "from 1 to 1000"),
+    ("sinusoid", "{refinements: 1000000000}", "from 1 to 60"),
+])
+def test_size_settings_have_bounds(write_problem, planner, setting, message):
+    _one_line_error(write_problem(TASK + f"solver: {{name: {planner}, settings: {setting}}}\n"),
+                    message)

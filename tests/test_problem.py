@@ -35,7 +35,7 @@ def test_the_paper_problem_is_read(src_paper):
     ("start: [0, 0, pi/8]", "start: [0, 0]", "start: expected 3 numbers (phi, theta1, theta2), got 2"),
     ("goal: [-pi/10, pi/6, pi/2]", "goal: [-pi/10, pi/6, tau]", "goal[2]: unknown name 'tau'"),
     ("goal: [-pi/10, pi/6, pi/2]", "goal: [-pi/10, pi/6, .nan]", "goal[2]: expected a finite number"),
-    ("{N: 50}", "{N: -3}", "solver.settings.N: expected a positive integer, got -3"),
+    ("{N: 50}", "{N: -3}", "solver.settings.N: expected a whole number from 1 to 20000"),
     ("{N: 50}", "{n: 50}", "solver.settings.n: unknown key; did you mean 'N'?"),
     ("{N: 50}", "{integrator: rk5}", "solver.settings.integrator: expected one of rk4, cvodes, "
                                       "got 'rk5'; did you mean 'rk4'?"),

@@ -81,6 +81,16 @@ def nonnegative_int(value: Any, where: str) -> int:
     return value
 
 
+def int_between(lo: int, hi: int, why: str = ""):
+    """A checker for whole numbers in [lo, hi]; ``why`` explains the upper bound."""
+    def check(value: Any, where: str) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            raise ProblemError(f"{where}: expected a whole number from {lo} to {hi}"
+                               f"{' (' + why + ')' if why else ''}, got {str(value)[:40]}")
+        return value
+    return check
+
+
 def boolean(value: Any, where: str) -> bool:
     if not isinstance(value, bool):
         raise ProblemError(f"{where}: expected true or false, got {value!r}")

@@ -29,7 +29,7 @@ import numpy as np
 from .. import controls
 from ..control_files import from_result
 from ..errors import ProblemError
-from ..validation import (Field, Schema, boolean, choice, nonnegative_int, positive_int,
+from ..validation import (Field, Schema, boolean, choice, int_between,
                           scalar_mapping)
 from ..status import Status
 from .base import PlanOutcome, Planner, register
@@ -136,11 +136,12 @@ def _planner_names(value, where):
 
 
 SCHEMA = Schema(
-    Field("N", positive_int, 100, "number of control intervals"),
-    Field("degree", nonnegative_int, 0, "polynomial degree of the control on each interval"),
+    Field("N", int_between(1, 20000, "larger grids exceed memory and time"), 100,
+          "number of control intervals"),
+    Field("degree", int_between(0, 9), 0, "polynomial degree of the control on each interval"),
     Field("integrator", choice(["rk4", "cvodes"]), "rk4",
           "interval integrator: rk4 (M fixed steps) or cvodes (CasADi's adaptive integrator)"),
-    Field("M", positive_int, 4, "RK4 steps per interval"),
+    Field("M", int_between(1, 1000), 4, "RK4 steps per interval"),
     Field("expand", boolean, False, "expand the NLP to SX before solving: faster iterations, "
           "much slower build (0.6 s at N = 100); false keeps CasADi's mapped MX graph"),
     Field("ipopt", _ipopt_options, {}, "IPOPT options passed to casadi.nlpsol (checked by "

@@ -33,7 +33,7 @@ from ..errors import ProblemError
 from ..inverses import FORMULATIONS, INVERSES, weights
 from ..control_files import from_description
 from ..status import Status
-from ..validation import (Field, Schema, boolean, choice, nonnegative_number, positive_int,
+from ..validation import (Field, Schema, boolean, choice, int_between, nonnegative_number,
                           positive_number)
 from .base import PlanOutcome, Planner, register
 
@@ -43,8 +43,10 @@ def _any(value, where):
 
 
 SCHEMA = Schema(
-    Field("N", positive_int, 100, "number of control intervals"),
-    Field("degree", positive_int, 3, "collocation nodes per interval (controls of degree - 1)"),
+    Field("N", int_between(1, 20000, "larger grids exceed memory and time"), 100,
+          "number of control intervals"),
+    Field("degree", int_between(1, 9, "CasADi's collocation nodes go up to 9"), 3,
+          "collocation nodes per interval (controls of degree - 1)"),
     Field("nodes", choice(["legendre", "radau"]), "legendre", "collocation node family"),
     Field("inverse", choice(INVERSES), "slji",
           "slji (Q = A^T A, S = A^T B, R = B^T B), moore-penrose (Q = S = 0, R = I) or custom"),
@@ -64,9 +66,10 @@ SCHEMA = Schema(
           "also |P u| <= stationarity_tol |u|"),
     Field("refine", boolean, True, "when the plan misses the goal in the independent "
           "re-simulation, double N and continue"),
-    Field("max_N", positive_int, 1600, "the finest grid refine may use"),
+    Field("max_N", int_between(1, 20000), 1600, "the finest grid refine may use"),
     Field("tol", positive_number, 1e-10, "stop when |e| = |H(u) - qd| <= tol"),
-    Field("max_iter", positive_int, 50, "maximal homotopy steps (on all grids together)"),
+    Field("max_iter", int_between(1, 100000), 50,
+          "maximal homotopy steps (on all grids together)"),
     Field("damping", nonnegative_number, 0.0,
           "mu > 0: damped inverse (J J^T + mu I)^-1 style, to pass through singular controls"),
     Field("initial_control", _any, None,

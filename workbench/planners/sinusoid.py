@@ -26,23 +26,23 @@ import numpy as np
 from .. import controls
 from ..models import feedback_to
 from ..sinusoids import Sinusoid, amplitudes, endpoint_constraint, path
-from ..validation import Field, Schema, positive_int, positive_number
+from ..validation import Field, Schema, int_between, positive_number
 from ..vectorized import NumpyFunction
 from ..status import Status
 from .base import PlanOutcome, Planner, register
 
 SCHEMA = Schema(
-    Field("harmonics", positive_int, 24, "largest harmonic k tried (omega = 2 pi k / T): k "
+    Field("harmonics", int_between(1, 500), 24, "largest harmonic k tried (omega = 2 pi k / T): k "
           "loops of the normal-form path, each smaller, so larger motions stay in the chart"),
     Field("margin", positive_number, 1e-2,
           "smallest admissible value of the feedback's domain function along the path "
           "(for (27): sin^2 theta2)"),
-    Field("samples", positive_int, 24, "Gauss-Legendre points for the energy in the search"),
-    Field("grid", positive_int, 25, "amplitudes a tried per harmonic and sign (half-decade "
+    Field("samples", int_between(2, 1000), 24, "Gauss-Legendre points for the energy in the search"),
+    Field("grid", int_between(1, 1000), 25, "amplitudes a tried per harmonic and sign (half-decade "
           "log grid, 12 decades by default) before the refinement"),
-    Field("refinements", positive_int, 10, "halvings of the step in log|a| around the best "
+    Field("refinements", int_between(1, 60), 10, "halvings of the step in log|a| around the best "
           "admissible amplitude (it may lie on the domain boundary)"),
-    Field("check_points", positive_int, 2001, "points of the final dense chart check"),
+    Field("check_points", int_between(2, 1000000), 2001, "points of the final dense chart check"),
 )
 
 
