@@ -114,7 +114,7 @@ def cmd_compare(args) -> int:
                            Path(args.out) / "animation") if args.animate else {})
     paths = compare.write(problem, entries, args.out, args.problem, _formats(args), animations)
     print(compare.markdown_table([compare.row(e, problem.model) for e in entries],
-                                problem.model, bool(problem.constraints)))
+                                problem.model, bool(problem.constraints), escape=False))
     print(f"  wrote {len(paths)} files to {args.out} (report.html, report.md, figures/, one "
           f"folder per planner)")
     solvers = [e.solver for e in entries]

@@ -90,9 +90,6 @@ class Constraints:
         return ca.Function("constraints", [model.q, model.u], [self.g(model, model.q, model.u)],
                            ["q", "u"], ["g"])
 
-    def state_only(self) -> bool:
-        return not self.controls
-
 
 def margins(constraints: Constraints, model, t: np.ndarray, q: np.ndarray,
             u: np.ndarray) -> list[dict]:

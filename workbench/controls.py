@@ -11,7 +11,7 @@ breakpoint, so discontinuities between segments cost no accuracy.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -48,10 +48,6 @@ class Control:
     @property
     def segments(self) -> int:
         return len(self.breakpoints) - 1
-
-    @cached_property
-    def _mapped(self) -> ca.Function:
-        return self.function.map(1, "serial")
 
     def segment_of(self, t: np.ndarray) -> np.ndarray:
         """Index of the segment holding each time (right-continuous, last one closed)."""

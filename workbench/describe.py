@@ -11,7 +11,7 @@ import sympy as sp
 
 from .equivalence import sympy_symbols
 from .models import ControlAffineSystem, build_model, library
-from .symbolic import _OutOfTime, _time_limit, to_sympy
+from .symbolic import OutOfTime, time_limit, to_sympy
 
 
 def listing() -> str:
@@ -29,9 +29,9 @@ def listing() -> str:
 
 def _readable(expr: sp.Expr, seconds: float) -> sp.Expr:
     try:
-        with _time_limit(seconds):
+        with time_limit(seconds):
             return sp.simplify(expr)
-    except _OutOfTime:
+    except OutOfTime:
         return expr
 
 

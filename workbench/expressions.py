@@ -11,6 +11,7 @@ symbol table and function table of the caller).
 from __future__ import annotations
 
 import ast
+import difflib
 import math
 import operator
 from typing import Any, Callable, Mapping
@@ -82,7 +83,10 @@ def evaluate(text: str, names: Mapping[str, Any] | None = None,
             if node.id in table:
                 return table[node.id]
             known = ", ".join(sorted(table)) or "none"
-            raise ExpressionError(f"{where}: unknown name {node.id!r} in {text!r} (known: {known})")
+            hint = difflib.get_close_matches(node.id, list(table), n=1)
+            tip = f"; did you mean {hint[0]!r}?" if hint else ""
+            raise ExpressionError(f"{where}: unknown name {node.id!r} in {str(text)[:80]!r} "
+                                  f"(known: {known}){tip}")
         if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
             return _BINARY[type(node.op)](walk(node.left), walk(node.right))
         if isinstance(node, ast.UnaryOp) and type(node.op) in _UNARY:

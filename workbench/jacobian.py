@@ -55,11 +55,13 @@ def _variation_rhs(model: ControlAffineSystem) -> ca.Function:
                        [ca.vertcat(model.rhs, ca.mtimes(A, xi) + ca.mtimes(B, v))])
 
 
-def gram_matrix(model: ControlAffineSystem, control: Control, q0) -> np.ndarray:
-    """The Gram matrix (12) of ``control`` from ``q0``, shape (n, n)."""
+def gram_matrix(model: ControlAffineSystem, control: Control, q0,
+                tol: float | None = None) -> np.ndarray:
+    """The Gram matrix (12) of ``control`` from ``q0``, shape (n, n); ``tol``: CVODES's
+    tolerance (default: the verification's)."""
     n = model.n
     x0 = np.concatenate([np.asarray(q0, float), np.zeros(n * n)])
-    _, x = simulate(_gram_rhs(model), control, x0)
+    _, x = simulate(_gram_rhs(model), control, x0, **({} if tol is None else {"tol": tol}))
     W = x[-1, n:].reshape(n, n, order="F")
     return 0.5 * (W + W.T)
 

@@ -47,10 +47,11 @@ def plan_warnings(result) -> list[str]:
 
 
 def gramian_condition(result) -> float:
-    """Condition number of the Gramian (12) along the plan (inf where CVODES fails)."""
+    """Condition number of the Gramian (12) along the plan (inf where CVODES fails), at a
+    tolerance of 1e-9: ample for a threshold of 1e6, and about 60 % of the cost of 1e-13."""
     from .jacobian import gram_matrix
     try:
-        W = gram_matrix(result.problem.model, result.control, result.problem.q0)
+        W = gram_matrix(result.problem.model, result.control, result.problem.q0, tol=1e-9)
     except RuntimeError:
         return np.inf
     s = np.linalg.svd(W, compute_uv=False)

@@ -88,6 +88,8 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     result = PlanResult(status, message, problem, name, checked, outcome.control, verification,
                         outcome.iterations, times, outcome.history,
                         outcome.planner_endpoint_error, outcome.extra)
-    if status.success:
+    if status.success:                   # the quality checks count as verification time
+        t0 = time.perf_counter()
         result.warnings = plan_warnings(result)
+        times["verify"] += time.perf_counter() - t0
     return result

@@ -80,19 +80,19 @@ def to_sympy(expr: ca.SX, symbols: Mapping[str, sp.Symbol],
                        for j in range(cols)] for i in range(rows)])
 
 
-class _OutOfTime(Exception):
+class OutOfTime(Exception):
     pass
 
 
 @contextlib.contextmanager
-def _time_limit(seconds: float):
+def time_limit(seconds: float):
     """Interrupt SymPy after ``seconds`` (main thread only; elsewhere no limit)."""
     if seconds <= 0 or threading.current_thread() is not threading.main_thread():
         yield
         return
 
     def stop(signum, frame):
-        raise _OutOfTime
+        raise OutOfTime
 
     previous = signal.signal(signal.SIGALRM, stop)
     signal.setitimer(signal.ITIMER_REAL, seconds)
@@ -113,13 +113,13 @@ def is_zero(expr: sp.Expr, seconds: float = 20.0) -> bool:
     # cheapest first: rational cancellation, then trigonometric identities, then everything
     steps = (sp.cancel, lambda e: sp.trigsimp(sp.cancel(e)), sp.simplify)
     try:
-        with _time_limit(seconds):
+        with time_limit(seconds):
             for step in steps:
                 try:
                     if step(expr) == 0:
                         return True
                 except (TypeError, ValueError, NotImplementedError):
                     continue
-    except _OutOfTime:
+    except OutOfTime:
         return False
     return False

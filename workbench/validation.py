@@ -69,18 +69,6 @@ def nonnegative_number(value: Any, where: str) -> float:
     return x
 
 
-def positive_int(value: Any, where: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-        raise ProblemError(f"{where}: expected a positive integer, got {value!r}")
-    return value
-
-
-def nonnegative_int(value: Any, where: str) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise ProblemError(f"{where}: expected an integer >= 0, got {value!r}")
-    return value
-
-
 def int_between(lo: int, hi: int, why: str = ""):
     """A checker for whole numbers in [lo, hi]; ``why`` explains the upper bound."""
     def check(value: Any, where: str) -> int:

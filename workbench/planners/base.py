@@ -11,9 +11,11 @@ Contract (:func:`workbench.solve.solve` runs it; a planner implements 2-4 only):
 4. ``plan()`` computes a control and returns a :class:`PlanOutcome` with a
    :class:`~workbench.status.Status` (timed as ``solve``); a planner that fails returns
    a failure status, it does not raise;
-5. the driver re-simulates the control with the independent integrator (timed as
-   ``verify``); a plan whose verified endpoint error exceeds the problem's tolerance
-   is :attr:`~workbench.status.Status.NOT_VERIFIED`, whatever the planner said.
+5. the driver re-simulates the control with the independent integrator and checks the
+   constraints and the plan's quality (timed together as ``verify``); a plan whose
+   verified endpoint error exceeds the problem's tolerance, or that violates a
+   constraint, is :attr:`~workbench.status.Status.NOT_VERIFIED`, whatever the planner
+   said.
 """
 
 from __future__ import annotations

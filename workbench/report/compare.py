@@ -81,8 +81,9 @@ def columns(model, constrained=False) -> list[tuple[str, str]]:
         x, y = model.roles["path"]
         unit = model.unit(x)
         cols.append(("path_length", f"path of ({x}, {y})" + (f" [{unit}]" if unit else "")))
-    return cols + [("constraint_margin", "smallest constraint margin")] * bool(constrained) + [
-        ("iterations", "iterations"), ("time_build", "build [s]"),
+    if constrained:
+        cols.append(("constraint_margin", "smallest constraint margin"))
+    return cols + [("iterations", "iterations"), ("time_build", "build [s]"),
                    ("time_solve", "solve [s]"), ("time_verify", "verify [s]")]
 
 
@@ -168,11 +169,14 @@ def _md(text: str) -> str:
     return text.replace("|", "\\|")
 
 
-def markdown_table(rows: list[dict], model, constrained=False) -> str:
+def markdown_table(rows: list[dict], model, constrained=False, escape=True) -> str:
+    """The comparison table in Markdown (``escape=False``: for a terminal, where the
+    escapes a Markdown renderer needs would show as backslashes)."""
     cols = columns(model, constrained)
-    head = "| " + " | ".join(_md(label) for _, label in cols) + " |"
+    cell = _md if escape else str
+    head = "| " + " | ".join(cell(label) for _, label in cols) + " |"
     rule = "|" + "---|" * len(cols)
-    body = ["| " + " | ".join(_md(_fmt(k, r[k])) for k, _ in cols) + " |" for r in rows]
+    body = ["| " + " | ".join(cell(_fmt(k, r[k])) for k, _ in cols) + " |" for r in rows]
     return "\n".join([head, rule, *body])
 
 
