@@ -61,10 +61,12 @@ def gramian_condition(result) -> float:
 def relative_warnings(results) -> dict[str, list[str]]:
     """Planner -> warnings for energies ENERGY_RATIO times another verified plan's."""
     verified = [r for r in results if r is not None and r.success]
+    if not verified:
+        return {}
+    best = min(verified, key=lambda o: o.energy)
     out = {}
     for r in verified:
-        best = min(verified, key=lambda o: o.energy)
-        if best is not r and r.energy >= ENERGY_RATIO * best.energy:
+        if best is not r and best.energy > 0 and r.energy >= ENERGY_RATIO * best.energy:
             out[r.solver] = [f"control energy {r.energy:.4g} is {r.energy / best.energy:.0f} "
                              f"times that of the {best.solver} plan ({best.energy:.4g})"]
     return out

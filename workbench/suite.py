@@ -14,6 +14,7 @@ from pathlib import Path
 from .errors import InputError
 from .planners import PLANNERS, planner_class
 from .solve import solve
+from .status import Status
 from .problem import load_problem
 from .quality import relative_warnings
 
@@ -38,12 +39,11 @@ def run(paths: list[str], solvers: list[str] | None = None, log=print) -> list[d
         task, results = [], []
         for name in names:
             row = {"problem": path.stem, "model": pb.model.name, "planner": name}
-            reason = planner_class(name).applies(pb)
-            if reason:
-                task.append({**row, "status": "not_applicable", "success": False})
-                continue
             r = solve(pb, solver=name)
             results.append(r)
+            if r.status is Status.NOT_APPLICABLE:
+                task.append({**row, "status": r.status, "success": False})
+                continue
             task.append({**row, "status": r.status, "success": r.success,
                          "error": r.endpoint_error, "energy": r.energy,
                          "iterations": r.iterations if planner_class(name).iterative else None,

@@ -19,6 +19,7 @@ from ..errors import InputError
 from ..planners import PLANNERS, planner_class
 from ..results import PlanResult
 from ..solve import solve
+from ..status import Status
 from ..problem import Problem
 from ..quality import relative_warnings
 from ..results import jsonable, save, versions, write_atomic
@@ -41,16 +42,15 @@ def run(problem: Problem, solvers: list[str] | None = None, log=print) -> list[E
         planner_class(name)                           # unknown names fail before any work
     entries = []
     for name in names:
-        reason = planner_class(name).applies(problem)
-        if reason:
-            log(f"  {name}: not applicable - {reason}")
-            entries.append(Entry(name, None, "not_applicable", reason))
-            continue
         try:
             result = solve(problem, solver=name)
         except InputError as exc:
             log(f"  {name}: bad input - {exc}")
             entries.append(Entry(name, None, "bad_input", str(exc)))
+            continue
+        if result.status is Status.NOT_APPLICABLE:         # a row, but no result files
+            log(f"  {name}: not applicable - {result.message}")
+            entries.append(Entry(name, None, result.status, result.message))
             continue
         err = result.endpoint_error
         log(f"  {name}: {result.status}, verified error "
