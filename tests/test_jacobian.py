@@ -111,3 +111,12 @@ def test_variational_system_along_a_control():
         dPhi = (d["Phi_T"][k + 1] - d["Phi_T"][k - 1]) / dt
         np.testing.assert_allclose(dPhi, -d["Phi_T"][k] @ d["A"][k], atol=1e-5)
     np.testing.assert_allclose(d["Phi_T"][-1], np.eye(3), atol=1e-12)
+
+
+def test_the_verification_carries_the_gram_matrix_of_the_plan(src_paper):
+    """The Gramian integrated with the verification equals the separate Lyapunov-ODE pass."""
+    from workbench.verify import verify
+    control = src_paper.initial_control
+    W = verify(src_paper, control).gramian
+    assert np.allclose(W, gram_matrix(src_paper.model, control, src_paper.q0), rtol=1e-9, atol=1e-12)
+    assert np.linalg.eigvalsh(W).min() > 0

@@ -249,6 +249,51 @@ def cmd_suite(args) -> int:
     return EXIT_OK if solved == problems else EXIT_FAILED
 
 
+def cmd_sweep(args) -> int:
+    from .sweep.runner import run_sweep, summary_rows
+    from .sweep.spec import load_sweep
+    from .sweep.database import RunDatabase
+    if args.workers is not None and args.workers < 1:
+        raise InputError("--workers: expected a whole number >= 1")
+    if args.workers is not None and args.scheduler:
+        raise InputError("--workers: the Dask scheduler decides the workers; give one of "
+                         "--workers and --scheduler")
+    sweep = load_sweep(args.sweep)
+    counts = run_sweep(sweep, args.db, args.workers, args.scheduler,
+                       progress=False if args.no_progress else None)
+    rate = counts["written"] / counts["seconds"] if counts["written"] else 0.0
+    print(f"  {counts['written']} runs written in {counts['seconds']:.1f} s ({rate:.1f} runs/s), "
+          f"{counts['verified']} verified; {counts['skipped']} were already in {args.db}")
+    with RunDatabase(args.db, create=False) as db:
+        rows = db.runs(sweep.name)
+    print(f"  {'planner':<14}{'runs':>6}{'verified':>10}{'median energy':>15}{'median solve [s]':>18}")
+    for r in summary_rows(rows):
+        energy = "-" if r["median_energy"] is None else f"{r['median_energy']:.5g}"
+        solve = "-" if r["median_solve_time"] is None else f"{r['median_solve_time']:.4f}"
+        print(f"  {r['planner']:<14}{r['runs']:>6}{r['verified']:>10}{energy:>15}{solve:>18}")
+    print(f"  report: nhplan sweep-report {args.db} --out DIR")
+    return EXIT_OK
+
+
+def cmd_sweep_report(args) -> int:
+    from .sweep import report
+    _check_out(args.out)
+    files = report.write(args.db, args.out, args.sweep)
+    for f in files:
+        if f.suffix in (".md", ".html"):
+            print(f"  wrote {f}")
+    print(f"  and {sum(f.suffix == '.png' for f in files)} figures in {Path(args.out) / 'figures'}")
+    return EXIT_OK
+
+
+def cmd_bench_sweep(args) -> int:
+    from .sweep import benchmark
+    if args.tasks < 2:
+        raise InputError("--tasks: expected a whole number >= 2")
+    benchmark.run(args.sweep, args.tasks, args.planner, dask=not args.no_dask)
+    return EXIT_OK
+
+
 def parser() -> argparse.ArgumentParser:
     from .planners import PLANNERS
     ap = argparse.ArgumentParser(prog="nhplan", description="Motion planning for non-holonomic "
@@ -297,6 +342,29 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("models", help="list the model library, or show one model's equations")
     p.add_argument("model", nargs="?", help="a library model name or a model file")
     p.set_defaults(run=cmd_models)
+    p = sub.add_parser("sweep", help="run planners over many tasks (grids, seeded samples) "
+                       "into an SQLite run database; resumable")
+    p.add_argument("sweep", help="sweep file (YAML)")
+    p.add_argument("--db", required=True, help="run database (SQLite; created if absent)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: the core "
+                   "count; 1: in this process)")
+    p.add_argument("--scheduler", help="address of a Dask scheduler (tcp://HOST:PORT) to run on "
+                   "instead of local processes; needs nhplan[dask]")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(run=cmd_sweep)
+    p = sub.add_parser("sweep-report", help="success rates, energy ratios, times and task maps "
+                       "of the sweeps in a run database, as HTML and Markdown")
+    p.add_argument("db", help="run database written by nhplan sweep")
+    p.add_argument("--out", required=True, help="report folder (replaced whole)")
+    p.add_argument("--sweep", help="one sweep of the database (default: all)")
+    p.set_defaults(run=cmd_sweep_report)
+    p = sub.add_parser("bench-sweep", help="benchmark sweep throughput: plans/s/core per "
+                       "planner, local workers and a Dask LocalCluster")
+    p.add_argument("sweep", nargs="?", default="problems/sweeps/paper_claim.yaml")
+    p.add_argument("--tasks", type=int, default=60, help="tasks per planner (default 60)")
+    p.add_argument("--planner", default="lji", help="the planner of the scaling runs")
+    p.add_argument("--no-dask", action="store_true", help="skip the LocalCluster run")
+    p.set_defaults(run=cmd_bench_sweep)
     p = sub.add_parser("bench", help="benchmark build and solve times")
     p.add_argument("problem", nargs="?", default="problems/src_paper.yaml")
     p.add_argument("--repeat", type=int, default=5, help="runs per figure (median is printed)")

@@ -62,9 +62,19 @@ def from_dict_checked(data: Any, m: int, T: float, where: str) -> controls.Contr
 
 
 def from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> controls.Control:
-    """The control of a result.json written by ``nhplan solve --out``."""
+    """The control of a result.json written by ``nhplan solve --out``, or of run ID of a
+    sweep's run database, ``runs.sqlite#ID``."""
     if not isinstance(spec, str):
-        raise ProblemError(f"{where}: expected the path of a result.json")
+        raise ProblemError(f"{where}: expected the path of a result.json or runs.sqlite#ID")
+    if "#" in spec:
+        name, run = spec.rsplit("#", 1)
+        if not run.isdigit():
+            raise ProblemError(f"{where}: expected runs.sqlite#ID with ID a run number, got "
+                               f"{spec[:80]!r}")
+        from .sweep.database import read_control
+        path = Path(name) if Path(name).is_absolute() else base_dir / name
+        return from_dict_checked(read_control(path, int(run), where), m, T,
+                                 f"{where}: {path}#{run}")
     path = Path(spec) if Path(spec).is_absolute() else base_dir / spec
     data = read_json(path, where)
     if not isinstance(data, dict) or "control" not in data:

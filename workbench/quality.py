@@ -47,13 +47,8 @@ def plan_warnings(result) -> list[str]:
 
 
 def gramian_condition(result) -> float:
-    """Condition number of the Gramian (12) along the plan (inf where CVODES fails), at a
-    tolerance of 1e-9: ample for a threshold of 1e6, and about 60 % of the cost of 1e-13."""
-    from .jacobian import gram_matrix
-    try:
-        W = gram_matrix(result.problem.model, result.control, result.problem.q0, tol=1e-9)
-    except RuntimeError:
-        return np.inf
+    """Condition number of the Gramian (12) along the plan, from the re-simulation."""
+    W = result.verification.gramian
     s = np.linalg.svd(W, compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
 

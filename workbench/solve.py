@@ -8,6 +8,7 @@ the independent re-simulation (:mod:`workbench.verify`), never from the planner.
 from __future__ import annotations
 
 import time
+from collections import OrderedDict
 from typing import Callable
 
 import numpy as np
@@ -21,8 +22,55 @@ from .status import Status
 from .verify import verify, violations
 
 
+class BuildCache:
+    """Built planners by (planner, :meth:`~workbench.planners.base.Planner.build_key`), the
+    least recently used dropped beyond ``size``: a sweep worker keeps one and builds the
+    CasADi functions once per model, horizon and settings."""
+
+    def __init__(self, size: int = 16):
+        self.size, self._built = size, OrderedDict()
+        self.hits = self.misses = 0
+
+    def get(self, key):
+        planner = self._built.get(key)
+        if planner is None:
+            self.misses += 1
+            return None
+        self.hits += 1
+        self._built.move_to_end(key)
+        return planner
+
+    def put(self, key, planner) -> None:
+        self._built[key] = planner
+        while len(self._built) > self.size:
+            self._built.popitem(last=False)
+
+
+class _Verifier:
+    """The driver's re-simulation, remembered per control object: a planner that checks its
+    plan (to refine its grid) and the driver's final check share one CVODES run."""
+
+    def __init__(self, problem: Problem):
+        self.problem, self._done, self.seconds = problem, {}, 0.0
+
+    def __call__(self, control):
+        if id(control) not in self._done:
+            t0 = time.perf_counter()
+            try:
+                found = verify(self.problem, control), None
+            except RuntimeError as exc:      # CVODES gives up on a control that blows up
+                found = None, str(exc).splitlines()[-1][:200]
+            self._done[id(control)] = (control, *found)   # the control kept alive: ids stay unique
+            self.seconds += time.perf_counter() - t0
+        return self._done[id(control)][1]
+
+    def failure(self, control) -> str | None:
+        return self._done[id(control)][2]
+
+
 def solve(problem: Problem, solver: str | None = None, settings: dict | None = None,
-          log: Callable[[str], None] | None = None) -> PlanResult:
+          log: Callable[[str], None] | None = None,
+          cache: BuildCache | None = None) -> PlanResult:
     """Plan a motion for ``problem`` and verify it.
 
     Parameters
@@ -34,6 +82,8 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
         (``solver.settings`` or ``planner_settings``), else the planner's defaults.
     log : callable, optional
         Receives progress lines; silent by default.
+    cache : BuildCache, optional
+        Reuse planners built for an earlier problem with the same build key.
 
     Bad input raises :class:`~workbench.errors.InputError` before any work; every other
     outcome, a planner that does not apply included, is a result with a status.
@@ -52,26 +102,33 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     if reason:
         return PlanResult(Status.NOT_APPLICABLE, reason, problem, name, checked, None, None,
                           0, {}, [], None, {})
-    planner = cls(problem, checked, log, lambda other: solve(problem, solver=other))
+    verifier = _Verifier(problem)
+    hooks = (log, lambda other: solve(problem, solver=other, cache=cache), verifier)
     times = {}
     t0 = time.perf_counter()
-    planner.build()
+    key = cls.build_key(problem, checked)
+    key = None if key is None or cache is None else (name, key)
+    planner = cache.get(key) if key is not None else None
+    if planner is None:
+        planner = cls(problem, checked, *hooks)
+        planner.build()
+        if key is not None:
+            cache.put(key, planner)
+    else:
+        planner.rebind(problem, *hooks)
     times["build"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     outcome = planner.plan()
-    times["solve"] = time.perf_counter() - t0
+    times["solve"] = time.perf_counter() - t0 - verifier.seconds   # its checks are verify time
     verification = None
     status, message = outcome.status, outcome.message
     if outcome.control is not None:
-        t0 = time.perf_counter()
-        try:
-            verification = verify(problem, outcome.control)
-        except RuntimeError as exc:          # CVODES gives up on a control that blows up
-            verification = None
+        verification = verifier(outcome.control)
+        if verification is None:
             if status.success:
                 status = Status.NOT_VERIFIED
-            message += f" (re-simulation failed: {str(exc).splitlines()[-1][:200]})"
-        times["verify"] = time.perf_counter() - t0
+            message += f" (re-simulation failed: {verifier.failure(outcome.control)})"
+        times["verify"] = verifier.seconds
         err = np.inf if verification is None else verification.endpoint_error
         if status.success and not err <= problem.tolerance:
             status = Status.NOT_VERIFIED

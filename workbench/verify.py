@@ -45,6 +45,9 @@ class Verification:
     margins : list of dict
         Per constraint of the problem: the smallest g >= 0 over the trajectory and when
         (``path_length`` for a length budget: budget - length).
+    gramian : ndarray, shape (n, n)
+        The Gram matrix (12) of the plan, W' = A W + W A^T + B B^T integrated with the
+        state (see :mod:`workbench.jacobian`).
     """
     t: np.ndarray
     q: np.ndarray
@@ -54,6 +57,7 @@ class Verification:
     state_energy: float
     path_length: float | None
     margins: list = field(default_factory=list)
+    gramian: np.ndarray | None = None
 
     @property
     def endpoint(self) -> np.ndarray:
@@ -68,10 +72,11 @@ def verify(problem: "Problem", control: Control, samples: int | None = None) -> 
     """
     if samples is None:
         samples = max(1, int(np.ceil(400 / control.segments)))
-    model = problem.model
-    x0 = np.concatenate([problem.q0, [0.0, 0.0]])
+    model, n = problem.model, problem.model.n
+    x0 = np.concatenate([problem.q0, [0.0, 0.0], np.zeros(n * n)])
     t, x = simulate(_augmented(model), control, x0, samples)
-    q = x[:, :model.n]
+    q = x[:, :n]
+    W = x[-1, n + 2:].reshape(n, n, order="F")
     u = control(t)
     err = float(np.linalg.norm(q[-1] - problem.qd))
     length = float(x[-1, model.n + 1]) if "path" in model.roles else None
@@ -80,7 +85,8 @@ def verify(problem: "Problem", control: Control, samples: int | None = None) -> 
     if cons.path_length is not None:
         found.append({"constraint": f"path length <= {cons.path_length:g}",
                       "margin": cons.path_length - length, "time": float(t[-1])})
-    return Verification(t, q, u, err, control.energy(), float(x[-1, model.n]), length, found)
+    return Verification(t, q, u, err, control.energy(), float(x[-1, n]), length, found,
+                        0.5 * (W + W.T))
 
 
 def violations(problem: "Problem", verification: Verification) -> list[dict]:
@@ -98,13 +104,19 @@ def named_expression(model: ControlAffineSystem, name: str) -> ca.SX:
 
 @lru_cache(maxsize=32)
 def _augmented(model: ControlAffineSystem) -> ca.Function:
-    """(q, E, L)' = (f + G u, |q'|^2, |(x', y')|): metrics integrated with the state,
-    (x, y) the point the model declares as its ``path``."""
+    """(q, E, L, W)' = (f + G u, |q'|^2, |(x', y')|, A W + W A^T + B B^T): metrics and the
+    Gram matrix (12) integrated with the state, (x, y) the point the model declares as
+    its ``path``.  One CVODES pass for all of them: its cost is mostly per segment."""
     qdot = model.rhs
     rate = ca.SX(0)
     if "path" in model.roles:
         point = ca.vertcat(*[named_expression(model, k) for k in model.roles["path"]])
         v = ca.mtimes(ca.jacobian(point, model.q), qdot)
         rate = ca.sqrt(ca.sumsqr(v) + 1e-24)        # smooth where the point stops
-    x = ca.vertcat(model.q, ca.SX.sym("E"), ca.SX.sym("L"))
-    return ca.Function("verify_rhs", [x, model.u], [ca.vertcat(qdot, ca.sumsqr(qdot), rate)])
+    n = model.n
+    W = ca.SX.sym("W", n, n)
+    A, B = ca.jacobian(qdot, model.q), model.G
+    dW = ca.mtimes(A, W) + ca.mtimes(W, A.T) + ca.mtimes(B, B.T)
+    x = ca.vertcat(model.q, ca.SX.sym("E"), ca.SX.sym("L"), ca.vec(W))
+    return ca.Function("verify_rhs", [x, model.u],
+                       [ca.vertcat(qdot, ca.sumsqr(qdot), rate, ca.vec(dW))])

@@ -162,11 +162,24 @@ class ControlAffineSystem:
             raise ModelError(f"model {self.name} has no parameter {unknown[0]!r} (known: {known})")
         values = dict(self.parameter_values)
         values.update({k: float(v) for k, v in overrides.items()})
+        if values == dict(self.parameter_values):
+            return self
+        key = tuple(values.items())
+        if key in self._variants:      # one object per parameter set, so that the functions
+            return self._variants[key]  # built for it (planners, verification) are reused
         copy = replace(self, parameter_values=values)
         # declared feedbacks are symbolic in the parameters: rebind them to the copy
         object.__setattr__(copy, "feedbacks",
                            {k: replace(fb, source=copy) for k, fb in self.feedbacks.items()})
+        if len(self._variants) >= 256:
+            self._variants.pop(next(iter(self._variants)))
+        self._variants[key] = copy
         return copy
+
+    @cached_property
+    def _variants(self) -> dict:
+        """Parameter values -> the copy of this model with them (see with_parameters)."""
+        return {}
 
     def unit(self, name: str) -> str:
         """The declared unit of a state, control or output ("" if none)."""

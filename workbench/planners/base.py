@@ -7,7 +7,10 @@ Contract (:func:`workbench.solve.solve` runs it; a planner implements 2-4 only):
    :class:`~workbench.errors.InputError` before any work);
 2. :meth:`Planner.applies` says why the planner cannot plan a problem (the driver then
    returns :attr:`~workbench.status.Status.NOT_APPLICABLE`, it does not raise);
-3. ``build()`` constructs the CasADi functions and solvers (timed as ``build``);
+3. ``build()`` constructs the CasADi functions and solvers (timed as ``build``); a planner
+   whose built objects depend only on part of the problem says which in
+   :meth:`Planner.build_key`, and the driver then reuses one built planner for every
+   problem with that key (a sweep's start, goal, initial control);
 4. ``plan()`` computes a control and returns a :class:`PlanOutcome` with a
    :class:`~workbench.status.Status` (timed as ``solve``); a planner that fails returns
    a failure status, it does not raise;
@@ -20,6 +23,7 @@ Contract (:func:`workbench.solve.solve` runs it; a planner implements 2-4 only):
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable, ClassVar
 
@@ -32,6 +36,11 @@ if TYPE_CHECKING:
     from ..problem import Problem
 
 PLANNERS: dict[str, type["Planner"]] = {}
+
+
+def settings_key(settings: dict) -> str:
+    """Validated settings as one canonical string, for :meth:`Planner.build_key`."""
+    return json.dumps(settings, sort_keys=True, default=repr)
 
 
 def register(name: str):
@@ -75,11 +84,25 @@ class Planner:
     iterative: ClassVar[bool] = True          # False: a closed form, no iterations to count
 
     def __init__(self, problem: "Problem", settings: dict, log: Callable[[str], None],
-                 consult: Callable[[str], object] | None = None):
+                 consult: Callable[[str], object] | None = None,
+                 verify: Callable[[Control], object] | None = None):
         self.problem = problem
         self.settings = settings
         self.log = log
         self._consult = consult
+        self._verify = verify
+
+    def rebind(self, problem: "Problem", log: Callable[[str], None],
+               consult: Callable[[str], object] | None = None,
+               verify: Callable[[Control], object] | None = None) -> None:
+        """Point a built planner at another problem of the same :meth:`build_key`."""
+        self.problem, self.log, self._consult, self._verify = problem, log, consult, verify
+
+    def verified_error(self, control: Control) -> float:
+        """|q(T) - qd| of ``control`` in the driver's independent re-simulation (inf where it
+        fails); the driver keeps the verification, so the final check does not repeat it."""
+        verification = self._verify(control) if self._verify is not None else None
+        return float("inf") if verification is None else verification.endpoint_error
 
     def consult(self, planner: str):
         """Another planner's verified result on the same problem (a warm start); given by
@@ -95,6 +118,12 @@ class Planner:
     @classmethod
     def check_settings(cls, settings: dict, problem: "Problem", where: str) -> None:
         """Checks that need the problem (dimensions, state names); raise InputError."""
+
+    @classmethod
+    def build_key(cls, problem: "Problem", settings: dict):
+        """What ``build()`` reads of the problem and settings, hashable (None: build anew
+        for every problem).  Two problems with equal keys may share one built planner."""
+        return None
 
     @classmethod
     def applies(cls, problem: "Problem") -> str | None:

@@ -32,7 +32,7 @@ from ..errors import ProblemError
 from ..validation import (Field, Schema, boolean, choice, int_between,
                           scalar_mapping)
 from ..status import Status
-from .base import PlanOutcome, Planner, register
+from .base import PlanOutcome, Planner, register, settings_key
 
 DEFAULT_IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-12}
 """IPOPT's own defaults otherwise (max_iter 3000): tighter tolerances, as the plan is
@@ -222,6 +222,13 @@ class IpoptPlanner(Planner):
             from_result(guess["result"], model.m, problem.T, problem.base_dir,
                         f"{where}.initial_guess.result")
 
+    @classmethod
+    def build_key(cls, problem, settings):
+        """The NLP depends on the model, T, the settings and the constraints; start and goal
+        are bounds, given at each solve."""
+        return (problem.model, problem.T, settings_key(settings),
+                settings_key(problem.echo.get("constraints")))
+
     def build(self) -> None:
         s, model, pb = self.settings, self.problem.model, self.problem
         N, d = s["N"], s["degree"]
@@ -251,7 +258,6 @@ class IpoptPlanner(Planner):
         self.solver = ca.nlpsol("ms", "ipopt", nlp, {
             "ipopt": opts, "print_time": False, "show_eval_warnings": False,
             "expand": s["expand"] and s["integrator"] == "rk4"})
-        self._bounds(N, d)
 
     def _constraints(self, X, U, sub, gaps):
         """The NLP's constraint rows: continuity (= 0), then the problem's constraints
@@ -353,6 +359,7 @@ class IpoptPlanner(Planner):
         return pb.initial_control, "the initial control", guess["planner"]
 
     def plan(self) -> PlanOutcome:
+        self._bounds(self.settings["N"], self.settings["degree"])
         control, origin, used = self._first_guess()
         outcome = self._solve_from(control, origin)
         if outcome.success:

@@ -35,7 +35,7 @@ from ..control_files import from_description
 from ..status import Status
 from ..validation import (Field, Schema, boolean, choice, int_between, nonnegative_number,
                           positive_number)
-from .base import PlanOutcome, Planner, register
+from .base import PlanOutcome, Planner, register, settings_key
 
 
 def _any(value, where):
@@ -141,18 +141,26 @@ class LJIPlanner(Planner):
         return from_description(settings["initial_control"], problem.model.m, problem.T,
                                 problem.base_dir, f"{where}.initial_control")
 
+    @classmethod
+    def build_key(cls, problem, settings):
+        """The grids depend on the model, T and the settings, not on start, goal or u0."""
+        return (problem.model, problem.T, settings_key(settings))
+
     def build(self) -> None:
         s, pb = self.settings, self.problem
         n, m = pb.model.n, pb.model.m
         self.custom = (_check_custom(s, n, m, "solver.settings") if s["inverse"] == "custom"
                        else None)
-        self.u0 = self._initial_control(s, pb, "solver.settings")
-        self.cs, self.inverse = self._grid(s["N"])        # the first grid; refine adds more
+        self._grids = {}
+        self._grid(s["N"])                  # the first grid; refine adds finer ones
 
     def _grid(self, N: int):
-        s, pb = self.settings, self.problem
-        cs = CollocatedSystem(pb.model, pb.T, N, scheme(s["degree"], s["nodes"]))
-        return cs, FORMULATIONS[s["formulation"]](cs)
+        """The collocated system on N intervals and its inverse, built once per N."""
+        if N not in self._grids:
+            s, pb = self.settings, self.problem
+            cs = CollocatedSystem(pb.model, pb.T, N, scheme(s["degree"], s["nodes"]))
+            self._grids[N] = (cs, FORMULATIONS[s["formulation"]](cs))
+        return self._grids[N]
 
     def _variation(self, lin, e):
         Q, S, R = weights(self.settings["inverse"], lin["A"], lin["B"], self.custom)
@@ -199,20 +207,13 @@ class LJIPlanner(Planner):
                 self._pairs = (self._pairs + [(s_k, y_k)])[-5:]
         self._last = (U, gradient)
 
-    def _verified_error(self, U) -> float:
-        """|q(T) - qd| of the control re-simulated by CVODES (the check the driver makes)."""
-        from ..simulate import simulate
-        pb = self.problem
-        try:
-            _, q = simulate(pb.model.dynamics, self.cs.control(U), pb.q0)
-        except RuntimeError:
-            return np.inf
-        return float(np.linalg.norm(q[-1] - pb.qd))
-
     def plan(self) -> PlanOutcome:
         s, pb = self.settings, self.problem
         log = self.log if s["verbose"] else (lambda line: None)
+        self.u0 = self._initial_control(s, pb, "solver.settings")
+        self.cs, self.inverse = self._grid(s["N"])
         U = self.cs.node_values(self.u0)
+        plan = None
         history, used, grids = [], 0, [s["N"]]
         log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'J-inverse objective (15)':>24} "
             f"{'cond(Gramian)':>13} {'step':>6}" + ("  |Pu|/|u|" if s["energy_step"] else ""))
@@ -220,20 +221,20 @@ class LJIPlanner(Planner):
             status, message, U, used, err = self._homotopy(U, history, used, log)
             if status is not Status.CONVERGED or not s["refine"]:
                 break
-            verified = self._verified_error(U)
+            plan = self.cs.control(U)
+            verified = self.verified_error(plan)
             if verified <= pb.tolerance:
                 break
             if 2 * self.cs.N > s["max_N"]:
                 message += (f"; the re-simulation misses the goal by {verified:.2e} and N = "
                             f"{self.cs.N} cannot be doubled within max_N = {s['max_N']}")
                 break
-            control = self.cs.control(U)
             self.cs, self.inverse = self._grid(2 * self.cs.N)
-            U = self.cs.node_values(control)
+            U, plan = self.cs.node_values(plan), None
             grids.append(self.cs.N)
             log(f"  the re-simulation misses the goal by {verified:.2e} > tolerance "
                 f"{pb.tolerance:g}: continuing on N = {self.cs.N}")
-        return PlanOutcome(status, message, self.cs.control(U), used, history, err,
+        return PlanOutcome(status, message, plan or self.cs.control(U), used, history, err,
                            {"initial_control": self.u0.to_dict(), "grids": grids})
 
     def _homotopy(self, U, history, used, log):

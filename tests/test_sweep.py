@@ -1,0 +1,259 @@
+"""Sweeps: the task set, the run database, resumption after kill -9, the executors (a real
+Dask LocalCluster on loopback), warm starts from a database and the sweep report."""
+
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+from workbench.errors import InputError
+from workbench.problem import problem_from_dict
+from workbench.solve import BuildCache, solve
+from workbench.sweep.database import RunDatabase
+from workbench.sweep.report import analyse
+from workbench.sweep.runner import jobs, run_sweep
+from workbench.sweep.spec import inline_settings, load_sweep
+
+SRC = ROOT / "problems" / "src_paper.yaml"
+
+
+def sweep_file(tmp_path, body: str, name="sweep.yaml"):
+    path = tmp_path / name
+    path.write_text(f"problem: {SRC}\n" + body)
+    return path
+
+
+RANDOM20 = """name: random20
+seed: 7
+samples: 10
+axes:
+  goal.theta1: {uniform: [0.3, 0.7]}
+  goal.theta2: {uniform: [1.3, 1.8]}
+planners: [lji, {name: sinusoid, label: sin}]
+"""
+
+
+def test_tasks_are_the_grid_product_times_the_seeded_draws(tmp_path):
+    path = sweep_file(tmp_path, """seed: 3
+samples: 4
+axes:
+  horizon: {values: [10, 20]}
+  model.parameters.p: {linspace: [0, 0.04, 3]}
+  goal.theta1: {uniform: [0.2, 0.4]}
+planners: [lji]
+""")
+    sweep = load_sweep(path)
+    tasks = sweep.tasks()
+    assert len(tasks) == 2 * 3 * 4
+    combos = {(t.inputs["horizon"], t.inputs["model.parameters.p"]) for t in tasks}
+    assert combos == {(T, p) for T in (10.0, 20.0) for p in (0.0, 0.02, 0.04)}
+    draws = [t.inputs["goal.theta1"] for t in tasks[:4]]
+    rng = np.random.default_rng(3)
+    assert draws == [rng.uniform(0.2, 0.4) for _ in range(4)]       # seeded, in order
+    assert [t.inputs["goal.theta1"] for t in tasks[4:8]] == draws   # same draws per grid point
+    pb = problem_from_dict(tasks[5].problem, sweep.base_dir)
+    assert pb.T == tasks[5].inputs["horizon"]
+    assert pb.model.parameter_values["p"] == tasks[5].inputs["model.parameters.p"]
+    assert pb.qd[1] == tasks[5].inputs["goal.theta1"]
+    assert pb.qd[0] == pytest.approx(-np.pi / 10) and pb.qd[2] == pytest.approx(np.pi / 2)
+    assert load_sweep(path).tasks()[7].problem == tasks[7].problem     # reproducible
+
+
+@pytest.mark.parametrize("body, message", [
+    ("axes: {goal.theta3: {values: [1]}}\nplanners: [lji]", "no state 'theta3'"),
+    ("axes: {model.parameters.q: {values: [1]}}\nplanners: [lji]", "model.parameters.p"),
+    ("axes: {horizn: {values: [1]}}\nplanners: [lji]", "did you mean 'horizon'"),
+    ("axes: {horizon: {values: [1]}}\nsamples: 3\nplanners: [lji]", "samples: the sweep has no random axis"),
+    ("axes: {goal.phi: {uniform: [0, 1]}}\nplanners: [lji]", "samples: required"),
+    ("axes: {goal.phi: {uniform: [1, 0]}}\nsamples: 2\nplanners: [lji]", "low 1 is above high 0"),
+    ("axes: {goal: {linspace: [0, 1, 3]}}\nplanners: [lji]", "list its values"),
+    ("planners: [lji, lji]", "used twice"),
+    ("planners: [ljj]", "did you mean 'lji'"),
+    ("planners: [{name: lji, settings: {N: 0}}]", "planners[0].settings.N"),
+    ("axes: {horizon: {linspace: [1, 2, 1000001]}}\nplanners: [lji]", "linspace[2]"),
+])
+def test_bad_sweep_files_name_the_key(tmp_path, body, message):
+    with pytest.raises(InputError, match=message.replace("[", r"\[").replace("]", r"\]")):
+        load_sweep(sweep_file(tmp_path, body))
+
+
+def _rows(db_path):
+    with RunDatabase(db_path, create=False) as db:
+        return {(r["task"], r["planner"]): r for r in db.runs()}
+
+
+def _same(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        assert a[k]["status"] == b[k]["status"], k
+        assert a[k]["run_key"] == b[k]["run_key"]
+        if a[k]["energy"] is not None:
+            assert abs(a[k]["energy"] - b[k]["energy"]) <= 1e-9 * max(1, a[k]["energy"]), k
+
+
+def test_serial_pool_and_dask_localcluster_give_the_same_rows(tmp_path):
+    from distributed import LocalCluster
+    sweep = load_sweep(sweep_file(tmp_path, RANDOM20))
+    assert len(jobs(sweep)) == 20
+    run_sweep(sweep, tmp_path / "serial.sqlite", workers=1, log=lambda s: None)
+    run_sweep(sweep, tmp_path / "pool.sqlite", workers=2, log=lambda s: None)
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                      dashboard_address=None, processes=True) as cluster:
+        run_sweep(sweep, tmp_path / "dask.sqlite", scheduler=cluster.scheduler_address,
+                  log=lambda s: None)
+        workers = {r["worker"] for r in _rows(tmp_path / "dask.sqlite").values()}
+    serial_rows = _rows(tmp_path / "serial.sqlite")
+    _same(serial_rows, _rows(tmp_path / "pool.sqlite"))
+    _same(serial_rows, _rows(tmp_path / "dask.sqlite"))
+    assert len(workers) == 2 and str(os.getpid()) not in {w.split(":")[1] for w in workers}
+    assert sum(r["success"] for r in serial_rows.values()) >= 15       # not a sweep of failures
+    for r in serial_rows.values():                                      # verified means verified
+        if r["success"]:
+            assert r["endpoint_error"] <= 1e-8
+
+
+def test_a_second_run_skips_finished_runs_and_a_grown_sweep_runs_only_the_new(tmp_path):
+    db = tmp_path / "runs.sqlite"
+    sweep = load_sweep(sweep_file(tmp_path, RANDOM20))
+    first = run_sweep(sweep, db, workers=1, log=lambda s: None)
+    again = run_sweep(sweep, db, workers=1, log=lambda s: None)
+    assert (first["written"], again["written"], again["skipped"]) == (20, 0, 20)
+    grown = load_sweep(sweep_file(tmp_path, RANDOM20.replace("samples: 10", "samples: 12")))
+    third = run_sweep(grown, db, workers=1, log=lambda s: None)
+    assert (third["written"], third["skipped"]) == (4, 20)       # the same seed, 2 new draws
+
+
+def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
+    path = sweep_file(tmp_path, RANDOM20.replace("samples: 10", "samples: 30"))
+    db = tmp_path / "runs.sqlite"
+    cmd = [sys.executable, "-m", "workbench", "sweep", str(path), "--db", str(db),
+           "--workers", "1", "--no-progress"]
+    for wait_rows in (3, 17, 41):
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                cwd=tmp_path)
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            try:
+                with sqlite3.connect(db) as conn:
+                    if conn.execute("SELECT count(*) FROM runs").fetchone()[0] >= wait_rows:
+                        break
+            except sqlite3.Error:
+                pass
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        with sqlite3.connect(db) as conn:
+            assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+            n, distinct = conn.execute("SELECT count(*), count(DISTINCT run_key) FROM runs").fetchone()
+            assert n == distinct and n >= wait_rows
+            orphans = conn.execute("SELECT count(*) FROM controls WHERE run_id NOT IN "
+                                   "(SELECT id FROM runs)").fetchone()[0]
+            assert orphans == 0
+    done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert done.returncode == 0, done.stderr
+    resumed = _rows(db)
+    assert len(resumed) == 60
+    clean = tmp_path / "clean.sqlite"
+    run_sweep(load_sweep(path), clean, workers=1, log=lambda s: None)
+    _same(_rows(clean), resumed)
+
+
+def test_a_run_in_the_database_is_a_warm_start(tmp_path):
+    db = tmp_path / "runs.sqlite"
+    sweep = load_sweep(sweep_file(tmp_path, RANDOM20))
+    run_sweep(sweep, db, workers=1, log=lambda s: None)
+    with RunDatabase(db, create=False) as conn:
+        run = next(r for r in conn.runs() if r["planner"] == "lji" and r["success"])
+    data = dict(run["problem"])
+    data["initial_control"] = {"result": f"{db}#{run['id']}"}
+    warm = problem_from_dict(data, sweep.base_dir)
+    t = np.linspace(0, warm.T, 57)
+    lji = solve(problem_from_dict(run["problem"], sweep.base_dir), "lji")
+    assert np.allclose(warm.initial_control(t), lji.control(t), atol=1e-12)   # the stored plan
+    again = solve(warm, "lji")
+    assert again.success and again.iterations == 0          # it already meets the goal
+    assert again.energy == pytest.approx(run["energy"], rel=1e-12)
+    data["initial_control"] = {"result": f"{db}#99999"}
+    with pytest.raises(InputError, match="run 99999 .* has no control"):
+        problem_from_dict(data, sweep.base_dir)
+
+
+def test_invalid_tasks_are_rows_not_crashes(tmp_path):
+    sweep = load_sweep(sweep_file(tmp_path, """axes:
+  horizon: {values: [-1, 20]}
+planners: [sinusoid]
+"""))
+    run_sweep(sweep, tmp_path / "runs.sqlite", workers=1, log=lambda s: None)
+    rows = sorted(_rows(tmp_path / "runs.sqlite").values(), key=lambda r: r["task"])
+    assert rows[0]["status"] == "invalid_input" and "horizon" in rows[0]["message"]
+    assert rows[1]["status"] == "solved"
+
+
+def test_reused_builds_give_the_plans_of_fresh_builds(src_paper):
+    """A built planner reused on another goal (after a grid refinement on the first) must
+    give exactly what a fresh planner gives."""
+    cache = BuildCache()
+    base = inline_settings(src_paper)
+    goals = ([-0.3, 0.5, 1.6], [-0.2, 0.7, 1.4], [-0.4, 0.3, 1.7])
+    for name, settings in (("lji", {"N": 25, "verbose": False}), ("ipopt", {"N": 40}),
+                           ("lji_energy", {"verbose": False})):
+        for goal in goals:
+            pb = problem_from_dict({**base, "goal": goal}, src_paper.base_dir)
+            reused = solve(pb, name, settings, cache=cache)
+            fresh = solve(pb, name, settings)
+            assert reused.status == fresh.status and reused.iterations == fresh.iterations
+            assert reused.energy == pytest.approx(fresh.energy, rel=1e-12, abs=1e-14)
+            assert reused.extra.get("grids") == fresh.extra.get("grids")
+    assert cache.hits >= 6
+
+
+def test_analysis_of_known_rows():
+    rows = [{"task": 0, "repeat": 0, "planner": "a", "success": 1, "energy": 2.0, "solve_time": 1, "status": "ok"},
+            {"task": 0, "repeat": 0, "planner": "b", "success": 1, "energy": 1.0, "solve_time": 2, "status": "ok"},
+            {"task": 1, "repeat": 0, "planner": "a", "success": 1, "energy": 3.0, "solve_time": 1, "status": "ok"},
+            {"task": 1, "repeat": 0, "planner": "b", "success": 0, "energy": None, "solve_time": 2, "status": "stalled"}]
+    found = analyse(rows, ["a", "b"])
+    assert sorted(found["ratio"]["a"]) == [1.0, 2.0] and found["ratio"]["b"] == [1.0]
+    assert found["stats"]["b"]["rate"] == 0.5 and found["stats"]["b"]["statuses"] == {"ok": 1, "stalled": 1}
+    assert found["pairs"][("a", "b")] == {"tasks": 1, "less": 0.0, "tie": 0.0, "ratio_median": 2.0}
+    rows[1]["energy"] = 2.001                     # within 0.1 %: a tie, and both are best
+    found = analyse(rows, ["a", "b"])
+    assert found["pairs"][("a", "b")]["tie"] == 1.0 and found["stats"]["a"]["best_share"] == 1.0
+
+
+def test_sweep_and_report_from_the_command_line(tmp_path):
+    path = sweep_file(tmp_path, """name: grid
+axes:
+  goal.theta1: {linspace: [0.2, 0.6, 3]}
+  goal.theta2: {linspace: [1.2, 1.6, 2]}
+planners: [lji, sinusoid]
+""")
+    db, out = tmp_path / "runs.sqlite", tmp_path / "report"
+    run = lambda *a: subprocess.run([sys.executable, "-m", "workbench", *a], capture_output=True,
+                                    text=True, cwd=tmp_path, timeout=300)
+    done = run("sweep", str(path), "--db", str(db), "--workers", "2", "--no-progress")
+    assert done.returncode == 0, done.stderr
+    assert "12 runs written" in done.stdout
+    done = run("sweep-report", str(db), "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    md = (out / "sweep_report.md").read_text()
+    rows = list(_rows(db).values())
+    verified = sum(r["success"] for r in rows if r["planner"] == "lji")
+    assert f"| lji | 6 | {verified} |" in md
+    for stem in ("success_and_energy", "solve_time", "task_map"):
+        assert (out / "figures" / "grid" / f"{stem}.png").stat().st_size > 1000
+    assert "data:image/png;base64" in (out / "sweep_report.html").read_text()
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("keep")
+    done = run("sweep-report", str(db), "--out", str(tmp_path / "mine"))
+    assert done.returncode == 2 and "holds other files" in done.stderr
+    assert (tmp_path / "mine" / "notes.txt").read_text() == "keep"
+    done = run("sweep-report", str(tmp_path / "absent.sqlite"), "--out", str(out))
+    assert done.returncode == 2 and "no such run database" in done.stderr
+    assert not (tmp_path / "absent.sqlite").exists()

@@ -1,0 +1,275 @@
+"""``nhplan sweep-report runs.sqlite --out DIR``: what a sweep found, as HTML and Markdown.
+
+For each sweep in the database: success rate per planner; the energy of each verified
+plan relative to the best verified plan of the same task (1 = the best planner on that
+task); how often, and by how much, each planner spends less energy than each other one
+on the tasks both solved; solve-time distributions; and a map of the tasks over the
+first two numerical axes (a grid: a heat map of the verified energy; random axes: a
+scatter), failures marked.  Every number is read from the database, i.e. from the
+independent re-simulation of each run.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+import numpy as np
+
+from ..outputs import staged_folder
+from ..report import plots
+from ..results import write_atomic
+from .database import RunDatabase
+
+MARKER = "sweep_report.md"
+TIE = 1e-3
+"""Energies within this relative difference count as equal: the planners discretise the
+control differently (RK4 shooting, collocation, closed forms), so the same minimum comes
+out a few 1e-4 apart."""
+
+
+def analyse(rows: list[dict], planners: list[str]) -> dict:
+    """Per-planner statistics and pairwise comparisons of one sweep's runs."""
+    best = {}
+    for r in rows:
+        if r["success"] and r["energy"] is not None:
+            key = (r["task"], r["repeat"])
+            best[key] = min(best.get(key, np.inf), r["energy"])
+    ratio = {p: [] for p in planners}
+    stats = {}
+    for p in planners:
+        rs = [r for r in rows if r["planner"] == p]
+        ok = [r for r in rs if r["success"]]
+        for r in ok:
+            b = best[(r["task"], r["repeat"])]
+            ratio[p].append(r["energy"] / b if b > 0 else 1.0)
+        statuses = {}
+        for r in rs:
+            statuses[r["status"]] = statuses.get(r["status"], 0) + 1
+        stats[p] = {"runs": len(rs), "verified": len(ok),
+                    "rate": len(ok) / len(rs) if rs else float("nan"),
+                    "statuses": statuses,
+                    "ratio_median": _q(ratio[p], 50), "ratio_p90": _q(ratio[p], 90),
+                    "best_share": np.mean([x <= 1 + TIE for x in ratio[p]]) if ratio[p] else None,
+                    "solve_median": _q([r["solve_time"] for r in ok], 50),
+                    "energy_median": _q([r["energy"] for r in ok], 50)}
+    energy = {(r["task"], r["repeat"], r["planner"]): r["energy"] for r in rows if r["success"]}
+    pairs = {}
+    for a in planners:
+        for b in planners:
+            if a == b:
+                continue
+            both = [(energy[k], energy[(k[0], k[1], b)]) for k in energy
+                    if k[2] == a and (k[0], k[1], b) in energy]
+            if both:
+                ea, eb = np.array(both).T
+                pairs[(a, b)] = {"tasks": len(both), "less": float(np.mean(ea < (1 - TIE) * eb)),
+                                 "tie": float(np.mean(np.abs(ea - eb) <= TIE * eb)),
+                                 "ratio_median": float(np.median(ea / np.maximum(eb, 1e-300)))}
+    return {"stats": stats, "ratio": ratio, "pairs": pairs}
+
+
+def _q(values, q):
+    values = [v for v in values if v is not None]
+    return float(np.percentile(values, q)) if values else None
+
+
+def figures(rows: list[dict], planners: list[str], spec: dict, found: dict) -> dict:
+    """Matplotlib figures by file stem."""
+    figs = {}
+    fig, axes = plots._new(1, 2, size=(10, 3.4))
+    ax = axes[0]
+    rates = [100 * found["stats"][p]["rate"] for p in planners]
+    ax.barh(planners, rates, color=[plots.color(_solver(rows, p)) for p in planners])
+    for i, p in enumerate(planners):
+        s = found["stats"][p]
+        ax.text(1, i, f"{s['verified']}/{s['runs']}", va="center", color="white", fontsize=9)
+    ax.set_xlim(0, 100)
+    ax.set_xlabel("verified plans [%]")
+    ax.set_title("success rate")
+    ax.invert_yaxis()
+    ax = axes[1]
+    data = [found["ratio"][p] or [np.nan] for p in planners]
+    ax.boxplot(data, vert=False, tick_labels=planners, showfliers=True)
+    ax.set_xscale("log")
+    ax.set_xlabel("energy / best verified energy of the task")
+    ax.set_title("control energy relative to the best planner")
+    ax.invert_yaxis()
+    figs["success_and_energy"] = fig
+    fig, axes = plots._new(size=(6.4, 3.2))
+    ax = axes[0]
+    times = [[r["solve_time"] for r in rows if r["planner"] == p and r["success"]] or [np.nan]
+             for p in planners]
+    ax.boxplot(times, vert=False, tick_labels=planners)
+    ax.set_xscale("log")
+    ax.set_xlabel("solve time of verified runs [s]")
+    ax.set_title("solve time")
+    ax.invert_yaxis()
+    figs["solve_time"] = fig
+    axes_2d = [a for a in spec.get("axes", []) if a["kind"] in ("linspace", "uniform") or (
+        a["kind"] == "values" and all(isinstance(v, (int, float)) for v in a["values"]))]
+    if len(axes_2d) >= 2:
+        figs["task_map"] = task_map(rows, planners, axes_2d[0], axes_2d[1])
+    return figs
+
+
+def task_map(rows, planners, ax_a, ax_b):
+    """Verified energy over two axes, one panel per planner; failures as red crosses."""
+    import matplotlib.colors as mcolors
+    cols = min(len(planners), 3)
+    nrows = -(-len(planners) // cols)
+    fig, axes = plots._new(nrows, cols, size=(4.2 * cols, 3.4 * nrows))
+    energies = [r["energy"] for r in rows if r["success"] and r["energy"]]
+    norm = mcolors.LogNorm(min(energies), max(energies)) if energies else None
+    grid = ax_a["kind"] != "uniform" and ax_b["kind"] != "uniform"
+    for ax, p in zip(axes, planners):
+        rs = [r for r in rows if r["planner"] == p]
+        a = np.array([r["inputs"][ax_a["path"]] for r in rs], float)
+        b = np.array([r["inputs"][ax_b["path"]] for r in rs], float)
+        e = np.array([r["energy"] if r["success"] else np.nan for r in rs], float)
+        if grid:
+            xa, xb = np.unique(a), np.unique(b)
+            Z = np.full((len(xb), len(xa)), np.nan)
+            for i, j, v in zip(np.searchsorted(xb, b), np.searchsorted(xa, a), e):
+                Z[i, j] = v if np.isnan(Z[i, j]) else np.nanmin([Z[i, j], v])
+            mesh = ax.pcolormesh(xa, xb, Z, norm=norm, shading="nearest", cmap="viridis")
+        else:
+            mesh = ax.scatter(a[~np.isnan(e)], b[~np.isnan(e)], c=e[~np.isnan(e)], norm=norm,
+                              s=14, cmap="viridis")
+        fail = np.isnan(e)
+        ax.plot(a[fail], b[fail], "x", color="#d62728", markersize=5,
+                label=f"not verified ({int(fail.sum())})")
+        ax.set_title(p)
+        ax.set_xlabel(ax_a["path"])
+        ax.set_ylabel(ax_b["path"])
+        if fail.any():
+            ax.legend(loc="upper right", fontsize=8)
+    for ax in axes[len(planners):]:
+        ax.set_visible(False)
+    if energies:
+        fig.colorbar(mesh, ax=axes[:len(planners)].tolist(), label="verified control energy")
+    return fig
+
+
+def _solver(rows, label):
+    return next((r["solver"] for r in rows if r["planner"] == label), label)
+
+
+def _fmt(x, digits=3):
+    if x is None or (isinstance(x, float) and not np.isfinite(x)):
+        return "–"
+    return f"{x:.{digits}g}"
+
+
+def tables(name: str, spec: dict, rows: list[dict], found: dict, planners: list[str]) -> list:
+    """(title, header, body rows) of the report's tables."""
+    stats = found["stats"]
+    per = [[p, stats[p]["runs"], stats[p]["verified"], f"{100 * stats[p]['rate']:.1f} %",
+            _fmt(stats[p]["energy_median"], 4), _fmt(stats[p]["ratio_median"]),
+            _fmt(stats[p]["ratio_p90"]),
+            "–" if stats[p]["best_share"] is None else f"{100 * stats[p]['best_share']:.0f} %",
+            _fmt(stats[p]["solve_median"]),
+            ", ".join(f"{k} {v}" for k, v in sorted(stats[p]["statuses"].items()))]
+           for p in planners]
+    pair = [[a, b, found["pairs"][(a, b)]["tasks"],
+             f"{100 * found['pairs'][(a, b)]['less']:.1f} %",
+             f"{100 * found['pairs'][(a, b)]['tie']:.1f} %",
+             _fmt(found["pairs"][(a, b)]["ratio_median"], 4)]
+            for a in planners for b in planners if (a, b) in found["pairs"]]
+    return [("Per planner", ["planner", "runs", "verified", "success", "median energy",
+                             "median energy / best", "p90 energy / best", "best on task (within 0.1 %)",
+                             "median solve [s]", "statuses"], per),
+            ("Pairwise: energy of A against B, on the tasks both verified",
+             ["A", "B", "tasks", "A spends less (by > 0.1 %)", "within 0.1 %",
+              "median E_A / E_B"], pair)]
+
+
+def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> list[Path]:
+    """Write sweep_report.md, sweep_report.html and the figures into ``out``, whole."""
+    with RunDatabase(db_path, create=False) as db:
+        specs = db.sweeps()
+        names = [sweep] if sweep else list(specs)
+        if sweep and sweep not in specs:
+            from ..errors import InputError
+            raise InputError(f"--sweep: {db_path} holds no sweep {sweep!r} (it holds: "
+                             f"{', '.join(specs) or 'none'})")
+        runs = {n: db.runs(n) for n in names}
+    sections = []
+    with staged_folder(out, MARKER) as folder:
+        for n in names:
+            rows, spec = runs[n], specs[n]
+            planners = [p["label"] for p in spec.get("planners", [])] or sorted(
+                {r["planner"] for r in rows})
+            planners = [p for p in planners if any(r["planner"] == p for r in rows)]
+            if not rows:
+                sections.append((n, spec, [], {}, []))
+                continue
+            found = analyse(rows, planners)
+            figs = plots.save_figures(figures(rows, planners, spec, found),
+                                      folder / "figures" / n, ("png",))
+            sections.append((n, spec, tables(n, spec, rows, found, planners), figs, rows))
+        write_atomic(folder / MARKER, markdown(db_path, sections, folder))
+        write_atomic(folder / "sweep_report.html", html_page(db_path, sections))
+        files = sorted(p.relative_to(folder) for p in folder.rglob("*") if p.is_file())
+    return [Path(out) / f for f in files]
+
+
+def _intro(spec: dict, rows: list[dict]) -> str:
+    axes = ", ".join(f"{a['path']} ({a['kind']})" for a in spec.get("axes", [])) or "none"
+    tasks = len({r["task"] for r in rows})
+    return (f"{len(rows)} runs on {tasks} tasks; axes: {axes}; seed {spec.get('seed')}, "
+            f"repeat {spec.get('repeat')}; sweep file {spec.get('file')}.")
+
+
+def markdown(db_path, sections, folder: Path) -> str:
+    lines = [f"# Sweep report: {Path(db_path).name}", "",
+             "Every number is read from the run database: energies and errors of the "
+             "independent CVODES re-simulation of each run; only verified plans count as "
+             "solved.", ""]
+    for name, spec, tabs, figs, rows in sections:
+        lines += [f"## {name}", "", spec.get("description", ""), "", _intro(spec, rows), ""]
+        for title, head, body in tabs:
+            lines += [f"### {title}", "", "| " + " | ".join(head) + " |",
+                      "|" + "---|" * len(head)]
+            lines += ["| " + " | ".join(str(c).replace("|", "\\|") for c in r) + " |"
+                      for r in body]
+            lines.append("")
+        for stem, paths in figs.items():
+            lines.append(f"![{stem}]({paths['png'].relative_to(folder).as_posix()})")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def html_page(db_path, sections) -> str:
+    esc = html.escape
+    body = ""
+    for name, spec, tabs, figs, rows in sections:
+        body += f"<h2>{esc(name)}</h2><p>{esc(spec.get('description', ''))}</p>"
+        body += f"<p>{esc(_intro(spec, rows))}</p>"
+        for title, head, table in tabs:
+            body += f"<h3>{esc(title)}</h3><div class='wide'><table><thead><tr>"
+            body += "".join(f"<th>{esc(h)}</th>" for h in head) + "</tr></thead><tbody>"
+            body += "".join("<tr>" + "".join(f"<td>{esc(str(c))}</td>" for c in r) + "</tr>"
+                            for r in table)
+            body += "</tbody></table></div>"
+        for stem, paths in figs.items():
+            data = base64.b64encode(paths["png"].read_bytes()).decode("ascii")
+            body += (f"<figure><img alt='{esc(stem.replace('_', ' '))}' "
+                     f"src='data:image/png;base64,{data}'></figure>")
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>nhplan sweep report: {esc(Path(db_path).name)}</title>
+<style>
+body {{ font-family: sans-serif; max-width: 1100px; margin: 2em auto; color: #222; }}
+.wide {{ overflow-x: auto; }}
+table {{ border-collapse: collapse; font-size: 0.9em; margin-bottom: 1em; }}
+th, td {{ border: 1px solid #ccc; padding: 4px 8px; text-align: right; }}
+th {{ background: #f2f2f2; }} td:first-child, td:last-child {{ text-align: left; }}
+figure {{ margin: 1em 0; }} img {{ max-width: 100%; }}
+</style></head><body>
+<h1>Sweep report: {esc(Path(db_path).name)}</h1>
+<p>Every number is read from the run database: energies and errors of the independent
+CVODES re-simulation of each run; only verified plans count as solved.</p>
+{body}
+</body></html>
+"""

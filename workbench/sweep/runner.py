@@ -1,0 +1,229 @@
+"""Running a sweep: jobs to workers (in-process, a local process pool, or a Dask cluster),
+rows back to the one process that owns the database.
+
+A job is plain data (the task's problem as a mapping, the planner and its settings), so it
+pickles to any worker; :func:`run_job` turns it into one database row.  Each worker keeps
+a :class:`~workbench.solve.BuildCache`, so the CasADi functions and solvers are built
+once per model, horizon and settings and reused across the tasks it receives.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from datetime import datetime, timezone
+from multiprocessing import get_context
+from typing import Callable, Iterable, Iterator
+
+import numpy as np
+
+from ..errors import InputError
+from ..results import versions
+from ..solve import BuildCache, solve
+from .database import RunDatabase
+from .spec import Sweep, content_hash, task_problem
+
+_CACHE = BuildCache(16)
+_VERSIONS: dict = {}
+
+
+def jobs(sweep: Sweep) -> list[dict]:
+    """Every run of the sweep as a job, in task order (duplicates dropped)."""
+    out, seen = [], set()
+    for task in sweep.tasks():
+        problem_hash = content_hash(task.problem)
+        for entry in sweep.planners:
+            for r in range(sweep.repeat):
+                key = content_hash({"problem": task.problem, "planner": entry.name,
+                                    "settings": entry.settings, "repeat": r})
+                if key in seen:
+                    continue
+                seen.add(key)
+                out.append({"run_key": key, "sweep": sweep.name, "task": task.index,
+                            "repeat": r, "planner": entry.label, "solver": entry.name,
+                            "settings": entry.settings, "inputs": task.inputs,
+                            "problem": task.problem, "problem_hash": problem_hash,
+                            "base_dir": str(sweep.base_dir.resolve())})
+    return out
+
+
+def run_job(job: dict) -> tuple[dict, dict | None]:
+    """Plan and verify one job; the row for the database and the control (or None).
+
+    A task whose values make an invalid problem (a negative horizon drawn, say) is a row
+    with status ``invalid_input``; an unexpected exception is a row with status
+    ``crashed`` (a defect of nhplan, reported with its type): neither stops the sweep.
+    """
+    if not _VERSIONS:
+        _VERSIONS.update(versions())
+    row = {k: job[k] for k in ("run_key", "sweep", "task", "repeat", "planner", "solver",
+                               "settings", "inputs", "problem_hash", "problem")}
+    row.update(endpoint_error=None, energy=None, state_energy=None, path_length=None,
+               min_margin=None, iterations=None, build_time=None, solve_time=None,
+               verify_time=None, warnings=[], versions=_VERSIONS,
+               worker=f"{socket.gethostname()}:{os.getpid()}")
+    control = None
+    try:
+        problem = task_problem(job["problem"], job["base_dir"])
+        result = solve(problem, job["solver"], job["settings"], cache=_CACHE)
+    except InputError as exc:
+        row.update(status="invalid_input", success=0, message=str(exc))
+    except Exception as exc:                              # noqa: BLE001 - recorded, not lost
+        row.update(status="crashed", success=0, message=f"{type(exc).__name__}: {exc}"[:2000])
+    else:
+        v = result.verification
+        row.update(status=result.status.value, success=int(result.success),
+                   message=result.message, iterations=result.iterations,
+                   build_time=result.times.get("build"), solve_time=result.times.get("solve"),
+                   verify_time=result.times.get("verify"), warnings=list(result.warnings))
+        if v is not None:
+            row.update(endpoint_error=v.endpoint_error, energy=v.energy,
+                       state_energy=v.state_energy, path_length=v.path_length,
+                       min_margin=min((m["margin"] for m in v.margins), default=None))
+        if result.control is not None:
+            control = result.control.to_dict()
+    row["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    for k in ("endpoint_error", "energy", "state_energy", "path_length", "min_margin"):
+        if row[k] is not None and not np.isfinite(row[k]):
+            row[k] = None
+    return row, control
+
+
+# -- executors: each yields (row, control) as jobs finish -----------------------------
+def serial(todo: list[dict]) -> Iterator:
+    for job in todo:
+        yield run_job(job)
+
+
+def local_pool(todo: list[dict], workers: int) -> Iterator:
+    """A process pool of ``workers`` (spawned: no CasADi state is forked)."""
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+        yield from _windowed(todo, lambda job: pool.submit(run_job, job),
+                             lambda futures: wait(futures, return_when=FIRST_COMPLETED)[0],
+                             lambda future: future.result(), 4 * workers)
+
+
+def run_jobs(chunk: list[dict]) -> list[tuple[dict, dict | None]]:
+    """:func:`run_job` on each job of a chunk (one Dask task: the scheduler's round trip
+    per task costs about as much as a fast plan)."""
+    return [run_job(job) for job in chunk]
+
+
+def dask_cluster(todo: list[dict], scheduler: str) -> Iterator:
+    """The workers of the Dask scheduler at ``scheduler`` (dask.distributed), jobs sent in
+    chunks of up to 8 (fewer when there are few jobs per worker)."""
+    try:
+        from distributed import Client, wait as dask_wait
+    except ImportError:
+        raise InputError("--scheduler: Dask is not installed; pip install 'nhplan[dask]'") from None
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"--scheduler: cannot connect to {scheduler} ({exc})") from None
+    try:
+        workers = max(1, sum(w.get("nthreads", 1) for w in
+                             client.scheduler_info()["workers"].values()))
+        size = max(1, min(8, len(todo) // (4 * workers)))
+        chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
+        for done in _windowed(chunks, lambda chunk: client.submit(run_jobs, chunk, pure=False),
+                              lambda futures: dask_wait(futures, return_when="FIRST_COMPLETED").done,
+                              lambda future: future.result(), 3 * workers):
+            yield from done
+    finally:
+        client.close()
+
+
+def _windowed(todo, submit, wait_any, result, window: int) -> Iterator:
+    """At most ``window`` jobs in flight; results in the order they finish."""
+    pending, queue = set(), iter(todo)
+    for job in queue:
+        pending.add(submit(job))
+        if len(pending) >= window:
+            break
+    while pending:
+        done = wait_any(pending)
+        for future in done:
+            pending.discard(future)
+            yield result(future)
+            job = next(queue, None)
+            if job is not None:
+                pending.add(submit(job))
+
+
+# -- the writer ---------------------------------------------------------------
+def run_sweep(sweep: Sweep, db_path: str, workers: int | None = None,
+              scheduler: str | None = None, progress: bool | None = None,
+              log: Callable[[str], None] = print) -> dict:
+    """Run every job of ``sweep`` that the database does not hold yet; return counts.
+
+    ``workers``: processes of the local pool (default: the core count; 1 runs in this
+    process); ``scheduler``: the address of a Dask scheduler instead.  ``progress``: a
+    progress bar on stderr (default: when stderr is a terminal).
+    """
+    every = jobs(sweep)
+    with RunDatabase(db_path) as db:
+        db.register_sweep(sweep.name, sweep.to_dict(),
+                          datetime.now(timezone.utc).isoformat(timespec="seconds"))
+        done = db.finished_keys()
+        todo = [j for j in every if j["run_key"] not in done]
+        workers = workers or os.cpu_count() or 1
+        where = (f"the Dask cluster at {scheduler}" if scheduler else
+                 "this process" if workers == 1 or len(todo) <= 1 else
+                 f"a local pool of {workers} processes")
+        log(f"nhplan sweep {sweep.path}: {len(every)} runs ({len(sweep.planners)} planners), "
+            f"{len(every) - len(todo)} already in {db_path}, {len(todo)} to run on {where}")
+        if scheduler:
+            results = dask_cluster(todo, scheduler)
+        elif workers == 1 or len(todo) <= 1:
+            results = serial(todo)
+        else:
+            results = local_pool(todo, min(workers, len(todo)))
+        counts = {"runs": len(every), "skipped": len(every) - len(todo), "written": 0,
+                  "verified": 0}
+        t0 = time.perf_counter()
+        first = None
+        bar = _progress(len(todo), progress)
+        try:
+            for row, control in results:
+                first = first or time.perf_counter()
+                db.insert(row, control)
+                counts["written"] += 1
+                counts["verified"] += row["success"]
+                bar.update(1)
+        except KeyboardInterrupt:
+            bar.close()
+            log(f"interrupted: {counts['written']} runs written to {db_path}; run the same "
+                f"command again to resume")
+            raise
+        bar.close()
+        end = time.perf_counter()
+        counts["seconds"] = end - t0
+        counts["steady_seconds"] = end - first if first else 0.0   # after the workers started
+    return counts
+
+
+def _progress(total: int, enabled: bool | None):
+    from tqdm import tqdm
+    return tqdm(total=total, unit="run", file=sys.stderr, dynamic_ncols=True, smoothing=0.1,
+                disable=(not sys.stderr.isatty()) if enabled is None else not enabled)
+
+
+def summary_rows(rows: Iterable[dict]) -> list[dict]:
+    """Per planner label: runs, verified, median energy and solve time of verified runs."""
+    by = {}
+    for r in rows:
+        by.setdefault(r["planner"], []).append(r)
+    out = []
+    for label, rs in by.items():
+        ok = [r for r in rs if r["success"]]
+        out.append({"planner": label, "runs": len(rs), "verified": len(ok),
+                    "median_energy": float(np.median([r["energy"] for r in ok])) if ok else None,
+                    "median_solve_time": float(np.median([r["solve_time"] for r in ok]))
+                    if ok else None})
+    return out
+
+
+__all__ = ["jobs", "run_job", "run_sweep", "summary_rows"]
