@@ -109,7 +109,9 @@ def test_a_problem_names_a_model_file_relative_to_itself(write_problem):
 def test_problem_model_section_errors(write_problem):
     from workbench import load_problem
     base = "horizon: 1\nstart: [0, 0, 0]\ngoal: [1, 0, 0]\n"
-    cases = [("model: {name: unicycle, file: x.yaml}\n", "give either name"),
+    cases = [("model: {name: unicycle, file: x.yaml}\n", "give one of name"),
+             ("model: {name: unicycle, momentum: 1}\n", "model.momentum: an option of URDF models"),
+             ("model: {urdf: nowhere.urdf}\n", "cannot read the model file"),
              ("model: {file: nowhere.yaml}\n", "cannot read the model file"),
              ("model: {name: unicylce}\n", "did you mean 'unicycle'"),
              ("model: {name: {a: 1}}\n", "unknown model {'a': 1}"),

@@ -93,10 +93,14 @@ def _model(data: Any, base_dir: Path) -> ControlAffineSystem:
     ``{file: path/to/model.yaml, parameters: {...}}`` (relative to the problem file)."""
     if isinstance(data, str):
         data = {"name": data}
-    check_keys(data, ("name", "file", "parameters"), "model")
-    if ("name" in data) == ("file" in data):
-        raise ProblemError("model: give either name (a library model: "
-                           f"{', '.join(library())}) or file (a model file)")
+    from .models.urdf import OPTIONS as URDF_OPTIONS
+    check_keys(data, ("name", "file", "parameters", *URDF_OPTIONS), "model")
+    if sum(k in data for k in ("name", "file", "urdf")) != 1:
+        raise ProblemError("model: give one of name (a library model: "
+                           f"{', '.join(library())}), file (a model file) or urdf (a URDF)")
+    extra = [k for k in data if k in URDF_OPTIONS and k != "urdf"]
+    if extra and "urdf" not in data:
+        raise ProblemError(f"model.{extra[0]}: an option of URDF models; give model.urdf too")
     try:
         if "name" in data:
             name = data["name"]
@@ -106,10 +110,14 @@ def _model(data: Any, base_dir: Path) -> ControlAffineSystem:
                                    f"; or give model.file")
             model = build_model(name)
         else:
-            if not isinstance(data["file"], str) or not data["file"]:
-                raise ProblemError("model.file: expected the path of a model file")
-            path = Path(data["file"])
-            model = load_model(path if path.is_absolute() else base_dir / path)
+            key = "file" if "file" in data else "urdf"
+            if not isinstance(data[key], str) or not data[key]:
+                raise ProblemError(f"model.{key}: expected the path of a "
+                                   f"{'model file' if key == 'file' else 'URDF'}")
+            path = Path(data[key])
+            path = path if path.is_absolute() else base_dir / path
+            options = {k: data[k] for k in URDF_OPTIONS if k in data and k != "urdf"}
+            model = load_model(path, options if key == "urdf" else None)
     except ModelError as exc:
         raise ProblemError(f"model: {exc}") from None
     params = data.get("parameters", {})

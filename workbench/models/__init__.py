@@ -7,6 +7,7 @@ library is the folder ``workbench/library/models`` (package data), one file per 
 
 from __future__ import annotations
 
+import json
 from functools import lru_cache
 from pathlib import Path
 
@@ -29,13 +30,24 @@ def _load(path: str, stamp: float) -> ControlAffineSystem:
     return load_model_file(path, build_model)
 
 
-def load_model(path: str | Path) -> ControlAffineSystem:
-    """The system of a model file (cached while the file is unchanged)."""
+@lru_cache(maxsize=64)
+def _load_urdf(path: str, stamp: float, options: str) -> ControlAffineSystem:
+    from .urdf import load_urdf_model
+    return load_urdf_model(path, json.loads(options))
+
+
+def load_model(path: str | Path, urdf_options: dict | None = None) -> ControlAffineSystem:
+    """The system of a model file, or of a URDF (``*.urdf``, with ``urdf_options``: base,
+    momentum, plane, end_effector; see :mod:`workbench.models.urdf`); cached while the
+    file is unchanged."""
     path = Path(path).resolve()
     try:
         stamp = path.stat().st_mtime
     except OSError as exc:
         raise ModelError(f"cannot read the model file {path}: {exc.strerror}") from None
+    if path.suffix.lower() == ".urdf" or urdf_options is not None:
+        return _load_urdf(str(path), stamp, json.dumps(urdf_options or {}, sort_keys=True,
+                                                       default=str))
     return _load(str(path), stamp)
 
 

@@ -17,7 +17,8 @@ an optional drawing and feedbacks to other systems::
 The three forms of the dynamics:
 
 ``lagrangian``
-    ``energy`` L(q, q') (velocities are the states' names with a ``d`` in front),
+    ``energy`` L(q, q') (velocities are the states' names with a ``d`` in front, and
+    ``rate(x)`` is the time derivative (dx/dq) q' of an expression x of the states),
     ``momentum: {coordinate: c, value: p}`` (a cyclic coordinate, or a list of them) and
     the ``actuated`` coordinates.  The constraint is *derived*: dL/dc' = p, as (19) gives
     (21); it must be linear in the velocities.
@@ -127,6 +128,7 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
         scope.add(n, q[i], "state", f"states[{i}]")
     for i, n in enumerate(state_names):
         scope.add(f"d{n}", dq[i], "velocity", f"states[{i}] (its velocity d{n})")
+    scope.motion(q, dq)
     named = _named(data.get("named"), scope, params, values, signs)
 
     if form == "affine":

@@ -22,7 +22,8 @@ CASADI_FUNCTIONS: dict[str, Callable] = {
 }
 """Functions a model formula may call."""
 
-RESERVED = set(MATH_CONSTANTS) | set(CASADI_FUNCTIONS)
+RESERVED = set(MATH_CONSTANTS) | set(CASADI_FUNCTIONS) | {"rate"}
+"""``rate(x)``: the time derivative of x along the motion, (dx/dq) q' (see :meth:`Scope.motion`)."""
 
 
 class Scope:
@@ -32,6 +33,12 @@ class Scope:
         self.where = where
         self.table: dict[str, ca.SX] = {}
         self.kind: dict[str, str] = {}
+        self.functions: dict[str, Callable] = dict(CASADI_FUNCTIONS)
+
+    def motion(self, q: ca.SX, dq: ca.SX) -> None:
+        """Make ``rate(x)`` = (dx/dq) q' available: velocities of points and angles written
+        as the rates of their positions (the chain rule, done by CasADi)."""
+        self.functions["rate"] = lambda x: ca.jtimes(ca.SX(x), q, dq)
 
     def add(self, name: str, value: ca.SX, kind: str, at: str) -> None:
         if not isinstance(name, str) or not name.isidentifier():
@@ -52,7 +59,7 @@ class Scope:
         names = dict(self.table)
         names.update(extra or {})
         try:
-            value = evaluate(str(text), names, CASADI_FUNCTIONS, f"{self.where}: {at}")
+            value = evaluate(str(text), names, self.functions, f"{self.where}: {at}")
         except (TypeError, RuntimeError) as exc:       # e.g. a function called with 3 arguments
             raise ProblemError(f"{self.where}: {at}: cannot evaluate {text!r}: "
                                f"{str(exc).splitlines()[0][:120]}") from None
