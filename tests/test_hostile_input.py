@@ -161,3 +161,62 @@ def test_ipopt_options_are_checked_at_load(write_problem, tmp_path, options, mes
 def test_size_settings_have_bounds(write_problem, planner, setting, message):
     _one_line_error(write_problem(TASK + f"solver: {{name: {planner}, settings: {setting}}}\n"),
                     message)
+
+
+# -- classes the fuzz suite found after the reading layer (tests/test_fuzz.py) -----------------
+@pytest.mark.parametrize("start", [f"[{'9' * 400}, 0, 0]", f"['{'9' * 400}', 0, 0]"])
+def test_integers_of_many_digits_are_too_large_not_an_overflow(tmp_path, start):
+    path = tmp_path / "p.yaml"
+    path.write_text(TASK.replace("start: [0, 0, 0]", f"start: {start}"))
+    _one_line_error(path, "too large")
+
+
+def test_control_characters_in_a_settings_file(tmp_path):
+    (tmp_path / "lji.yaml").write_bytes(b"\x1b]0;title\x07key: 1\nN: 10\n")
+    path = tmp_path / "p.yaml"
+    path.write_text(TASK + "solver: {name: lji, settings: lji.yaml}\n")
+    _one_line_error(path, "not valid YAML")
+
+
+def test_a_state_named_by_a_mapping_in_a_model_file(tmp_path):
+    (tmp_path / "m.yaml").write_text("states: [x, {name: {a: 1}}]\ncontrols: [u]\n"
+                                     "affine: {G: {u: [1, 0]}}\n")
+    path = tmp_path / "p.yaml"
+    path.write_text("model: {file: m.yaml}\nhorizon: 1\nstart: [0, 0]\ngoal: [1, 0]\n")
+    _one_line_error(path, "states[1].name")
+
+
+def test_a_start_far_outside_the_model_gives_statuses_not_exceptions():
+    """CVODES gives up on the default initial control's Gramian; the load goes on and the
+    planners report what happens (a singular discrete Gramian, an IPOPT failure): a status,
+    and no plan passed off as verified."""
+    from workbench import solve
+    from workbench.problem import problem_from_dict
+    problem = problem_from_dict({"model": {"name": "three_link"}, "horizon": 20,
+                                 "start": [0, 0.3, 0.6, 2 ** 63], "goal": [-0.3, 0.9, 0.2, 1.0]})
+    for name in ("lji", "ipopt"):
+        result = solve(problem, name, {"time_limit": 5} if name == "ipopt" else {"verbose": False})
+        assert not result.success and result.status.remedy and result.message, result
+
+
+def test_messages_are_one_printable_bounded_line():
+    from workbench.errors import one_line
+    text = one_line("key \x1b[2J\u200b\u202e\nnext\ttab" + "x" * 5000)
+    assert "\n" not in text and "\x1b" not in text and "\u200b" not in text and "\u202e" not in text
+    assert "\\x1b" in text and "\\u200b" in text and "\\n" in text and len(text) <= 600
+
+
+def test_an_internal_error_is_one_line_and_exit_3(monkeypatch, capsys):
+    import workbench.cli as cli
+    def broken(args):
+        raise RuntimeError("CasADi said:\nline two")
+    monkeypatch.setattr(cli, "cmd_models", broken)
+    assert cli.main(["models"]) == 3
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("nhplan: internal error: RuntimeError") and "\n" not in err
+
+
+def test_ipopt_stops_at_its_time_limit(src_paper):
+    from workbench import solve
+    result = solve(src_paper, "ipopt", {"time_limit": 1e-3, "ipopt": {"tol": 1e-14}})
+    assert result.status.value == "time_limit" and not result.success

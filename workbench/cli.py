@@ -1,18 +1,21 @@
 """The ``nhplan`` command line.  No mathematics here: parse, dispatch, print, exit.
 
 Exit codes: 0 solved and verified (or check passed), 1 planner failed or plan not
-verified (or control singular, for ``singular``), 2 bad input.
+verified (or control singular, for ``singular``), 2 bad input, 3 an internal error (a
+defect: reported in one line; ``NHPLAN_TRACEBACK=1`` shows the traceback).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import time
 from pathlib import Path
 
-from .errors import InputError
+from .errors import InputError, one_line
 
-EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
 def _print_summary(result) -> None:
@@ -71,17 +74,23 @@ def cmd_solve(args) -> int:
     result = solve(problem, solver=args.solver, log=log)
     _print_summary(result)
     if args.out:
+        from .outputs import output_errors, remove_stale_temporaries
         from .results import save
-        for path in save(result, args.out):
-            print(f"  wrote {path}")
-        if args.plot:
-            from .report import plots
-            print("  writing figures ...", flush=True)
-            figs = plots.save_figures(plots.figures([result]), Path(args.out) / "figures",
-                                      _formats(args))
-            print(f"  wrote {len(figs)} figures to {Path(args.out) / 'figures'}")
-        if args.animate:
-            _animate([result], Path(args.out) / "animation")
+        out, companions = Path(args.out), []
+        with output_errors():
+            remove_stale_temporaries(out)
+            if args.plot:
+                from .report import plots
+                print("  writing figures ...", flush=True)
+                figs = plots.save_figures(plots.figures([result]), out / "figures",
+                                          _formats(args))
+                companions += [p for f in figs.values() for p in f.values()]
+                print(f"  wrote {len(figs)} figures to {out / 'figures'}")
+            if args.animate:
+                companions += [p for f in _animate([result], out / "animation").values()
+                               for p in f.values()]
+            for path in save(result, out, companions)[len(companions):]:   # result.json last
+                print(f"  wrote {path}")
     return EXIT_OK if result.success else EXIT_FAILED
 
 
@@ -109,10 +118,14 @@ def cmd_compare(args) -> int:
     problem = load_problem(args.problem)
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else None
     print(f"nhplan compare {args.problem}: model {problem.model.name}, T = {problem.T:g}")
+    from .outputs import check_replaceable, output_errors, staged_folder
+    check_replaceable(Path(args.out), compare.MARKER)
     entries = compare.run(problem, solvers, log=print)
-    animations = (_animate([e.result for e in entries if e.result is not None],
-                           Path(args.out) / "animation") if args.animate else {})
-    paths = compare.write(problem, entries, args.out, args.problem, _formats(args), animations)
+    with output_errors(), staged_folder(args.out, compare.MARKER) as folder:
+        animations = (_animate([e.result for e in entries if e.result is not None],
+                               folder / "animation") if args.animate else {})
+        paths = compare.write(problem, entries, folder, args.problem, _formats(args),
+                              animations, shown_as=args.out)
     print(compare.markdown_table([compare.row(e, problem.model) for e in entries],
                                 problem.model, bool(problem.constraints), escape=False))
     print(f"  wrote {len(paths)} files to {args.out} (report.html, report.md, figures/, one "
@@ -294,6 +307,27 @@ def cmd_bench_sweep(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench_fuzz(args) -> int:
+    from . import fuzzing
+    if args.cases < 0 or args.cli < 0 or args.jobs < 1:
+        raise InputError("--cases, --cli: whole numbers >= 0; --jobs: >= 1")
+    corpus = fuzzing.Corpus.load(args.root)
+    print(f"nhplan bench-fuzz: {args.cases} in-process cases and {args.cli} command-line runs, "
+          f"seed {args.seed}, {args.jobs} at a time, time limit {args.time_limit:g} s")
+    t0 = time.perf_counter()
+    outcomes = fuzzing.run(corpus, args.cases, args.seed, args.jobs, args.cli, args.time_limit)
+    found = fuzzing.summary(outcomes)
+    print(f"  {found['cases']} cases in {time.perf_counter() - t0:.0f} s: " + ", ".join(
+        f"{k} {v}" for k, v in sorted(found["counts"].items())))
+    print(f"  time per case: median {found['median_seconds']:.3f} s, largest "
+          f"{found['max_seconds']:.1f} s, {found['slow']} over 5 s")
+    for o in found["defects"]:
+        print(f"  DEFECT {o.case.describe()[:160]}: {one_line(o.defect, 300)}")
+    print(f"  defects: {len(found['defects'])} (tracebacks, hangs, writes outside --out, "
+          f"unclear errors, unverified plans passed as verified)")
+    return EXIT_OK if not found["defects"] else EXIT_FAILED
+
+
 def parser() -> argparse.ArgumentParser:
     from .planners import PLANNERS
     ap = argparse.ArgumentParser(prog="nhplan", description="Motion planning for non-holonomic "
@@ -365,6 +399,16 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--planner", default="lji", help="the planner of the scaling runs")
     p.add_argument("--no-dask", action="store_true", help="skip the LocalCluster run")
     p.set_defaults(run=cmd_bench_sweep)
+    p = sub.add_parser("bench-fuzz", help="fuzz nhplan with mutated problem, settings, model, "
+                       "equivalence and result files; count the outcomes and the defects")
+    p.add_argument("--cases", type=int, default=10000, help="in-process cases (default 10000)")
+    p.add_argument("--cli", type=int, default=380, help="real command-line runs (default 380)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--jobs", type=int, default=2, help="cases at a time (default 2)")
+    p.add_argument("--time-limit", type=float, default=120.0, help="seconds before a case "
+                   "counts as a hang (default 120)")
+    p.add_argument("--root", default=".", help="a checkout of nhplan (its problems/, configs/)")
+    p.set_defaults(run=cmd_bench_fuzz)
     p = sub.add_parser("bench", help="benchmark build and solve times")
     p.add_argument("problem", nargs="?", default="problems/src_paper.yaml")
     p.add_argument("--repeat", type=int, default=5, help="runs per figure (median is printed)")
@@ -386,15 +430,20 @@ def main(argv=None) -> int:
     try:
         return args.run(args)
     except InputError as exc:
-        print(f"nhplan: error: {exc}", file=sys.stderr)
+        print(f"nhplan: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
         print("nhplan: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:            # the reader went away (e.g. | head): stop quietly
-        import os
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
+    except Exception as exc:           # noqa: BLE001 - a defect: one line, not a traceback
+        if os.environ.get("NHPLAN_TRACEBACK"):
+            raise
+        print(f"nhplan: internal error: {one_line(f'{type(exc).__name__}: {exc}')} (a defect "
+              f"of nhplan {_version()}; NHPLAN_TRACEBACK=1 shows where)", file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 if __name__ == "__main__":

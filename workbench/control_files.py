@@ -105,8 +105,11 @@ def default_initial_control(model, q0, qd, T: float, rank_tolerance: float = 1e-
         values.append(u if np.all(np.isfinite(u)) else np.zeros(model.m))
     values = np.array(values)
     u0 = controls.piecewise_constant(grid, values)
-    if gram_verdict(model, u0, q0, rank_tolerance).regular:
-        return u0
+    try:
+        if gram_verdict(model, u0, q0, rank_tolerance).regular:
+            return u0
+    except RuntimeError:          # CVODES gives up (a start far outside the model's range):
+        return u0                 # the planners will say what goes wrong from there
     amplitude = max(float(np.linalg.norm(velocity)), 0.05)
     wiggle = np.column_stack([amplitude * np.sin(2 * np.pi * (i + 1) * mid / T)
                               for i in range(model.m)])

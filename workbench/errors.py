@@ -8,6 +8,31 @@ A planner that does not converge does not raise: it returns a result with
 """
 
 
+import unicodedata
+
+MESSAGE_LIMIT = 600
+"""The longest message nhplan prints about bad input (longer ones are cut in the middle)."""
+
+
+def one_line(text: str, limit: int = MESSAGE_LIMIT) -> str:
+    """``text`` as one printable line: line breaks, control, format (zero-width, bidi) and
+    escape characters shown as escapes, and at most ``limit`` characters (the middle cut),
+    so that a message never spans lines, never moves the cursor and never echoes a file."""
+    out = []
+    for ch in str(text):
+        if ch in "\n\r\t":
+            out.append({"\n": "\\n", "\r": "\\r", "\t": " "}[ch])
+        elif unicodedata.category(ch) in ("Cc", "Cf", "Cs", "Co", "Cn", "Zl", "Zp"):
+            out.append(f"\\x{ord(ch):02x}" if ord(ch) < 256 else f"\\u{ord(ch):04x}")
+        else:
+            out.append(ch)
+    line = "".join(out)
+    if len(line) > limit:
+        keep = (limit - 5) // 2
+        line = f"{line[:keep]} ... {line[-keep:]}"
+    return line
+
+
 class NhplanError(Exception):
     """Base class of every error nhplan raises on purpose."""
 

@@ -117,12 +117,18 @@ def evaluate_number(value: Any, where: str) -> float:
     if isinstance(value, bool):
         raise ExpressionError(f"{where}: expected a number, got {value!r}")
     if isinstance(value, (int, float)):
-        result = float(value)
+        try:
+            result = float(value)
+        except OverflowError:             # a YAML integer of hundreds of digits
+            raise ExpressionError(f"{where}: the number {str(value)[:20]}... is too large") from None
     elif isinstance(value, str):
         result = evaluate(value, where=where)
         if not isinstance(result, (int, float)):
             raise ExpressionError(f"{where}: {value!r} is not a number")
-        result = float(result)
+        try:
+            result = float(result)
+        except OverflowError:
+            raise ExpressionError(f"{where}: {value[:20]!r}... is too large a number") from None
     else:
         raise ExpressionError(f"{where}: expected a number or a formula like 'pi/8', "
                               f"got {type(value).__name__}")

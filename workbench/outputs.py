@@ -3,12 +3,15 @@
 A report is several files (tables, figures, HTML).  :func:`staged_folder` writes them into
 a hidden sibling folder and renames it into place at the end, so a process killed or a
 disk filled half way leaves the previous report (or nothing), never a mix; the hidden
-folder of a killed run is removed by the next run.
+folder of a killed run is removed by the next run.  Files the user put into the folder
+(not in nhplan's manifest of it) move into the new report.
 """
 
 from __future__ import annotations
 
+import errno
 import os
+import re
 import shutil
 import tempfile
 from contextlib import contextmanager
@@ -41,7 +44,10 @@ def staged_folder(out: str | Path, marker: str, flag: str = "--out"):
     try:
         yield staged
         os.chmod(staged, 0o777 & ~_umask())
+        ours = sorted(str(p.relative_to(staged)) for p in staged.rglob("*") if p.is_file())
+        (staged / MANIFEST).write_text("\n".join(ours) + "\n")
         if out.exists():
+            _carry_over(out, staged)
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=parent))
             os.replace(out, old / "previous")
             os.replace(staged, out)
@@ -53,7 +59,53 @@ def staged_folder(out: str | Path, marker: str, flag: str = "--out"):
         raise
 
 
+MANIFEST = ".nhplan-files"
+"""The list of the files nhplan wrote into an output folder (the others are the user's)."""
+
+
+def _carry_over(old: Path, new: Path) -> None:
+    """Move the files of ``old`` that nhplan did not write (by its manifest) into ``new``:
+    a user's notes in a report folder survive the next report."""
+    listed = old / MANIFEST
+    ours = set(listed.read_text().split("\n")) if listed.is_file() else set()
+    for path in sorted(old.rglob("*")):
+        rel = path.relative_to(old)
+        if path.is_file() and str(rel) not in ours and rel.name != MANIFEST \
+                and not (new / rel).exists():
+            (new / rel).parent.mkdir(parents=True, exist_ok=True)
+            os.replace(path, new / rel)
+
+
 def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+_TEMPORARY = re.compile(r"^\..+\.[A-Za-z0-9_]{8}\.tmp$")
+"""The names :func:`workbench.results.write_atomic_bytes` gives its temporary files."""
+
+
+def remove_stale_temporaries(folder: Path) -> None:
+    """Delete temporary files a killed run left in ``folder`` and its subfolders."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return
+    for path in [folder, *(p for p in folder.iterdir() if p.is_dir())]:
+        for f in path.iterdir():
+            if f.is_file() and _TEMPORARY.match(f.name):
+                f.unlink(missing_ok=True)
+
+
+@contextmanager
+def output_errors(flag: str = "--out"):
+    """A failed write (full disk, permissions, a file too large) as one line naming the
+    output, not a traceback; the writers have removed their temporary files."""
+    try:
+        yield
+    except OSError as exc:
+        what = {errno.ENOSPC: "the disk is full", errno.EFBIG: "the file is too large for "
+                "this filesystem or a limit", errno.EACCES: "permission denied",
+                errno.EROFS: "the filesystem is read-only"}.get(exc.errno, exc.strerror)
+        raise InputError(f"{flag}: cannot write {exc.filename or 'the output'}: {what}; "
+                         f"nothing is left half written") from None

@@ -136,19 +136,25 @@ def _expanded_size(node) -> int:
 
 def read_yaml(path: str | Path, where: str = "") -> Any:
     """Read a YAML file safely; errors name the file."""
-    text = read_text(path, where)
-    loader = _Loader(text)
+    return parse_yaml(read_text(path, where), str(path))
+
+
+def parse_yaml(text: str, label: str) -> Any:
+    """YAML text to Python values, with the limits of :class:`_Loader`; errors name ``label``."""
+    loader = None
     try:
+        loader = _Loader(text)            # the reader refuses control characters already here
         return loader.get_single_data()
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
         reason = str(getattr(exc, "problem", None) or exc).splitlines()[0][:200]
-        raise ProblemError(f"{path}: not valid YAML{at}: {reason}") from None
+        raise ProblemError(f"{label}: not valid YAML{at}: {reason}") from None
     except RecursionError:
-        raise ProblemError(f"{path}: the YAML nests too deeply (or refers to itself)") from None
+        raise ProblemError(f"{label}: the YAML nests too deeply (or refers to itself)") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def read_json(path: str | Path, where: str = "") -> Any:

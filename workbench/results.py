@@ -151,9 +151,11 @@ def write_atomic_bytes(path: Path, data: bytes) -> None:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)          # mkstemp creates 0600; honour the umask
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename is None:    # say which file failed
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
         raise
 
 
@@ -222,15 +224,23 @@ def trajectories_csv(result: PlanResult) -> str:
     return buf.getvalue()
 
 
-def save(result: PlanResult, out_dir: str | Path) -> list[Path]:
-    """Write result.json and, if the plan was simulated, trajectories.csv into ``out_dir``."""
+def save(result: PlanResult, out_dir: str | Path, companions: list[Path] = ()) -> list[Path]:
+    """Write trajectories.csv (if the plan was simulated) and then result.json into
+    ``out_dir``, each atomically.  result.json comes last and lists the files written with
+    it (``companions``: figures, animations written before), so a result.json on disk means
+    its set is complete; temporary files of a killed earlier run are removed first."""
+    from .outputs import remove_stale_temporaries
     out = Path(out_dir)
-    files = [(out / "result.json", json.dumps(result_dict(result), indent=2) + "\n")]
+    remove_stale_temporaries(out)
+    written = list(companions)
     if result.verification is not None:
-        files.append((out / "trajectories.csv", trajectories_csv(result)))
-    for path, text in files:
-        write_atomic(path, text)
-    return [p for p, _ in files]
+        write_atomic(out / "trajectories.csv", trajectories_csv(result))
+        written.append(out / "trajectories.csv")
+    data = result_dict(result)
+    data["files"] = sorted(str(p.relative_to(out)) if p.is_relative_to(out) else str(p)
+                           for p in written)
+    write_atomic(out / "result.json", json.dumps(data, indent=2) + "\n")
+    return written + [out / "result.json"]
 
 
 def load_result(path: str | Path) -> PlanResult:

@@ -22,6 +22,11 @@ from .status import Status
 from .verify import verify, violations
 
 
+NUMERICAL_FAILURES = (RuntimeError, ArithmeticError, np.linalg.LinAlgError)
+"""What a planner's numerics may raise (CasADi reports its failures as RuntimeError): the
+driver turns them into a ``solver_error`` result, never a traceback."""
+
+
 class BuildCache:
     """Built planners by (planner, :meth:`~workbench.planners.base.Planner.build_key`), the
     least recently used dropped beyond ``size``: a sweep worker keeps one and builds the
@@ -106,19 +111,25 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     hooks = (log, lambda other: solve(problem, solver=other, cache=cache), verifier)
     times = {}
     t0 = time.perf_counter()
-    key = cls.build_key(problem, checked)
-    key = None if key is None or cache is None else (name, key)
-    planner = cache.get(key) if key is not None else None
-    if planner is None:
-        planner = cls(problem, checked, *hooks)
-        planner.build()
-        if key is not None:
-            cache.put(key, planner)
-    else:
-        planner.rebind(problem, *hooks)
-    times["build"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    outcome = planner.plan()
+    try:
+        key = cls.build_key(problem, checked)
+        key = None if key is None or cache is None else (name, key)
+        planner = cache.get(key) if key is not None else None
+        if planner is None:
+            planner = cls(problem, checked, *hooks)
+            planner.build()
+            if key is not None:
+                cache.put(key, planner)
+        else:
+            planner.rebind(problem, *hooks)
+        times["build"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        outcome = planner.plan()
+    except NUMERICAL_FAILURES as exc:       # CasADi's integrators and root finders give up
+        return PlanResult(Status.SOLVER_ERROR, f"{name} failed numerically: "
+                          f"{type(exc).__name__}: {str(exc).splitlines()[-1][:200]} - "
+                          f"{Status.SOLVER_ERROR.remedy}", problem, name, checked, None, None,
+                          0, times, [], None, {})
     times["solve"] = time.perf_counter() - t0 - verifier.seconds   # its checks are verify time
     verification = None
     status, message = outcome.status, outcome.message

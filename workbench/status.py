@@ -31,6 +31,8 @@ class Status(str, enum.Enum):
     NOT_VERIFIED = ("not_verified", False,
                     "refine the planner's discretisation, or loosen 'tolerance'")
     NOT_APPLICABLE = ("not_applicable", False, "choose a planner that applies to this model")
+    TIME_LIMIT = ("time_limit", False,
+                  "raise the planner's time_limit, or start from a better initial guess")
     MAX_ITERATIONS = ("max_iterations", False,
                       "raise max_iter, or start from another initial control or guess")
     DIVERGED = ("diverged", False, "start from another initial control")

@@ -76,6 +76,9 @@ def _entries(value: Any, where: str, at: str, allow_angle: bool) -> list[dict]:
         unit = item.get("unit", "rad" if angle else "")
         if not isinstance(unit, str):
             raise ProblemError(f"{where}: {at}[{i}].unit: expected a text such as 'm' or 'rad'")
+        if not isinstance(item["name"], str) or not item["name"].isidentifier():
+            raise ProblemError(f"{where}: {at}[{i}].name: {str(item['name'])[:40]!r} is not a "
+                               f"valid name (letters, digits and _; not starting with a digit)")
         out.append({"name": item["name"], "unit": unit, "angle": angle})
     return out
 

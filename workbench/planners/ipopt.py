@@ -29,7 +29,7 @@ import numpy as np
 from .. import controls
 from ..control_files import from_result
 from ..errors import ProblemError
-from ..validation import (Field, Schema, boolean, choice, int_between,
+from ..validation import (Field, Schema, boolean, choice, int_between, positive_number,
                           scalar_mapping)
 from ..status import Status
 from .base import PlanOutcome, Planner, register, settings_key
@@ -44,7 +44,8 @@ IPOPT_STATUS = {
     "Solved_To_Acceptable_Level": Status.SOLVED,      # verification decides
     "Infeasible_Problem_Detected": Status.INFEASIBLE,
     "Maximum_Iterations_Exceeded": Status.MAX_ITERATIONS,
-    "Maximum_CpuTime_Exceeded": Status.MAX_ITERATIONS,
+    "Maximum_CpuTime_Exceeded": Status.TIME_LIMIT,
+    "Maximum_WallTime_Exceeded": Status.TIME_LIMIT,
     "Restoration_Failed": Status.RESTORATION_FAILED,
 }
 """IPOPT's return statuses as nhplan statuses; any other is a solver error."""
@@ -147,6 +148,8 @@ SCHEMA = Schema(
     Field("ipopt", _ipopt_options, {}, "IPOPT options passed to casadi.nlpsol (checked by "
           "IPOPT at load; its file options are refused) "
           f"(defaults: {DEFAULT_IPOPT_OPTIONS})"),
+    Field("time_limit", positive_number, 30.0, "the longest one IPOPT solve may run, in "
+          "seconds of wall-clock time (IPOPT's max_wall_time; then status time_limit)"),
     Field("initial_guess", _guess, None, "{planner: NAME}: start from that planner's verified "
           "plan; {result: FILE}: from a result file; default: the problem's initial control"),
     Field("retry_from", _planner_names, ["sinusoid", "lji"], "if IPOPT fails, restart once "
@@ -253,7 +256,7 @@ class IpoptPlanner(Planner):
         w = ca.vertcat(ca.vec(X), ca.vec(U))
         g, self.lbg, self.ubg = self._constraints(X, U, sub, gaps)
         nlp = {"x": w, "f": energy, "g": g}
-        opts = dict(DEFAULT_IPOPT_OPTIONS)
+        opts = dict(DEFAULT_IPOPT_OPTIONS, max_wall_time=s["time_limit"])
         opts.update(s["ipopt"])
         self.solver = ca.nlpsol("ms", "ipopt", nlp, {
             "ipopt": opts, "print_time": False, "show_eval_warnings": False,
@@ -362,7 +365,7 @@ class IpoptPlanner(Planner):
         self._bounds(self.settings["N"], self.settings["degree"])
         control, origin, used = self._first_guess()
         outcome = self._solve_from(control, origin)
-        if outcome.success:
+        if outcome.success or outcome.status is Status.TIME_LIMIT:   # a retry would double it
             return outcome
         for other in self.settings["retry_from"]:
             if other == used or self.consult_applies(other) is not None:

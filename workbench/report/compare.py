@@ -127,26 +127,15 @@ def command(problem_path: str, solvers: list[str], out_dir: str, animate: bool =
             + (" --animate" if animate else ""))
 
 
-def _clear_stale(out: Path, solvers: list[str], figures: dict) -> None:
-    """Remove what an earlier report left in ``out`` and this one does not rewrite: planner
-    folders (a registered planner's name, holding a result.json) and figure files."""
-    import shutil
-    if not out.is_dir():
-        return
-    for d in out.iterdir():
-        if d.is_dir() and d.name in PLANNERS and d.name not in solvers and \
-                (d / "result.json").exists():
-            shutil.rmtree(d)
-    kept = {p.name for f in figures.values() for p in f.values()}
-    folder = out / "figures"
-    for f in folder.glob("*") if folder.is_dir() else []:
-        if f.suffix in (".png", ".svg", ".pdf") and f.name not in kept:
-            f.unlink()
+MARKER = "report.md"
+"""The file that marks a folder as a comparison report (which a new one may replace)."""
 
 
 def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_path: str,
-          formats=("png", "svg"), animations: dict | None = None) -> list[Path]:
-    """Write result files, figures, report.md and report.html into ``out_dir``."""
+          formats=("png", "svg"), animations: dict | None = None,
+          shown_as: str | Path | None = None) -> list[Path]:
+    """Write result files, figures, report.md and report.html into ``out_dir`` (a fresh
+    folder: ``nhplan compare`` stages it and renames it to ``shown_as`` at the end)."""
     out = Path(out_dir)
     written = []
     for e in entries:
@@ -154,9 +143,9 @@ def write(problem: Problem, entries: list[Entry], out_dir: str | Path, problem_p
             written += save(e.result, out / e.solver)
     results = [e.result for e in entries if e.result is not None]
     figs = plots.save_figures(plots.figures(results), out / "figures", formats) if results else {}
-    _clear_stale(out, [e.solver for e in entries], figs)
     rows = [row(e, problem.model) for e in entries]
-    cmd = command(problem_path, [e.solver for e in entries], str(out_dir), bool(animations))
+    cmd = command(problem_path, [e.solver for e in entries], str(shown_as or out_dir),
+                  bool(animations))
     write_atomic(out / "report.md", markdown(problem, entries, rows, figs, cmd, out))
     write_atomic(out / "report.html", html_report(problem, entries, rows, figs, cmd,
                                                   animations or {}))
