@@ -220,3 +220,18 @@ def test_ipopt_stops_at_its_time_limit(src_paper):
     from workbench import solve
     result = solve(src_paper, "ipopt", {"time_limit": 1e-3, "ipopt": {"tol": 1e-14}})
     assert result.status.value == "time_limit" and not result.success
+
+
+def test_a_formula_whose_value_is_an_integer_of_many_digits(tmp_path):
+    (tmp_path / "m.yaml").write_text("states: [x, y]\ncontrols: [u]\n"
+                                     f"affine: {{G: {{u: [1, {'9' * 40}]}}}}\n")
+    path = tmp_path / "p.yaml"
+    path.write_text("model: {file: m.yaml}\nhorizon: 1\nstart: [0, 0]\ngoal: [1, 0]\n")
+    from workbench.models.formulas import as_sx
+    assert float(as_sx(10 ** 40, "x")) == 1e40
+    with pytest.raises(ProblemError, match="not a finite number"):
+        as_sx(10 ** 400, "x")
+    assert load_problem(path).model.n == 2             # 1e40 is a float: accepted
+    (tmp_path / "m.yaml").write_text("states: [x, y]\ncontrols: [u]\n"
+                                     f"affine: {{G: {{u: [1, {'9' * 400}]}}}}\n")
+    _one_line_error(path, "")

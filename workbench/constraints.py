@@ -26,7 +26,7 @@ import numpy as np
 
 from .errors import ProblemError
 from .expressions import evaluate
-from .models.formulas import CASADI_FUNCTIONS
+from .models.formulas import CASADI_FUNCTIONS, as_sx
 from .validation import check_keys, did_you_mean, nonnegative_number, positive_number, vector
 
 DEFAULT_TOLERANCE = 1e-6
@@ -180,7 +180,7 @@ def _path(spec: Any, model, where: str, index: int) -> PathConstraint:
             expr = evaluate(str(text), _symbols(model), CASADI_FUNCTIONS, f"{where}.formula")
         except (ValueError, TypeError, RuntimeError) as exc:
             raise ProblemError(str(exc).splitlines()[0]) from None
-        expr = expr if isinstance(expr, ca.SX) else ca.SX(expr)
+        expr = as_sx(expr, f"{where}.formula")
         if not ca.depends_on(expr, model.q):
             raise ProblemError(f"{where}.formula: {text!r} does not depend on the state")
         return PathConstraint(name, expr, f"{text} >= 0")

@@ -29,7 +29,7 @@ from .errors import ProblemError
 from .expressions import evaluate
 from .models.feedback import Feedback
 from .models import ControlAffineSystem, build_model, library
-from .models.formulas import CASADI_FUNCTIONS
+from .models.formulas import CASADI_FUNCTIONS, as_sx
 from .reading import read_yaml
 from .symbolic import is_zero, to_sympy
 from .validation import check_keys, choice, vector
@@ -216,7 +216,7 @@ def load_equivalence(path: str | Path) -> Equivalence:
 
 def _formula(text: Any, names: dict, where: str) -> ca.SX:
     value = evaluate(str(text), names, CASADI_FUNCTIONS, where)
-    return ca.SX(value) if not isinstance(value, ca.SX) else value
+    return as_sx(value, where)
 
 
 def domain_sampler(eq: Equivalence) -> Callable:

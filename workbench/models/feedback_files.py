@@ -19,7 +19,7 @@ from ..expressions import evaluate
 from ..validation import check_keys
 from .base import ControlAffineSystem, symbols
 from .feedback import Feedback, induced_inputs
-from .formulas import CASADI_FUNCTIONS, Scope
+from .formulas import CASADI_FUNCTIONS, Scope, as_sx
 
 FEEDBACK_KEYS = ("description", "coordinates", "inputs", "domain", "inverse", "charts", "expect")
 
@@ -97,7 +97,7 @@ def _inverse(value, model, target, chart, scope: Scope, at) -> ca.SX:
             expr = evaluate(str(text), inner, CASADI_FUNCTIONS, f"{where}: {at}.inverse.{state}")
         except ValueError as exc:
             raise ProblemError(str(exc)) from None
-        solved[state] = expr if isinstance(expr, ca.SX) else ca.SX(expr)
+        solved[state] = as_sx(expr, f"{where}: {at}.inverse.{state}")
     return ca.vertcat(*[solved[n] for n in model.state_names])
 
 

@@ -26,6 +26,18 @@ RESERVED = set(MATH_CONSTANTS) | set(CASADI_FUNCTIONS) | {"rate"}
 """``rate(x)``: the time derivative of x along the motion, (dx/dq) q' (see :meth:`Scope.motion`)."""
 
 
+def as_sx(value: Any, where: str) -> ca.SX:
+    """A formula's value as SX: a number that is no float (an integer of hundreds of
+    digits) is an error naming ``where``, not a CasADi overload failure."""
+    if isinstance(value, ca.SX):
+        return value
+    try:
+        return ca.SX(float(value))
+    except (OverflowError, TypeError, ValueError):
+        raise ProblemError(f"{where}: the formula's value {str(value)[:20]}... is not a "
+                           f"finite number") from None
+
+
 class Scope:
     """The names formulas of one model file may use, and the file name for messages."""
 
@@ -65,7 +77,7 @@ class Scope:
                                f"{str(exc).splitlines()[0][:120]}") from None
         except ValueError as exc:
             raise ProblemError(str(exc)) from None
-        return value if isinstance(value, ca.SX) else ca.SX(value)
+        return as_sx(value, f"{self.where}: {at}")
 
     def formulas(self, items: Any, length: int, at: str, what: str) -> list[ca.SX]:
         if not isinstance(items, list) or len(items) != length:
