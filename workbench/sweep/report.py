@@ -107,8 +107,8 @@ def figures(rows: list[dict], planners: list[str], spec: dict, found: dict) -> d
     ax.set_title("solve time")
     ax.invert_yaxis()
     figs["solve_time"] = fig
-    axes_2d = [a for a in spec.get("axes", []) if a["kind"] in ("linspace", "uniform") or (
-        a["kind"] == "values" and all(isinstance(v, (int, float)) for v in a["values"]))]
+    axes_2d = [a for a in spec.get("axes", []) if a["kind"] == "uniform" or (
+        len(a["values"]) > 1 and all(isinstance(v, (int, float)) for v in a["values"]))]
     if len(axes_2d) >= 2:
         figs["task_map"] = task_map(rows, planners, axes_2d[0], axes_2d[1])
     return figs
