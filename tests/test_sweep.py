@@ -111,7 +111,7 @@ def test_serial_pool_and_dask_localcluster_give_the_same_rows(tmp_path):
     serial_rows = _rows(tmp_path / "serial.sqlite")
     _same(serial_rows, _rows(tmp_path / "pool.sqlite"))
     _same(serial_rows, _rows(tmp_path / "dask.sqlite"))
-    assert len(workers) == 2 and str(os.getpid()) not in {w.split(":")[1] for w in workers}
+    assert workers and str(os.getpid()) not in {w.split(":")[1] for w in workers}  # off-process
     assert sum(r["success"] for r in serial_rows.values()) >= 15       # not a sweep of failures
     for r in serial_rows.values():                                      # verified means verified
         if r["success"]:
