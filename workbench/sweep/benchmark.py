@@ -56,8 +56,12 @@ def run(sweep_path: str, tasks: int = 60, scaling_planner: str = "lji",
         rates = {}
         rates["1 process"], _ = _run(many, Path(tmp) / "serial.sqlite", workers=1)
         rates["pool 2"], _ = _run(many, Path(tmp) / "pool2.sqlite", workers=2)
-        if dask:
+        try:
             from distributed import LocalCluster
+        except ImportError:
+            dask = False
+            print("    (no LocalCluster run: Dask is not installed; pip install 'nhplan[dask]')")
+        if dask:
             with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
                               dashboard_address=None, processes=True) as cluster:
                 rates["LocalCluster 2"], _ = _run(many, Path(tmp) / "dask.sqlite",
