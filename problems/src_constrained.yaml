@@ -20,4 +20,6 @@ solver:
   name: ipopt
   settings: ../configs/ipopt.yaml
 planner_settings:
-  lji: ../configs/lji.yaml
+  # degree 2: the controls are linear on each interval, so bounds at the interval ends hold
+  # on the whole interval; max_iter per start (the constrained LJI tries several starts)
+  lji: {N: 100, degree: 2, max_iter: 40}

@@ -61,7 +61,7 @@ def test_ipopt_meets_every_constraint_in_the_re_simulation(constrained, ipopt_pl
 def test_an_infeasible_constraint_gives_a_status_and_no_plan():
     """|u| <= 1e-3 cannot turn theta2 by 3 pi/8 in T = 20 (it needs |u| >= 0.059)."""
     pb = _with_constraints({"controls": {"dtheta1": [-1e-3, 1e-3], "dtheta2": [-1e-3, 1e-3]}})
-    r = solve(pb, solver="ipopt")
+    r = solve(pb, solver="ipopt", settings={**pb.settings["ipopt"], "retry_from": []})
     assert not r.success and r.status is Status.INFEASIBLE
     assert "loosen the bounds" in r.message
 
@@ -132,9 +132,26 @@ def test_a_path_length_budget(src_paper):
     assert r.verification.path_length <= budget * (1 + 1e-6)
 
 
-def test_the_lji_says_it_does_not_apply(constrained):
+def test_the_lji_plans_the_constrained_task(constrained):
+    """The constrained homotopy: verified by the dense re-simulation, every margin >= 0 (the
+    driver would say not_verified otherwise; checked here once more)."""
     r = solve(constrained, solver="lji")
-    assert r.status is Status.NOT_APPLICABLE and "does not honour constraints" in r.message
+    assert r.success, r.message
+    assert r.endpoint_error <= constrained.tolerance
+    assert min(m["margin"] for m in r.verification.margins) >= 0
+    assert r.extra["start"] >= 0 and r.extra["margin"] >= 1e-4
+
+
+def test_the_lji_refuses_a_path_length_budget(src_paper):
+    r = solve(_with_constraints({"path_length": 3.0}), solver="lji")
+    assert r.status is Status.NOT_APPLICABLE and "path-length budget" in r.message
+
+
+def test_the_lji_on_infeasible_bounds_gives_a_failure_not_a_plan():
+    problem = _with_constraints({"controls": {"dtheta1": [-1e-3, 1e-3], "dtheta2": [-1e-3, 1e-3]}})
+    r = solve(problem, solver="lji", settings={"starts": 2, "max_iter": 10, "verbose": False})
+    assert not r.success and r.status.remedy
+    assert "no start of 3" in r.message
 
 
 def test_bounds_and_zones_are_drawn(ipopt_plan):

@@ -22,6 +22,11 @@ Three safeguards and one variant, all settings:
   follows (11); a fixed point has e = 0 and P u = 0, i.e. u in the range of J+ : the
   first-order condition of minimum energy int |u|^2 subject to the end point.  So
   the LJI saves control energy by design.
+
+With constraints (the problem's ``constraints:``), each step is instead the projection of
+:mod:`workbench.constrained_step` (energy_step is not used), tried from the initial
+control and then from ``starts`` seeded random controls, since a Jacobian homotopy is local
+and can stop where the linearised end point and constraints exclude each other.
 """
 
 from __future__ import annotations
@@ -29,9 +34,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..collocation import CollocatedSystem, scheme
+from ..constrained_step import ConstrainedStep
 from ..errors import ProblemError
 from ..inverses import FORMULATIONS, INVERSES, weights
+from .. import controls
 from ..control_files import from_description
+from ..verify import violations
 from ..status import Status
 from ..validation import (Field, Schema, boolean, choice, int_between, nonnegative_number,
                           positive_number)
@@ -72,6 +80,13 @@ SCHEMA = Schema(
           "maximal homotopy steps (on all grids together)"),
     Field("damping", nonnegative_number, 0.0,
           "mu > 0: damped inverse (J J^T + mu I)^-1 style, to pass through singular controls"),
+    Field("constraint_margin", nonnegative_number, 1e-4, "with constraints: each must hold "
+          "with this margin at the check points (nodes, interval ends), for what happens "
+          "between them"),
+    Field("starts", int_between(0, 100), 8, "with constraints: seeded random initial "
+          "controls to try after the initial control, where the homotopy stops short"),
+    Field("seed", int_between(0, 2 ** 32 - 1), 0, "with constraints: the seed of the random "
+          "starts"),
     Field("initial_control", _any, None,
           "u0 as in the problem file ({constant: ..}, {fourier: ..}, {result: ..}); "
           "default: the problem's initial_control"),
@@ -121,9 +136,9 @@ class LJIPlanner(Planner):
 
     @classmethod
     def applies(cls, problem) -> str | None:
-        if problem.constraints:
-            return ("the LJI does not honour constraints yet (bounds, path constraints, "
-                    "budgets); plan with ipopt, or the sinusoid where it applies")
+        if problem.constraints.path_length is not None:
+            return ("the LJI does not honour a path-length budget (an integral constraint); "
+                    "plan with ipopt")
         return None
 
     @classmethod
@@ -217,6 +232,8 @@ class LJIPlanner(Planner):
         history, used, grids = [], 0, [s["N"]]
         log(f"{'iter':>4} {'|e|':>10} {'int|u|^2':>12} {'J-inverse objective (15)':>24} "
             f"{'cond(Gramian)':>13} {'step':>6}" + ("  |Pu|/|u|" if s["energy_step"] else ""))
+        if pb.constraints:
+            return self._plan_constrained(log)
         while True:
             status, message, U, used, err = self._homotopy(U, history, used, log)
             if status is not Status.CONVERGED or not s["refine"]:
@@ -317,6 +334,124 @@ class LJIPlanner(Planner):
                 f"{var.condition:>13.3e} {step:>6.3g}{extra}")
             used += 1
             U, x, Z, e = U_new, x_new, Z_new, e_new
+
+    def _plan_constrained(self, log) -> PlanOutcome:
+        """The constrained homotopy (:meth:`_constrained`) from the initial control and then,
+        where it stops short (a local infeasibility: the linearised end point and constraints
+        cannot both be met), from ``starts`` seeded random controls; a plan that meets the
+        constraints at the check points but not in the dense re-simulation is continued
+        with a margin ten times larger (up to 1e-2)."""
+        s, pb, cs = self.settings, self.problem, self.cs
+        history, total, outcome = [], 0, None
+        for k, u0 in enumerate([self.u0] + self._random_starts(s["starts"], s["seed"])):
+            self.cs, self.inverse = self._grid(s["N"])
+            cs = self.cs
+            U, margin, used = cs.node_values(u0), s["constraint_margin"], 0   # max_iter per start
+            while True:
+                status, message, U, steps, err = self._constrained(U, history, used, log,
+                                                                   margin)
+                total, used = total + steps - used, steps
+                plan = cs.control(U)
+                if status is not Status.CONVERGED:
+                    break
+                verification = self._verify(plan) if self._verify is not None else None
+                broken = [] if verification is None else violations(pb, verification)
+                if verification is not None and verification.endpoint_error <= pb.tolerance \
+                        and not broken:
+                    where = "the initial control" if k == 0 else f"random start {k}"
+                    return PlanOutcome(status, f"{message} (from {where}, margin {margin:g})",
+                                       plan, total, history, err,
+                                       {"initial_control": u0.to_dict(), "start": k,
+                                        "margin": margin})
+                if not broken and verification is not None and 2 * cs.N <= s["max_N"]:
+                    log(f"  the re-simulation misses the goal by "
+                        f"{verification.endpoint_error:.2e}: continuing on N = {2 * cs.N}")
+                    self.cs, self.inverse = self._grid(2 * cs.N)
+                    U, cs = self.cs.node_values(plan), self.cs
+                    continue
+                if margin >= 1e-2 or not broken:
+                    status, message = Status.NOT_VERIFIED, (
+                        f"the plan meets the constraints at the check points but the "
+                        f"re-simulation {'misses the goal' if not broken else 'violates ' + broken[0]['constraint']}; "
+                        f"raise max_N or constraint_margin")
+                    break
+                margin *= 10
+                log(f"  between the check points {broken[0]['constraint']} is violated by "
+                    f"{-broken[0]['margin']:.2e}: margin {margin:g}")
+            outcome = PlanOutcome(status, message, plan, total, history, err,
+                                  {"initial_control": u0.to_dict(), "start": k})
+            log(f"  start {k}: {status.value} - {message}")
+        outcome.message = (f"no start of {1 + s['starts']} reached the goal within the "
+                           f"constraints; the last: {outcome.message}")
+        return outcome
+
+    def _random_starts(self, count: int, seed: int) -> list:
+        """Seeded random controls: a constant and two harmonics per input, amplitudes of the
+        order of the average rate |qd - q0| / T, kept inside 90 % of the control bounds."""
+        pb = self.problem
+        rng = np.random.default_rng(seed)
+        scale = 2 * max(float(np.linalg.norm(pb.qd - pb.q0)) / pb.T, 0.01)
+        limit = np.full(pb.model.m, np.inf)
+        for name, (lo, hi) in pb.constraints.controls.items():
+            limit[pb.model.control_names.index(name)] = 0.9 * min(abs(lo), abs(hi))
+        out = []
+        for _ in range(count):
+            a0 = rng.uniform(-scale, scale, pb.model.m)
+            cos, sin = (rng.uniform(-scale, scale, (pb.model.m, 2)) for _ in range(2))
+            total = np.abs(a0) + np.abs(cos).sum(1) + np.abs(sin).sum(1)
+            shrink = np.minimum(1.0, limit / total)[:, None]
+            out.append(controls.fourier(pb.T, a0 * shrink[:, 0], cos * shrink, sin * shrink))
+        return out
+
+    def _constrained(self, U, history, used, log, margin):
+        """From U, steps of (18) that also take a fraction of every constraint's violation
+        away: the step dU meets J dU = -gamma e and each linearised constraint relaxed to
+        (1 - gamma) times its present violation (:mod:`workbench.constrained_step`);
+        gamma = 1 is a Newton-like step for both, it is halved while the programme is
+        infeasible or the step raises |e| + violation, and doubled again after a good step."""
+        s, pb, cs = self.settings, self.problem, self.cs
+        stepper = ConstrainedStep(cs, pb.constraints, pb.model, margin)
+        x, Z = cs.simulate(pb.q0, U)
+        lin = cs.linearise(x, Z, U)
+        gamma = 1.0
+        reference = float(np.linalg.norm(pb.qd - pb.q0)) / np.sqrt(pb.T)
+        while True:
+            e = x[-1] - pb.qd
+            err = float(np.linalg.norm(e))
+            viol = stepper.violation(U, x, Z, lin)
+            row = {"iteration": used, "N": cs.N, "error": err, "control_energy": cs.energy(U),
+                   "violation": viol, "gamma": gamma}
+            history.append(row)
+            log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e} violation "
+                f"{viol:.2e}")
+            if err <= s["tol"] and viol == 0.0:
+                return (Status.CONVERGED, f"|e| = {err:.3e} <= tol = {s['tol']:g}, every "
+                        f"constraint met at the check points", U, used, err)
+            if used >= s["max_iter"]:
+                return (Status.MAX_ITERATIONS, f"|e| = {err:.3e}, violation {viol:.2e} after "
+                        f"{used} steps; raise max_iter", U, used, err)
+            radius = s["trust"] * max(self._norm(U), reference)
+            J = cs.jacobian_rows(lin)
+            stepper.start(U, x, Z, lin)                 # the violations to take a part of
+            while True:
+                dU, ok, rows = stepper(U, x, Z, lin, J, e, gamma, radius, 1.0 - gamma)
+                if ok:
+                    U_new = U + dU
+                    x_new, Z_new = cs.simulate(pb.q0, U_new)
+                    lin_new = cs.linearise(x_new, Z_new, U_new)
+                    err_new = float(np.linalg.norm(x_new[-1] - pb.qd))
+                    viol_new = stepper.violation(U_new, x_new, Z_new, lin_new)
+                    if err_new + 10 * viol_new < err + 10 * viol:
+                        break
+                if gamma < 1e-4:
+                    return (Status.STALLED if ok else Status.INFEASIBLE,
+                            f"no step of (18) down to gamma = {gamma:.1e} reduces |e| = "
+                            f"{err:.2e} and the violation {viol:.2e} together: the "
+                            f"constraints may exclude every motion to the goal", U, used, err)
+                gamma /= 2
+            U, x, Z, lin = U_new, x_new, Z_new, lin_new
+            gamma = min(1.0, 2 * gamma)
+            used += 1
 
     def _energy_step(self, U, x, Z, e, null, err_before, lin):
         """U - eta d (d the descent direction, P u without curvature pairs) followed by a second-order correction (one step of (18) with the
