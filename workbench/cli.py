@@ -405,8 +405,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--cli", type=int, default=380, help="real command-line runs (default 380)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--jobs", type=int, default=2, help="cases at a time (default 2)")
-    p.add_argument("--time-limit", type=float, default=120.0, help="seconds before a case "
-                   "counts as a hang (default 120)")
+    p.add_argument("--time-limit", type=float, default=360.0, help="seconds before a case "
+                   "counts as a hang (default 360: above every planner's own budget)")
     p.add_argument("--root", default=".", help="a checkout of nhplan (its problems/, configs/)")
     p.set_defaults(run=cmd_bench_fuzz)
     p = sub.add_parser("bench", help="benchmark build and solve times")

@@ -31,6 +31,8 @@ and can stop where the linearised end point and constraints exclude each other.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from ..collocation import CollocatedSystem, scheme
@@ -83,6 +85,8 @@ SCHEMA = Schema(
     Field("constraint_margin", nonnegative_number, 1e-4, "with constraints: each must hold "
           "with this margin at the check points (nodes, interval ends), for what happens "
           "between them"),
+    Field("time_limit", positive_number, 120.0, "with constraints: the longest the search "
+          "over starts may run, in seconds (then status time_limit)"),
     Field("starts", int_between(0, 100), 8, "with constraints: seeded random initial "
           "controls to try after the initial control, where the homotopy stops short"),
     Field("seed", int_between(0, 2 ** 32 - 1), 0, "with constraints: the seed of the random "
@@ -343,7 +347,13 @@ class LJIPlanner(Planner):
         with a margin ten times larger (up to 1e-2)."""
         s, pb, cs = self.settings, self.problem, self.cs
         history, total, outcome = [], 0, None
+        deadline = time.perf_counter() + s["time_limit"]
         for k, u0 in enumerate([self.u0] + self._random_starts(s["starts"], s["seed"])):
+            if k and time.perf_counter() > deadline:
+                outcome.status = Status.TIME_LIMIT
+                outcome.message = (f"time_limit = {s['time_limit']:g} s reached after {k} of "
+                                   f"{1 + s['starts']} starts; the last: {outcome.message}")
+                return outcome
             self.cs, self.inverse = self._grid(s["N"])
             cs = self.cs
             U, margin, used = cs.node_values(u0), s["constraint_margin"], 0   # max_iter per start
