@@ -74,11 +74,10 @@ def cmd_solve(args) -> int:
     result = solve(problem, solver=args.solver, log=log)
     _print_summary(result)
     if args.out:
-        from .outputs import output_errors, remove_stale_temporaries
+        from .outputs import output_errors
         from .results import save
         out, companions = Path(args.out), []
-        with output_errors():
-            remove_stale_temporaries(out)
+        with output_errors():                 # save() removes a killed run's temporaries
             if args.plot:
                 from .report import plots
                 print("  writing figures ...", flush=True)

@@ -25,14 +25,18 @@ from .models import ControlAffineSystem
 from .simulate import simulate
 
 
+def lyapunov_rate(model: ControlAffineSystem, W: ca.SX) -> ca.SX:
+    """W' = A W + W A^T + B B^T along the motion (A, B of (7)): W(T) is the Gramian (12)."""
+    A, B = ca.jacobian(model.rhs, model.q), model.G
+    return ca.mtimes(A, W) + ca.mtimes(W, A.T) + ca.mtimes(B, B.T)
+
+
 @lru_cache(maxsize=32)
 def _gram_rhs(model: ControlAffineSystem) -> ca.Function:
-    n = model.n
-    W = ca.SX.sym("W", n, n)
-    A, B = ca.jacobian(model.rhs, model.q), model.G
-    dW = ca.mtimes(A, W) + ca.mtimes(W, A.T) + ca.mtimes(B, B.T)
+    W = ca.SX.sym("W", model.n, model.n)
     x = ca.vertcat(model.q, ca.vec(W))
-    return ca.Function("gram_rhs", [x, model.u], [ca.vertcat(model.rhs, ca.vec(dW))])
+    return ca.Function("gram_rhs", [x, model.u],
+                       [ca.vertcat(model.rhs, ca.vec(lyapunov_rate(model, W)))])
 
 
 @lru_cache(maxsize=32)
@@ -55,13 +59,11 @@ def _variation_rhs(model: ControlAffineSystem) -> ca.Function:
                        [ca.vertcat(model.rhs, ca.mtimes(A, xi) + ca.mtimes(B, v))])
 
 
-def gram_matrix(model: ControlAffineSystem, control: Control, q0,
-                tol: float | None = None) -> np.ndarray:
-    """The Gram matrix (12) of ``control`` from ``q0``, shape (n, n); ``tol``: CVODES's
-    tolerance (default: the verification's)."""
+def gram_matrix(model: ControlAffineSystem, control: Control, q0) -> np.ndarray:
+    """The Gram matrix (12) of ``control`` from ``q0``, shape (n, n)."""
     n = model.n
     x0 = np.concatenate([np.asarray(q0, float), np.zeros(n * n)])
-    _, x = simulate(_gram_rhs(model), control, x0, **({} if tol is None else {"tol": tol}))
+    _, x = simulate(_gram_rhs(model), control, x0)
     W = x[-1, n:].reshape(n, n, order="F")
     return 0.5 * (W + W.T)
 

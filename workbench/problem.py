@@ -28,6 +28,7 @@ from . import controls
 from .control_files import default_initial_control, from_description
 from .errors import ModelError, ProblemError
 from .models import ControlAffineSystem, build_model, library, load_model
+from .models.urdf import OPTIONS as URDF_OPTIONS
 from .planners import PLANNERS, planner_class
 from .reading import read_yaml
 from .validation import check_keys, did_you_mean, number, positive_number, vector
@@ -93,7 +94,6 @@ def _model(data: Any, base_dir: Path) -> ControlAffineSystem:
     ``{file: path/to/model.yaml, parameters: {...}}`` (relative to the problem file)."""
     if isinstance(data, str):
         data = {"name": data}
-    from .models.urdf import OPTIONS as URDF_OPTIONS
     check_keys(data, ("name", "file", "parameters", *URDF_OPTIONS), "model")
     if sum(k in data for k in ("name", "file", "urdf")) != 1:
         raise ProblemError("model: give one of name (a library model: "

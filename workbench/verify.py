@@ -17,6 +17,7 @@ import numpy as np
 from .models import ControlAffineSystem
 from .constraints import margins
 from .controls import Control
+from .jacobian import lyapunov_rate
 from .simulate import simulate
 
 if TYPE_CHECKING:
@@ -113,10 +114,7 @@ def _augmented(model: ControlAffineSystem) -> ca.Function:
         point = ca.vertcat(*[named_expression(model, k) for k in model.roles["path"]])
         v = ca.mtimes(ca.jacobian(point, model.q), qdot)
         rate = ca.sqrt(ca.sumsqr(v) + 1e-24)        # smooth where the point stops
-    n = model.n
-    W = ca.SX.sym("W", n, n)
-    A, B = ca.jacobian(qdot, model.q), model.G
-    dW = ca.mtimes(A, W) + ca.mtimes(W, A.T) + ca.mtimes(B, B.T)
+    W = ca.SX.sym("W", model.n, model.n)
     x = ca.vertcat(model.q, ca.SX.sym("E"), ca.SX.sym("L"), ca.vec(W))
     return ca.Function("verify_rhs", [x, model.u],
-                       [ca.vertcat(qdot, ca.sumsqr(qdot), rate, ca.vec(dW))])
+                       [ca.vertcat(qdot, ca.sumsqr(qdot), rate, ca.vec(lyapunov_rate(model, W)))])

@@ -38,6 +38,7 @@ import numpy as np
 from ..errors import ProblemError
 from ..reading import read_text
 from ..validation import check_keys, choice, did_you_mean, number
+from .formulas import RESERVED
 
 PLANES = {"xy": (0, 1, 2), "yz": (1, 2, 0), "zx": (2, 0, 1)}
 """Plane -> (first in-plane axis, second in-plane axis, normal), so (a, b, n) is right-handed."""
@@ -54,7 +55,6 @@ def _identifier(name: str, taken: set, prefix: str = "") -> str:
     if not out or out[0].isdigit():
         out = f"_{out}"
     base, k = out, 2
-    from .formulas import RESERVED
     while out in taken or out in RESERVED or out in ("p", "phi", "dphi"):
         out, k = f"{base}_{k}", k + 1
     taken.add(out)
@@ -119,7 +119,7 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
     """The model file (as a mapping) of the free-floating planar robot in a URDF."""
     check_keys(options, OPTIONS, where, required=("urdf",))
     path = Path(path)
-    robot = parse(read_text(path, f"{where}.urdf"), f"{where}.urdf: {path.name}")
+    robot = parse(read_text(path, f"{where}.urdf"), f"{where}.urdf ({path.name})")
     plane_name = choice(list(PLANES))(options.get("plane", "xy"), f"{where}.plane")
     plane = PLANES[plane_name]
     momentum = number(options.get("momentum", 0.0), f"{where}.momentum")
@@ -127,7 +127,7 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
     children: dict[str, list] = {name: [] for name in links}
     parent_of = {}
     for j in robot.joints:
-        at = f"{where}.urdf: joint {j.name!r}"
+        at = f"{where}.urdf ({path.name}): joint {j.name!r}"
         if j.parent not in links or j.child not in links:
             raise ProblemError(f"{at}: links {j.parent!r} -> {j.child!r} are not both defined")
         if j.child in parent_of:
@@ -144,7 +144,7 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
     roots = [name for name in links if name not in parent_of]
     base = options.get("base", roots[0] if len(roots) == 1 else None)
     if len(roots) != 1:
-        raise ProblemError(f"{where}.urdf: the links form {len(roots)} trees (roots "
+        raise ProblemError(f"{where}.urdf ({path.name}): the links form {len(roots)} trees (roots "
                            f"{', '.join(roots)}); join them into one")
     if base != roots[0]:
         raise ProblemError(f"{where}.base: {base!r} is not the root of the URDF's tree (its "
@@ -172,7 +172,7 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
 
     def add_link(name: str) -> None:
         link = links[name]
-        at = f"{where}.urdf: link {name!r}"
+        at = f"{where}.urdf ({path.name}): link {name!r}"
         moving = name != base
         inertial = link.inertial
         if inertial is None or inertial.mass is None:
@@ -212,7 +212,7 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
         if not children[name]:
             drawing_paths.append(trail + [name])
         for j in children[name]:
-            at = f"{where}.urdf: joint {j.name!r}"
+            at = f"{where}.urdf ({path.name}): joint {j.name!r}"
             origin = np.eye(4) if j.origin is None else np.asarray(j.origin, float)
             x, y, yaw = _planar(origin, plane, "its origin", at)
             jx, jy = parameter("x", j.name, x), parameter("y", j.name, y)
@@ -239,7 +239,7 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
 
     visit(base, [])
     if not actuated:
-        raise ProblemError(f"{where}.urdf: no revolute joint; nothing to actuate")
+        raise ProblemError(f"{where}.urdf ({path.name}): no revolute joint; nothing to actuate")
     mt = " + ".join(total_mass)
     named = {"mt": {"formula": mt, "sign": "positive"}, **named}
     named["gx_c"] = "(" + _sum(*(_mul(m, _wrap(x)) for m, x, _ in mass_terms)) + ")/mt"

@@ -380,10 +380,10 @@ class LJIPlanner(Planner):
                     U, cs = self.cs.node_values(plan), self.cs
                     continue
                 if margin >= 1e-2 or not broken:
+                    miss = f"violates {broken[0]['constraint']}" if broken else "misses the goal"
                     status, message = Status.NOT_VERIFIED, (
                         f"the plan meets the constraints at the check points but the "
-                        f"re-simulation {'misses the goal' if not broken else 'violates ' + broken[0]['constraint']}; "
-                        f"raise max_N or constraint_margin")
+                        f"re-simulation {miss}; raise max_N or constraint_margin")
                     break
                 margin *= 10
                 log(f"  between the check points {broken[0]['constraint']} is violated by "
@@ -422,13 +422,12 @@ class LJIPlanner(Planner):
         s, pb, cs = self.settings, self.problem, self.cs
         stepper = ConstrainedStep(cs, pb.constraints, pb.model, margin)
         x, Z = cs.simulate(pb.q0, U)
-        lin = cs.linearise(x, Z, U)
         gamma = 1.0
         reference = float(np.linalg.norm(pb.qd - pb.q0)) / np.sqrt(pb.T)
+        viol = stepper.violation(U, x, Z)
         while True:
             e = x[-1] - pb.qd
             err = float(np.linalg.norm(e))
-            viol = stepper.violation(U, x, Z, lin)
             row = {"iteration": used, "N": cs.N, "error": err, "control_energy": cs.energy(U),
                    "violation": viol, "gamma": gamma}
             history.append(row)
@@ -441,16 +440,15 @@ class LJIPlanner(Planner):
                 return (Status.MAX_ITERATIONS, f"|e| = {err:.3e}, violation {viol:.2e} after "
                         f"{used} steps; raise max_iter", U, used, err)
             radius = s["trust"] * max(self._norm(U), reference)
-            J = cs.jacobian_rows(lin)
-            stepper.start(U, x, Z, lin)                 # the violations to take a part of
+            lin = cs.linearise(x, Z, U)
+            J, (g, G) = cs.jacobian_rows(lin), stepper.rows(U, x, Z, lin)
             while True:
-                dU, ok, rows = stepper(U, x, Z, lin, J, e, gamma, radius, 1.0 - gamma)
+                dU, ok, rows = stepper(g, G, J, e, gamma, radius)
                 if ok:
-                    U_new = U + dU
+                    U_new = U + dU.reshape(U.shape)
                     x_new, Z_new = cs.simulate(pb.q0, U_new)
-                    lin_new = cs.linearise(x_new, Z_new, U_new)
                     err_new = float(np.linalg.norm(x_new[-1] - pb.qd))
-                    viol_new = stepper.violation(U_new, x_new, Z_new, lin_new)
+                    viol_new = stepper.violation(U_new, x_new, Z_new)
                     if err_new + 10 * viol_new < err + 10 * viol:
                         break
                 if gamma < 1e-4:
@@ -459,7 +457,7 @@ class LJIPlanner(Planner):
                             f"{err:.2e} and the violation {viol:.2e} together: the "
                             f"constraints may exclude every motion to the goal", U, used, err)
                 gamma /= 2
-            U, x, Z, lin = U_new, x_new, Z_new, lin_new
+            U, x, Z, viol = U_new, x_new, Z_new, viol_new
             gamma = min(1.0, 2 * gamma)
             used += 1
 

@@ -143,15 +143,11 @@ class RunDatabase:
         return {name: json.loads(spec) for name, spec in
                 self.conn.execute("SELECT name, spec FROM sweeps ORDER BY created")}
 
-    def control(self, run_id: int) -> tuple[dict, dict] | None:
-        """(control JSON, the run's row) of a run, or None if it has no control."""
+    def control(self, run_id: int) -> dict | None:
+        """The control JSON of a run, or None if it has no control."""
         found = self.conn.execute("SELECT control FROM controls WHERE run_id = ?",
                                   (run_id,)).fetchone()
-        if found is None:
-            return None
-        row = [r for r in self.conn.execute(
-            "SELECT status, success FROM runs WHERE id = ?", (run_id,))][0]
-        return json.loads(found[0]), {"status": row[0], "success": bool(row[1])}
+        return None if found is None else json.loads(found[0])
 
 
 def read_control(path: Path, run_id: int, where: str) -> dict:
@@ -166,4 +162,4 @@ def read_control(path: Path, run_id: int, where: str) -> dict:
     if found is None:
         raise InputError(f"{where}: run {run_id} of {path} has no control (it failed "
                          f"before planning, or there is no such run)")
-    return found[0]
+    return found

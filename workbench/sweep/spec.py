@@ -158,14 +158,12 @@ def load_sweep(path: str | Path) -> Sweep:
 def inline_settings(problem: Problem) -> dict:
     """The problem as read, with settings given by file path replaced by their content."""
     data = copy.deepcopy(dict(problem.echo))
-    data.pop("planner_settings", None)
-    data["solver"] = {"name": problem.solver} if problem.solver else None
-    if data["solver"] is None:
-        data.pop("solver")
-    data["planner_settings"] = {k: dict(v) for k, v in problem.settings.items()
-                                if k != problem.solver}
+    data.pop("solver", None)
+    others = {k: dict(v) for k, v in problem.settings.items() if k != problem.solver}
     if problem.solver:
-        data["solver"]["settings"] = dict(problem.settings.get(problem.solver, {}))
+        data["solver"] = {"name": problem.solver,
+                          "settings": dict(problem.settings.get(problem.solver, {}))}
+    data["planner_settings"] = others
     return data
 
 
