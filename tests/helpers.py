@@ -5,7 +5,7 @@ import numpy as np
 
 from workbench import controls
 from workbench.models.base import ControlAffineSystem, symbols
-from workbench.problem import Problem
+from workbench.problem.task import Problem
 
 
 def double_integrator() -> ControlAffineSystem:

@@ -8,8 +8,8 @@ import pytest
 import yaml
 
 from workbench import Status, load_problem, problem_from_dict, solve
-from workbench.constraints import margins
-from workbench.errors import ProblemError
+from workbench.problem.constraints import margins
+from workbench.inputs.errors import ProblemError
 from workbench.planners import PLANNERS, Planner, PlanOutcome, register
 from workbench.report import plots
 from workbench.results import result_dict

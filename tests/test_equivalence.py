@@ -7,11 +7,11 @@ import pytest
 import sympy as sp
 
 from workbench.cli import main
-from workbench.equivalence import (builtin_equivalence_files, check_equivalence, decide,
+from workbench.analysis.equivalence import (builtin_equivalence_files, check_equivalence, decide,
                                    load_equivalence)
-from workbench.errors import InputError, ProblemError
+from workbench.inputs.errors import InputError, ProblemError
 from workbench.models import build_model
-from workbench.symbolic import exact_number, is_zero, to_sympy
+from workbench.analysis.symbolic import exact_number, is_zero, to_sympy
 
 PFAFF_DARBOUX = """
 name: {name}
@@ -132,7 +132,7 @@ def test_the_paper_report(tmp_path):
 def test_the_committed_paper_verdicts_are_current():
     """docs/paper_verdicts.md is what `nhplan check --paper` prints today (verdict column)."""
     from conftest import ROOT
-    from workbench import paper
+    from workbench.analysis import paper
     committed = (ROOT / "docs" / "paper_verdicts.md").read_text()
     verdicts = re.findall(r"\| \*\*([a-z ]+)\*\*", committed)
     assert verdicts == [r.verdict.verdict for r in paper.rows()]

@@ -2,8 +2,8 @@ import math
 
 import pytest
 
-from workbench.errors import ExpressionError
-from workbench.expressions import evaluate, evaluate_number
+from workbench.inputs.errors import ExpressionError
+from workbench.inputs.expressions import evaluate, evaluate_number
 
 
 @pytest.mark.parametrize("text, value", [

@@ -5,12 +5,14 @@ as `nhplan ...` would run it, and some as real processes (the 10,000-case run is
 without writing outside --out."""
 
 from conftest import ROOT
-from workbench import fuzzing
+from workbench.cli import main
+from workbench.study import fuzzing
 
 
 def test_a_seeded_fuzz_run_finds_no_defect():
     corpus = fuzzing.Corpus.load(ROOT)
-    outcomes = fuzzing.run(corpus, cases=240, seed=2026, jobs=2, cli_cases=8, time_limit=120)
+    outcomes = fuzzing.run(corpus, cases=240, seed=2026, jobs=2, cli_cases=8, time_limit=120,
+                           main=main)
     found = fuzzing.summary(outcomes)
     assert found["cases"] == 248
     assert not found["defects"], "\n".join(f"{o.case.describe()}: {o.defect}"

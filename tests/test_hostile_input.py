@@ -9,8 +9,8 @@ import pytest
 
 from workbench import load_problem, load_result
 from workbench.cli import main
-from workbench.errors import ProblemError
-from workbench.reading import MAX_ALIASES, MAX_BYTES
+from workbench.inputs.errors import ProblemError
+from workbench.inputs.reading import MAX_ALIASES, MAX_BYTES
 
 from conftest import paper_text
 
@@ -191,7 +191,7 @@ def test_a_start_far_outside_the_model_gives_statuses_not_exceptions():
     planners report what happens (a singular discrete Gramian, an IPOPT failure): a status,
     and no plan passed off as verified."""
     from workbench import solve
-    from workbench.problem import problem_from_dict
+    from workbench import problem_from_dict
     problem = problem_from_dict({"model": {"name": "three_link"}, "horizon": 20,
                                  "start": [0, 0.3, 0.6, 2 ** 63], "goal": [-0.3, 0.9, 0.2, 1.0]})
     for name in ("lji", "ipopt"):
@@ -200,7 +200,7 @@ def test_a_start_far_outside_the_model_gives_statuses_not_exceptions():
 
 
 def test_messages_are_one_printable_bounded_line():
-    from workbench.errors import one_line
+    from workbench.inputs.errors import one_line
     text = one_line("key \x1b[2J\u200b\u202e\nnext\ttab" + "x" * 5000)
     assert "\n" not in text and "\x1b" not in text and "\u200b" not in text and "\u202e" not in text
     assert "\\x1b" in text and "\\u200b" in text and "\\n" in text and len(text) <= 600

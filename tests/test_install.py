@@ -11,7 +11,7 @@ SMOKE = """
 import workbench, pathlib, sys
 from workbench import load_problem, solve
 from workbench.models import library, build_model
-from workbench.equivalence import builtin_equivalence_files
+from workbench.analysis.equivalence import builtin_equivalence_files
 assert pathlib.Path(workbench.__file__).is_relative_to(sys.argv[1]), workbench.__file__
 assert len(library()) >= 12 and all(build_model(n).n for n in library())
 assert len(builtin_equivalence_files()) == 5

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from workbench import controls
-from workbench.jacobian import gram_matrix, gram_verdict, jacobian_apply, transition_matrices
+from workbench.dynamics.jacobian import gram_matrix, gram_verdict, jacobian_apply, transition_matrices
 from workbench.models import build_model
-from workbench.simulate import simulate
+from workbench.dynamics.simulate import simulate
 
 T = 20.0
 Q0_SRC = [0.0, 0.0, np.pi / 8]
@@ -99,7 +99,7 @@ def test_gram_matrix_is_the_integral_of_its_definition():
 def test_variational_system_along_a_control():
     """A(t), B(t) of (7) along the trajectory, and Phi(T, t) solving (9) backwards:
     d/dt Phi(T, t) = -Phi(T, t) A(t), checked by central differences of the samples."""
-    from workbench.jacobian import variational_system
+    from workbench.dynamics.jacobian import variational_system
     model = build_model("src_manipulator")
     u = controls.fourier(T, [0.03, 0.05], [[0.01], [0.02]])
     d = variational_system(model, u, Q0_SRC)
@@ -115,7 +115,7 @@ def test_variational_system_along_a_control():
 
 def test_the_verification_carries_the_gram_matrix_of_the_plan(src_paper):
     """The Gramian integrated with the verification equals the separate Lyapunov-ODE pass."""
-    from workbench.verify import verify
+    from workbench.verification.verify import verify
     control = src_paper.initial_control
     W = verify(src_paper, control).gramian
     assert np.allclose(W, gram_matrix(src_paper.model, control, src_paper.q0), rtol=1e-9, atol=1e-12)

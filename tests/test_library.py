@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from workbench import controls, load_problem, solve
-from workbench.equivalence import check_equivalence, declared
+from workbench.analysis.equivalence import check_equivalence, declared
 from workbench.models import build_model, library
-from workbench.planners.sinusoid import SinusoidPlanner
-from workbench.simulate import simulate
+from workbench.planners.sinusoid.planner import SinusoidPlanner
+from workbench.dynamics.simulate import simulate
 
 from conftest import ROOT
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from workbench import controls, problem_from_dict, solve
-from workbench.collocation import CollocatedSystem, scheme
-from workbench.errors import ProblemError
-from workbench.inverses import DiscreteInverse, PmpInverse, weights
-from workbench.jacobian import minimum_norm_variation
+from workbench.planners.lji.collocation import CollocatedSystem, scheme
+from workbench.inputs.errors import ProblemError
+from workbench.planners.lji.inverses import DiscreteInverse, PmpInverse, weights
+from workbench.dynamics.jacobian import minimum_norm_variation
 
 QUIET = {"verbose": False}
 
@@ -69,7 +69,7 @@ def test_discrete_inverse_is_the_weighted_minimum_norm_right_inverse(src_paper):
 
 def test_pmp_moore_penrose_is_the_gramian_formula(src_paper):
     """With Q = S = 0, R = I, (16)-(17) reduce to v(t) = B^T Phi(T,t)^T G^-1 w, G of (12);
-    compare with the adaptive-integrator Gram and transition matrices of workbench.jacobian."""
+    compare with the adaptive-integrator Gram and transition matrices of workbench.dynamics.jacobian."""
     cs, lin, (Q, S, R), e = _linearised(src_paper, 50, 3, "legendre", "moore-penrose")
     V = PmpInverse(cs)(lin, Q, S, R, e).V
     control = cs.control(cs.node_values(src_paper.initial_control))

@@ -4,11 +4,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from workbench.equivalence import sympy_symbols
-from workbench.errors import ProblemError
+from workbench.analysis.equivalence import sympy_symbols
+from workbench.inputs.errors import ProblemError
 from workbench.models import build_model, load_model
 from workbench.models import src_manipulator as src
-from workbench.symbolic import is_zero, to_sympy
+from workbench.analysis.symbolic import is_zero, to_sympy
 
 from conftest import ROOT
 

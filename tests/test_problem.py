@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from workbench import load_problem, problem_from_dict
-from workbench.errors import ProblemError
+from workbench.inputs.errors import ProblemError
 
 BASE = """
 model: {name: src_manipulator, parameters: {p: 0.02}}

@@ -60,7 +60,7 @@ def test_figures_have_one_labelled_line_per_planner(results):
 def test_metrics_are_integrals_of_the_verified_trajectory(results, src_paper):
     """state energy and end-effector path length, integrated with the state by CVODES,
     against a dense re-simulation summed by the trapezoidal rule and a polyline."""
-    from workbench.simulate import simulate
+    from workbench.dynamics.simulate import simulate
     model = src_paper.model
     for r in results:
         t, q = simulate(model.dynamics, r.control, src_paper.q0, samples_per_segment=

@@ -43,7 +43,7 @@ def test_a_result_file_reads_back_to_the_same_plan(result, tmp_path):
 
 
 def test_a_broken_result_file_gets_one_line(tmp_path):
-    from workbench.errors import ProblemError
+    from workbench.inputs.errors import ProblemError
     path = tmp_path / "result.json"
     path.write_text('{"problem": {}}')
     with pytest.raises(ProblemError, match="not a result file of nhplan"):

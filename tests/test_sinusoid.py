@@ -6,8 +6,8 @@ import pytest
 
 from workbench import controls, problem_from_dict, solve
 from workbench.models import build_model, feedback_to
-from workbench.simulate import simulate
-from workbench.sinusoids import amplitudes, path
+from workbench.dynamics.simulate import simulate
+from workbench.planners.sinusoid.closed_forms import amplitudes, path
 
 rng = np.random.default_rng(3)
 

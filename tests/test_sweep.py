@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from workbench.errors import InputError
-from workbench.problem import problem_from_dict
+from workbench.inputs.errors import InputError
+from workbench import problem_from_dict
 from workbench.solve import BuildCache, solve
-from workbench.sweep.database import RunDatabase
-from workbench.sweep.report import analyse
-from workbench.sweep.runner import jobs, run_sweep
-from workbench.sweep.spec import inline_settings, load_sweep
+from workbench.storage.run_database import RunDatabase
+from workbench.study.sweep.report import analyse
+from workbench.study.sweep.runner import jobs, run_sweep
+from workbench.study.sweep.spec import inline_settings, load_sweep
 
 SRC = ROOT / "problems" / "src_paper.yaml"
 

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from workbench.equivalence import sympy_symbols
-from workbench.errors import InputError
+from workbench.analysis.equivalence import sympy_symbols
+from workbench.inputs.errors import InputError
 from workbench.models import build_model, load_model
 from workbench.models.urdf import load_urdf_model
-from workbench.symbolic import is_zero, to_sympy
+from workbench.analysis.symbolic import is_zero, to_sympy
 
 ROBOTS = ROOT / "configs" / "robots"
 

@@ -4,7 +4,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from workbench.vectorized import NumpyFunction
+from workbench.planners.sinusoid.vectorized import NumpyFunction
 
 
 def test_replay_matches_casadi_on_every_supported_operation():

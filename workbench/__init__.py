@@ -1,20 +1,23 @@
 """nhplan: motion planning for non-holonomic robotic systems, built on CasADi.
 
-The flow:  problem file -> :class:`~workbench.problem.Problem` -> model -> planner ->
-:class:`~workbench.results.PlanResult` -> independent verification -> files.
+The flow, one package per arrow (``docs/architecture.md``)::
+
+    inputs -> models -> dynamics -> problem -> verification -> planners -> results
+           -> solve (the driver) -> report -> study -> cli
 
 >>> from workbench import load_problem, solve
 >>> result = solve(load_problem("problems/src_paper.yaml"))        # doctest: +SKIP
 >>> result.success, result.endpoint_error                          # doctest: +SKIP
 """
 
-from .errors import InputError, ModelError, NhplanError, ProblemError
+from .inputs.errors import InputError, ModelError, NhplanError, ProblemError
 from .planners import PLANNERS
-from .problem import Problem, load_problem, problem_from_dict
+from .planners.status import Status
+from .problem import Problem
 from .results import PlanResult, Trajectory, load_result
-from .solve import solve
-from .status import Status
+from .solve import load_problem, problem_from_dict, solve
+from .dynamics import controls
 
 __all__ = ["InputError", "ModelError", "NhplanError", "ProblemError", "PLANNERS", "PlanResult",
-           "Status", "Trajectory", "load_result", "solve", "Problem", "load_problem",
+           "Status", "Trajectory", "controls", "load_result", "solve", "Problem", "load_problem",
            "problem_from_dict"]

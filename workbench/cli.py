@@ -13,7 +13,7 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import InputError, one_line
+from .inputs.errors import InputError, one_line
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -55,7 +55,7 @@ def _check_out(out: str | None, flag: str = "--out") -> None:
 
 def cmd_solve(args) -> int:
     from .solve import solve
-    from .problem import load_problem
+    from .solve import load_problem
     if args.plot and not args.out:
         raise InputError("--plot: give --out DIR for the figures")
     if args.pdf and not args.plot:
@@ -74,7 +74,7 @@ def cmd_solve(args) -> int:
     result = solve(problem, solver=args.solver, log=log)
     _print_summary(result)
     if args.out:
-        from .outputs import output_errors
+        from .storage.writing import output_errors
         from .results import save
         out, companions = Path(args.out), []
         with output_errors():                 # save() removes a killed run's temporaries
@@ -111,13 +111,13 @@ def _formats(args) -> tuple:
 
 
 def cmd_compare(args) -> int:
-    from .problem import load_problem
+    from .solve import load_problem
     from .report import compare
     _check_out(args.out)
     problem = load_problem(args.problem)
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else None
     print(f"nhplan compare {args.problem}: model {problem.model.name}, T = {problem.T:g}")
-    from .outputs import check_replaceable, output_errors, staged_folder
+    from .storage.writing import check_replaceable, output_errors, staged_folder
     check_replaceable(Path(args.out), compare.MARKER)
     entries = compare.run(problem, solvers, log=print)
     with output_errors(), staged_folder(args.out, compare.MARKER) as folder:
@@ -137,9 +137,9 @@ def cmd_compare(args) -> int:
 
 
 def cmd_singular(args) -> int:
-    from .jacobian import gram_verdict
-    from .control_files import from_result
-    from .problem import load_problem
+    from .dynamics.jacobian import gram_verdict
+    from .dynamics.control_files import from_result
+    from .solve import load_problem
     problem = load_problem(args.problem)
     if args.control:
         control = from_result(args.control, problem.model.m, problem.T, Path("."),
@@ -170,14 +170,14 @@ def _model_from_argument(text: str):
         return build_model(text)
     path = Path(text)
     if not path.is_file():
-        from .validation import did_you_mean
+        from .inputs.validation import did_you_mean
         raise InputError(f"models: {text!r} is neither a library model ({', '.join(library())})"
                          f"{did_you_mean(text, library())} nor a model file")
     return load_model(path)
 
 
 def cmd_models(args) -> int:
-    from .describe import describe, listing
+    from .analysis.describe import describe, listing
     if args.model is None:
         print(listing())
     else:
@@ -188,9 +188,9 @@ def cmd_models(args) -> int:
 def _equivalences(files: list[str]):
     """Equivalence files and model files (their declared feedbacks); none given: the
     built-in equivalence files and every library model's feedbacks."""
-    from .equivalence import (builtin_equivalence_files, declared, library_declared,
+    from .analysis.equivalence import (builtin_equivalence_files, declared, library_declared,
                               load_equivalence)
-    from .reading import read_yaml
+    from .inputs.reading import read_yaml
     if not files:
         return [load_equivalence(f) for f in builtin_equivalence_files()] + library_declared()
     out = []
@@ -204,17 +204,17 @@ def _equivalences(files: list[str]):
 
 
 def cmd_check(args) -> int:
-    from .equivalence import check_equivalence
+    from .analysis.equivalence import check_equivalence
     if args.out and not args.paper:
         raise InputError("--out: only the --paper report is written to a file; add --paper")
     if args.paper and args.files:
         raise InputError("--paper: the paper report takes no files; check them without --paper")
     if args.paper:
-        from . import paper
+        from .analysis import paper
         rows = paper.rows()
         text = paper.markdown(rows)
         if args.out:
-            from .results import write_atomic
+            from .storage.writing import write_atomic
             write_atomic(Path(args.out), text)
             print(f"nhplan check --paper: {len(rows)} items, wrote {args.out}")
         else:
@@ -227,7 +227,7 @@ def cmd_check(args) -> int:
     equivalences = _equivalences(args.files)          # validate all before work
     unexpected = 0
     if not args.files:                  # the built-in identities: (19) -> (21)
-        from .paper import momentum_rows
+        from .analysis.paper import momentum_rows
         for row in momentum_rows():
             print(f"lagrangian_to_21: {row.claim}: {row.verdict.verdict} - {row.verdict.evidence}")
             unexpected += not row.as_expected
@@ -239,7 +239,7 @@ def cmd_check(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .benchmark import run
+    from .study.benchmark import run
     from .planners import planner_class
     if args.repeat < 1:
         raise InputError(f"--repeat: expected a number of runs >= 1, got {args.repeat}")
@@ -251,7 +251,7 @@ def cmd_bench(args) -> int:
 
 
 def cmd_suite(args) -> int:
-    from . import suite
+    from .study import suite
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else None
     rows = suite.run(args.problems, solvers)
     solved = {r["problem"] for r in rows if r["success"]}
@@ -262,9 +262,9 @@ def cmd_suite(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .sweep.runner import run_sweep, summary_rows
-    from .sweep.spec import load_sweep
-    from .sweep.database import RunDatabase
+    from .study.sweep.runner import run_sweep, summary_rows
+    from .study.sweep.spec import load_sweep
+    from .storage.run_database import RunDatabase
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers: expected a whole number >= 1")
     if args.workers is not None and args.scheduler:
@@ -288,7 +288,7 @@ def cmd_sweep(args) -> int:
 
 
 def cmd_sweep_report(args) -> int:
-    from .sweep import report
+    from .study.sweep import report
     _check_out(args.out)
     files = report.write(args.db, args.out, args.sweep)
     for f in files:
@@ -299,7 +299,7 @@ def cmd_sweep_report(args) -> int:
 
 
 def cmd_bench_sweep(args) -> int:
-    from .sweep import benchmark
+    from .study.sweep import benchmark
     if args.tasks < 2:
         raise InputError("--tasks: expected a whole number >= 2")
     benchmark.run(args.sweep, args.tasks, args.planner, dask=not args.no_dask)
@@ -307,14 +307,15 @@ def cmd_bench_sweep(args) -> int:
 
 
 def cmd_bench_fuzz(args) -> int:
-    from . import fuzzing
+    from .study import fuzzing
     if args.cases < 0 or args.cli < 0 or args.jobs < 1:
         raise InputError("--cases, --cli: whole numbers >= 0; --jobs: >= 1")
     corpus = fuzzing.Corpus.load(args.root)
     print(f"nhplan bench-fuzz: {args.cases} in-process cases and {args.cli} command-line runs, "
           f"seed {args.seed}, {args.jobs} at a time, time limit {args.time_limit:g} s")
     t0 = time.perf_counter()
-    outcomes = fuzzing.run(corpus, args.cases, args.seed, args.jobs, args.cli, args.time_limit)
+    outcomes = fuzzing.run(corpus, args.cases, args.seed, args.jobs, args.cli, args.time_limit,
+                           main=main)
     found = fuzzing.summary(outcomes)
     print(f"  {found['cases']} cases in {time.perf_counter() - t0:.0f} s: " + ", ".join(
         f"{k} {v}" for k, v in sorted(found["counts"].items())))

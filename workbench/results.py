@@ -11,9 +11,7 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
 import platform
-import tempfile
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -21,10 +19,11 @@ import numpy as np
 
 from dataclasses import dataclass, field
 
-from .controls import Control
-from .simulate import DEFAULT_TOLERANCE
-from .status import Status
-from .verify import Verification
+from .dynamics.controls import Control
+from .dynamics.simulate import DEFAULT_TOLERANCE
+from .planners.status import Status
+from .storage.writing import remove_stale_temporaries, write_atomic
+from .verification.verify import Verification
 
 
 @dataclass
@@ -133,32 +132,6 @@ class Trajectory:
         raise KeyError(f"{name!r} is no state, control or output (known: {', '.join(known)})")
 
 
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and an atomic rename."""
-    write_atomic_bytes(Path(path), text.encode("utf-8"))
-
-
-def write_atomic_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and an atomic rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)          # mkstemp creates 0600; honour the umask
-        os.replace(tmp, path)
-    except BaseException as exc:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if isinstance(exc, OSError) and exc.filename is None:    # say which file failed
-            raise OSError(exc.errno, exc.strerror, str(path)) from None
-        raise
-
-
 def jsonable(value):
     if isinstance(value, dict):
         return {str(k): jsonable(v) for k, v in value.items()}
@@ -229,7 +202,6 @@ def save(result: PlanResult, out_dir: str | Path, companions: list[Path] = ()) -
     ``out_dir``, each atomically.  result.json comes last and lists the files written with
     it (``companions``: figures, animations written before), so a result.json on disk means
     its set is complete; temporary files of a killed earlier run are removed first."""
-    from .outputs import remove_stale_temporaries
     out = Path(out_dir)
     remove_stale_temporaries(out)
     written = list(companions)
@@ -250,12 +222,11 @@ def load_result(path: str | Path) -> PlanResult:
     problem's folder recorded at save time) and the stored control is re-simulated, so the
     trajectory and every metric are recomputed, not trusted from the file.
     """
-    from .control_files import from_dict_checked
-    from .errors import ProblemError
-    from .problem import problem_from_dict
-    from .status import Status
-    from .verify import verify
-    from .reading import read_json
+    from .dynamics.control_files import from_dict_checked
+    from .inputs.errors import ProblemError
+    from .problem.task import problem_from_dict
+    from .verification.verify import verify
+    from .inputs.reading import read_json
     path = Path(path)
     data = read_json(path)
     try:

@@ -1,8 +1,9 @@
 """The driver: validate -> applies? -> build -> plan -> verify -> :class:`PlanResult`.
 
-One function, :func:`solve`, runs the contract of :mod:`workbench.planners.base` for
-any registered planner and times each phase.  Every number in the result comes from
-the independent re-simulation (:mod:`workbench.verify`), never from the planner.
+:func:`load_problem` reads a task (:mod:`workbench.problem`) and checks the settings of
+every planner it names against the registry; :func:`solve` runs the contract of
+:mod:`workbench.planners.base` for any registered planner and times each phase.  Every number in the result comes from
+the independent re-simulation (:mod:`workbench.verification.verify`), never from the planner.
 """
 
 from __future__ import annotations
@@ -13,18 +14,43 @@ from typing import Callable
 
 import numpy as np
 
-from .errors import InputError
+from .inputs.errors import InputError, ProblemError
+from .inputs.validation import did_you_mean
 from .planners import PLANNERS, planner_class
 from .problem import Problem
-from .quality import plan_warnings
+from .problem.task import problem_from_dict as read_problem_dict, read_problem
+from .verification.quality import plan_warnings
 from .results import PlanResult
-from .status import Status
-from .verify import verify, violations
+from .planners.status import Status
+from .verification.verify import verify, violations
 
 
 NUMERICAL_FAILURES = (RuntimeError, ArithmeticError, np.linalg.LinAlgError)
 """What a planner's numerics may raise (CasADi reports its failures as RuntimeError): the
 driver turns them into a ``solver_error`` result, never a traceback."""
+
+
+def load_problem(path) -> Problem:
+    """Read and validate a problem file, the settings of every planner it names included."""
+    return check_planner_settings(read_problem(path))
+
+
+def problem_from_dict(data, base_dir=".", default_name: str = "problem") -> Problem:
+    """Validate a problem given as a mapping (the parsed YAML), planner settings included."""
+    return check_planner_settings(read_problem_dict(data, base_dir, default_name))
+
+
+def check_planner_settings(problem: Problem) -> Problem:
+    """Every planner the problem names exists and its settings pass its schema and checks
+    (bad input raises before any work)."""
+    for name, values in problem.settings.items():
+        where = "solver.settings" if name == problem.solver else f"planner_settings.{name}"
+        if name not in PLANNERS:
+            raise ProblemError(f"{where}: unknown planner {name!r} (known: "
+                               f"{', '.join(sorted(PLANNERS))}){did_you_mean(name, PLANNERS)}")
+        cls = planner_class(name)
+        cls.check_settings(cls.schema.validate(values, where), problem, where)
+    return problem
 
 
 class BuildCache:
@@ -90,7 +116,7 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     cache : BuildCache, optional
         Reuse planners built for an earlier problem with the same build key.
 
-    Bad input raises :class:`~workbench.errors.InputError` before any work; every other
+    Bad input raises :class:`~workbench.inputs.errors.InputError` before any work; every other
     outcome, a planner that does not apply included, is a result with a status.
     """
     log = log or (lambda line: None)

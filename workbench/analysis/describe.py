@@ -1,7 +1,7 @@
 """``nhplan models``: the model library, and one model's equations in readable form.
 
 The equations are the model's own CasADi expressions, converted to SymPy
-(:mod:`workbench.symbolic`) with the named coefficients (e.g. D, E, F of (20)) kept
+(:mod:`workbench.analysis.symbolic`) with the named coefficients (e.g. D, E, F of (20)) kept
 as symbols, lightly simplified under a time limit, and printed as q' = f(q) + G(q) u (2).
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .equivalence import sympy_symbols
-from .models import ControlAffineSystem, build_model, library
+from ..models import ControlAffineSystem, build_model, library
 from .symbolic import OutOfTime, time_limit, to_sympy
 
 

@@ -25,14 +25,14 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
-from .errors import ProblemError
-from .expressions import evaluate
-from .models.feedback import Feedback
-from .models import ControlAffineSystem, build_model, library
-from .models.formulas import CASADI_FUNCTIONS, as_sx
-from .reading import read_yaml
+from ..inputs.errors import ProblemError
+from ..inputs.expressions import evaluate
+from ..models.feedback import Feedback
+from ..models import ControlAffineSystem, build_model, library
+from ..models.formulas import CASADI_FUNCTIONS, as_sx
+from ..inputs.reading import read_yaml
 from .symbolic import is_zero, to_sympy
-from .validation import check_keys, choice, vector
+from ..inputs.validation import check_keys, choice, vector
 
 VERDICTS = ("proved", "numerically verified", "refuted")
 ASSUMPTIONS = {"positive": {"positive": True}, "nonzero": {"real": True, "nonzero": True},

@@ -1,7 +1,7 @@
 """``nhplan check --paper``: the workbench's verdict on the paper's equations and claims.
 
-Every verdict is computed here by the tools of :mod:`workbench.equivalence` (identities
-and feedback equivalences) and :mod:`workbench.jacobian` (Gram-matrix rank); nothing is
+Every verdict is computed here by the tools of :mod:`workbench.analysis.equivalence` (identities
+and feedback equivalences) and :mod:`workbench.dynamics.jacobian` (Gram-matrix rank); nothing is
 typed in.  ``expected`` records what the verdict was when this report was written, so
 that ``nhplan check --paper`` fails (exit 1) when a result changes.
 """
@@ -13,12 +13,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import controls
+from ..dynamics import controls
 from .equivalence import (Verdict, builtin_equivalence_files, check_equivalence, decide,
                           load_equivalence)
-from .jacobian import gram_verdict
-from .models import build_model, feedback_to
-from .models import src_manipulator as src
+from ..dynamics.jacobian import gram_verdict
+from ..models import build_model, feedback_to
+from ..models import src_manipulator as src
 
 T = 20.0
 Q0 = np.array([0.0, 0.0, np.pi / 8])          # the start of §4.4 in (phi, theta1, theta2)
@@ -148,9 +148,9 @@ def singular_control_rows(samples: int = 8) -> list[Row]:
 
 def lji_rows() -> list[Row]:
     """(16)-(17) with Q = S = 0, R = I against the Gramian formula v = B^T Phi(T,t)^T G^-1 w."""
-    from .collocation import CollocatedSystem, scheme
-    from .inverses import PmpInverse, weights
-    from .jacobian import minimum_norm_variation
+    from ..planners.lji.collocation import CollocatedSystem, scheme
+    from ..planners.lji.inverses import PmpInverse, weights
+    from ..dynamics.jacobian import minimum_norm_variation
     model = build_model("src_manipulator")
     u0 = controls.fourier(T, [np.pi / 120, (np.pi / 2 - np.pi / 8) / 20])
     cs = CollocatedSystem(model, T, 50, scheme(3))
@@ -178,7 +178,7 @@ def rows() -> list[Row]:
 
 
 def markdown(table: list[Row]) -> str:
-    from .results import versions
+    from ..results import versions
     v = versions()
     lines = [
         "# Verdicts on Tchoń & Ratajczak, *Singularities, Normal Forms, and Motion Planning "

@@ -1,0 +1,3 @@
+"""What planners and verification share: control functions (:mod:`.controls`, read from
+descriptions by :mod:`.control_files`), the independent integrator (:mod:`.simulate`) and
+the variational system, transition matrix and Gram matrix (12) (:mod:`.jacobian`)."""

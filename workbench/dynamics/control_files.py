@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 
 from . import controls
-from .errors import ProblemError
-from .reading import read_json
-from .validation import check_keys, matrix, vector
+from ..inputs.errors import ProblemError
+from ..inputs.reading import read_json
+from ..inputs.validation import check_keys, matrix, vector
 
 DEFAULT_SEGMENTS = 40
 
@@ -71,7 +71,7 @@ def from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> cont
         if not run.isdigit():
             raise ProblemError(f"{where}: expected runs.sqlite#ID with ID a run number, got "
                                f"{spec[:80]!r}")
-        from .sweep.database import read_control
+        from ..storage.run_database import read_control
         path = Path(name) if Path(name).is_absolute() else base_dir / name
         return from_dict_checked(read_control(path, int(run), where), m, T,
                                  f"{where}: {path}#{run}")

@@ -9,7 +9,7 @@ For a control u(.) with trajectory q(t) (eq. (4)):
   solution of the Lyapunov ODE  W' = A W + W A^T + B B^T, W(0) = 0, whose value at T
   equals (12) (differentiate (12) with respect to its upper limit).
 
-All integrals run through the adaptive integrator of :mod:`workbench.simulate`.
+All integrals run through the adaptive integrator of :mod:`workbench.dynamics.simulate`.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import casadi as ca
 import numpy as np
 
 from .controls import Control, refine, stack
-from .models import ControlAffineSystem
+from ..models import ControlAffineSystem
 from .simulate import simulate
 
 

@@ -1,4 +1,4 @@
-"""Adaptive re-simulation of ODEs driven by a :class:`~workbench.controls.Control`.
+"""Adaptive re-simulation of ODEs driven by a :class:`~workbench.dynamics.controls.Control`.
 
 This is the workbench's independent integrator: CasADi's CVODES (variable-order
 BDF with error control) at tight tolerances (1e-13), restarted at every control

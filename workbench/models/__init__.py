@@ -11,8 +11,8 @@ import json
 from functools import lru_cache
 from pathlib import Path
 
-from ..errors import ModelError
-from ..validation import did_you_mean
+from ..inputs.errors import ModelError
+from ..inputs.validation import did_you_mean
 from .base import ControlAffineSystem, from_pfaffian
 from .feedback import Feedback, identity
 from .files import load_model_file

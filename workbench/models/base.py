@@ -15,7 +15,7 @@ from typing import Any, Mapping, Sequence
 
 import casadi as ca
 
-from ..errors import ModelError
+from ..inputs.errors import ModelError
 
 
 @dataclass(frozen=True, eq=False)

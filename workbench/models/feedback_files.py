@@ -14,9 +14,9 @@ from typing import Any, Mapping
 import casadi as ca
 import numpy as np
 
-from ..errors import ProblemError
-from ..expressions import evaluate
-from ..validation import check_keys
+from ..inputs.errors import ProblemError
+from ..inputs.expressions import evaluate
+from ..inputs.validation import check_keys
 from .base import ControlAffineSystem, symbols
 from .feedback import Feedback, induced_inputs
 from .formulas import CASADI_FUNCTIONS, Scope, as_sx

@@ -3,7 +3,7 @@
 Formulas are evaluated by :mod:`workbench.models.formulas`; declared feedbacks are read by
 :mod:`workbench.models.feedback_files`.
 
-A model file (YAML, formulas parsed by :mod:`workbench.expressions`, never ``eval``-ed)
+A model file (YAML, formulas parsed by :mod:`workbench.inputs.expressions`, never ``eval``-ed)
 declares the states, controls, parameters (with defaults and the signs proofs may
 assume), named expressions, the dynamics in one of three forms, outputs and their roles,
 an optional drawing and feedbacks to other systems::
@@ -38,9 +38,9 @@ from typing import Any, Callable, Mapping
 import casadi as ca
 import numpy as np
 
-from ..errors import ModelError, ProblemError
-from ..reading import read_yaml
-from ..validation import boolean, check_keys, choice, did_you_mean, number
+from ..inputs.errors import ModelError, ProblemError
+from ..inputs.reading import read_yaml
+from ..inputs.validation import boolean, check_keys, choice, did_you_mean, number
 from .base import ControlAffineSystem, from_pfaffian, parameter_symbols, symbols
 from .feedback_files import declared_feedback
 from .formulas import Scope

@@ -2,7 +2,7 @@
 
 A :class:`Scope` collects the names one model file defines (parameters, states, their
 velocities, named expressions, outputs) and evaluates formulas against them through the
-safe parser of :mod:`workbench.expressions` (never ``eval``), as CasADi expressions.
+safe parser of :mod:`workbench.inputs.expressions` (never ``eval``), as CasADi expressions.
 """
 
 from __future__ import annotations
@@ -11,8 +11,8 @@ from typing import Any, Callable, Mapping
 
 import casadi as ca
 
-from ..errors import ProblemError
-from ..expressions import MATH_CONSTANTS, evaluate
+from ..inputs.errors import ProblemError
+from ..inputs.expressions import MATH_CONSTANTS, evaluate
 
 CASADI_FUNCTIONS: dict[str, Callable] = {
     **{name: getattr(ca, name) for name in ("sin", "cos", "tan", "asin", "acos", "atan",

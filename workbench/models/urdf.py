@@ -35,9 +35,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import ProblemError
-from ..reading import read_text
-from ..validation import check_keys, choice, did_you_mean, number
+from ..inputs.errors import ProblemError
+from ..inputs.reading import read_text
+from ..inputs.validation import check_keys, choice, did_you_mean, number
 from .formulas import RESERVED
 
 PLANES = {"xy": (0, 1, 2), "yz": (1, 2, 0), "zx": (2, 0, 1)}

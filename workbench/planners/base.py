@@ -2,22 +2,22 @@
 
 Contract (:func:`workbench.solve.solve` runs it; a planner implements 2-4 only):
 
-1. settings are validated at load against the planner's :class:`~workbench.validation.Schema`
+1. settings are validated at load against the planner's :class:`~workbench.inputs.validation.Schema`
    and its :meth:`Planner.check_settings` (bad input raises
-   :class:`~workbench.errors.InputError` before any work);
+   :class:`~workbench.inputs.errors.InputError` before any work);
 2. :meth:`Planner.applies` says why the planner cannot plan a problem (the driver then
-   returns :attr:`~workbench.status.Status.NOT_APPLICABLE`, it does not raise);
+   returns :attr:`~workbench.planners.status.Status.NOT_APPLICABLE`, it does not raise);
 3. ``build()`` constructs the CasADi functions and solvers (timed as ``build``); a planner
    whose built objects depend only on part of the problem says which in
    :meth:`Planner.build_key`, and the driver then reuses one built planner for every
    problem with that key (a sweep's start, goal, initial control);
 4. ``plan()`` computes a control and returns a :class:`PlanOutcome` with a
-   :class:`~workbench.status.Status` (timed as ``solve``); a planner that fails returns
+   :class:`~workbench.planners.status.Status` (timed as ``solve``); a planner that fails returns
    a failure status, it does not raise;
 5. the driver re-simulates the control with the independent integrator and checks the
    constraints and the plan's quality (timed together as ``verify``); a plan whose
    verified endpoint error exceeds the problem's tolerance, or that violates a
-   constraint, is :attr:`~workbench.status.Status.NOT_VERIFIED`, whatever the planner
+   constraint, is :attr:`~workbench.planners.status.Status.NOT_VERIFIED`, whatever the planner
    said.
 """
 
@@ -27,13 +27,13 @@ import json
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable, ClassVar
 
-from ..controls import Control
-from ..errors import ProblemError
-from ..status import Status
-from ..validation import Schema, did_you_mean
+from ..dynamics.controls import Control
+from ..inputs.errors import ProblemError
+from .status import Status
+from ..inputs.validation import Schema, did_you_mean
 
 if TYPE_CHECKING:
-    from ..problem import Problem
+    from ..problem.task import Problem
 
 PLANNERS: dict[str, type["Planner"]] = {}
 

@@ -26,12 +26,12 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .. import controls
-from ..control_files import from_result
-from ..errors import ProblemError
-from ..validation import (Field, Schema, boolean, choice, int_between, positive_number,
+from ..dynamics import controls
+from ..dynamics.control_files import from_result
+from ..inputs.errors import ProblemError
+from ..inputs.validation import (Field, Schema, boolean, choice, int_between, positive_number,
                           scalar_mapping)
-from ..status import Status
+from .status import Status
 from .base import PlanOutcome, Planner, register, settings_key
 
 DEFAULT_IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-12}
@@ -211,7 +211,7 @@ class IpoptPlanner(Planner):
 
     @classmethod
     def check_settings(cls, settings: dict, problem, where: str) -> None:
-        from . import PLANNERS
+        from .base import PLANNERS
         model = problem.model
         others = list(settings["retry_from"])
         guess = settings["initial_guess"]
@@ -297,7 +297,7 @@ class IpoptPlanner(Planner):
         fall short of the arc."""
         s, model = self.settings, self.problem.model
         N, d, M, m = s["N"], s["degree"], self._substeps, model.m
-        from ..verify import named_expression
+        from ..verification.verify import named_expression
         point = ca.vertcat(*[named_expression(model, k) for k in model.roles["path"]])
         speed = ca.Function("speed", [model.q, model.u], [ca.sqrt(ca.sumsqr(
             ca.mtimes(ca.jacobian(point, model.q), model.rhs)) + 1e-24)])

@@ -24,10 +24,10 @@ from typing import Any, Mapping
 import casadi as ca
 import numpy as np
 
-from .errors import ProblemError
-from .expressions import evaluate
-from .models.formulas import CASADI_FUNCTIONS, as_sx
-from .validation import check_keys, did_you_mean, nonnegative_number, positive_number, vector
+from ..inputs.errors import ProblemError
+from ..inputs.expressions import evaluate
+from ..models.formulas import CASADI_FUNCTIONS, as_sx
+from ..inputs.validation import check_keys, did_you_mean, nonnegative_number, positive_number, vector
 
 DEFAULT_TOLERANCE = 1e-6
 

@@ -12,7 +12,7 @@ its settings.  Example (``problems/src_paper.yaml``)::
     solver: {name: ipopt, settings: {N: 100}}
 
 YAML is read with ``yaml.safe_load`` and numbers may be formulas (``pi/8``), parsed
-by :mod:`workbench.expressions`.
+by :mod:`workbench.inputs.expressions`.
 """
 
 from __future__ import annotations
@@ -24,14 +24,13 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import constraints as constraint_files
-from . import controls
-from .control_files import default_initial_control, from_description
-from .errors import ModelError, ProblemError
-from .models import ControlAffineSystem, build_model, library, load_model
-from .models.urdf import OPTIONS as URDF_OPTIONS
-from .planners import PLANNERS, planner_class
-from .reading import read_yaml
-from .validation import check_keys, did_you_mean, number, positive_number, vector
+from ..dynamics import controls
+from ..dynamics.control_files import default_initial_control, from_description
+from ..inputs.errors import ModelError, ProblemError
+from ..models import ControlAffineSystem, build_model, library, load_model
+from ..models.urdf import OPTIONS as URDF_OPTIONS
+from ..inputs.reading import read_yaml
+from ..inputs.validation import check_keys, did_you_mean, number, positive_number, vector
 
 TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
             "tolerance", "rank_tolerance", "constraints", "solver", "planner_settings")
@@ -80,8 +79,9 @@ class Problem:
     constraints: constraint_files.Constraints = field(default_factory=constraint_files.Constraints)
 
 
-def load_problem(path: str | Path) -> Problem:
-    """Read and validate a problem file."""
+def read_problem(path: str | Path) -> Problem:
+    """Read and validate a problem file (the planners' settings are checked by
+    :func:`workbench.solve.load_problem`, which calls this)."""
     path = Path(path)
     data = read_yaml(path)
     if data is None:
@@ -139,7 +139,8 @@ def _model(data: Any, base_dir: Path) -> ControlAffineSystem:
 
 
 def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str = "problem") -> Problem:
-    """Validate a problem given as a mapping (the parsed YAML)."""
+    """Validate a problem given as a mapping (the parsed YAML); the settings of each planner
+    are kept as written, for :func:`workbench.solve.check_planner_settings`."""
     base_dir = Path(base_dir)
     check_keys(data, TOP_KEYS, "", required=("model", "horizon", "start", "goal"))
     model = _model(data["model"], base_dir)
@@ -158,17 +159,9 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
                                f"in solver.settings already; keep one of them")
         per_planner[solver] = settings
     cons = constraint_files.from_dict(data.get("constraints"), model)
-    problem = Problem(str(data.get("name", default_name)), str(data.get("description", "")),
-                      model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data),
-                      base_dir, cons)
-    for name, values in per_planner.items():          # every planner's settings, at load
-        where = "solver.settings" if name == solver else f"planner_settings.{name}"
-        if name not in PLANNERS:
-            raise ProblemError(f"{where}: unknown planner {name!r} (known: "
-                               f"{', '.join(sorted(PLANNERS))}){did_you_mean(name, PLANNERS)}")
-        cls = planner_class(name)
-        cls.check_settings(cls.schema.validate(values, where), problem, where)
-    return problem
+    return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
+                   model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data),
+                   base_dir, cons)
 
 
 def _settings(value: Any, base_dir: Path, where: str) -> dict:

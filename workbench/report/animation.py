@@ -13,7 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import STYLE, _line, keep_out_zones, series
+from .plots import series
+from .style import STYLE, _line, keep_out_zones
 from .robot import polylines
 
 
@@ -103,7 +104,7 @@ def filmstrip(result, count: int = 6) -> bytes:
 def save_animations(results, folder) -> dict:
     """``<planner>.gif`` and ``<planner>_filmstrip.png`` for each verified plan, written
     atomically; returns {planner: {"gif": path, "filmstrip": path}}."""
-    from ..results import write_atomic_bytes
+    from ..storage.writing import write_atomic_bytes
     folder = Path(folder)
     written = {}
     for r in results:

@@ -15,15 +15,16 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from ..errors import InputError
+from ..inputs.errors import InputError
 from ..planners import PLANNERS, planner_class
 from ..results import PlanResult
 from ..solve import solve
-from ..status import Status
-from ..problem import Problem
-from ..quality import relative_warnings
-from ..results import jsonable, save, versions, write_atomic
-from . import plots
+from ..planners.status import Status
+from ..problem.task import Problem
+from ..verification.quality import relative_warnings
+from ..results import jsonable, save, versions
+from ..storage.writing import write_atomic
+from . import plots, style
 
 
 @dataclass
@@ -199,7 +200,7 @@ def html_report(problem, entries, rows, figs, cmd, animations=None) -> str:
     body = ""
     for r in rows:
         cells = "".join(f"<td>{esc(_fmt(k, r[k]))}</td>" for k, _ in cols)
-        body += f"<tr style='border-left: 6px solid {plots.color(r['planner'])}'>{cells}</tr>"
+        body += f"<tr style='border-left: 6px solid {style.color(r['planner'])}'>{cells}</tr>"
     notes = "".join(f"<li><b>{esc(e.solver)}</b> ({esc(e.status)}): {esc(e.message)}</li>"
                     for e in entries if not _succeeded(e))
     notes += "".join(f"<li><b>{esc(e.solver)}</b> warning: {esc(w)}</li>" for e in entries

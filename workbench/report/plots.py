@@ -16,45 +16,8 @@ matplotlib.use("Agg")          # headless: reports are written, not shown
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-PALETTE = {"lji": "#1f77b4", "ipopt": "#d62728", "sinusoid": "#2ca02c"}
-_EXTRA = ["#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"]
-STYLE = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "legend.fontsize": 9,
-         "axes.grid": True, "grid.alpha": 0.3}
-
-
-def color(name: str) -> str:
-    """The colour of a planner, identical in every figure of every report."""
-    if name in PALETTE:
-        return PALETTE[name]
-    return _EXTRA[sum(map(ord, name)) % len(_EXTRA)]
-
-
-def _label(result) -> str:
-    return result.solver if result.success else f"{result.solver} ({result.status})"
-
-
-def _line(result) -> dict:
-    return {"color": color(result.solver), "label": _label(result),
-            "linestyle": "-" if result.success else "--", "linewidth": 1.6}
-
-
-def _plotted(results):
-    return [r for r in results if r.verification is not None]
-
-
-def _new(nrows=1, ncols=1, size=(6.4, 3.6)):
-    with plt.rc_context(STYLE):
-        fig, axes = plt.subplots(nrows, ncols, figsize=size, squeeze=False, layout="constrained")
-    return fig, axes.ravel()
-
-
-def _axes(ax, size=(6.4, 3.6)):
-    """The given axes and their figure, or a new single-panel figure."""
-    if ax is not None:
-        return ax.figure, ax
-    fig, axes = _new(size=size)
-    return fig, axes[0]
-
+from .style import BOUND_STYLE, _axes, _line, _new, _plotted, keep_out_zones  # noqa: E402
+from .robot import snapshots  # noqa: E402
 
 def series(result, name: str):
     """A state or model output of the verified trajectory, by name (e.g. phi, x_e)."""
@@ -121,25 +84,12 @@ def _time_marks(ax, t, x, y, color) -> None:
                         xytext=(4, 4), fontsize=7, color=color)
 
 
-def keep_out_zones(ax, problem, of) -> None:
-    """The problem's keep-out circles around the point ``of`` = (x name, y name)."""
-    from matplotlib.patches import Circle
-    for c in problem.constraints.path:
-        if c.circle is not None and tuple(c.circle[3]) == tuple(of):
-            cx, cy, r, _ = c.circle
-            ax.add_patch(Circle((cx, cy), r, **ZONE_STYLE, label=f"keep out: {c.name}"))
-
-
 def _point(model, q) -> tuple[float, float]:
     """The ``path`` point of the configuration q."""
     out = model.output_function(q=q) if model.outputs else {}
     values = [float(q[model.state_index(n)]) if n in model.state_names else float(out[n])
               for n in model.roles["path"]]
     return values[0], values[1]
-
-
-BOUND_STYLE = {"color": "0.35", "linestyle": (0, (4, 3)), "linewidth": 1.0}
-ZONE_STYLE = {"facecolor": "0.85", "edgecolor": "0.35", "hatch": "///", "linewidth": 1.0}
 
 
 def _panels(results, names, values, unit, title, axes=None, staircase=lambda r: False,
@@ -244,7 +194,6 @@ def figures(results) -> dict:
     if "path" in model.roles:
         out["path"] = planar_path(results)
     if model.drawing:
-        from .robot import snapshots
         out["robot"] = snapshots(results)
     out["states"] = states(results)
     out["controls"] = control_signals(results)
@@ -258,7 +207,7 @@ def save_figures(figs: dict, folder, formats=("png", "svg")) -> dict:
     """Write each figure in each format, atomically; returns {stem: {format: path}}."""
     import io
     from pathlib import Path
-    from ..results import write_atomic_bytes
+    from ..storage.writing import write_atomic_bytes
     folder = Path(folder)
     written = {}
     for stem, fig in figs.items():

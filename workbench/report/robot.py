@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .plots import _axes, _line, _plotted, keep_out_zones
+from .style import _axes, _line, _plotted, keep_out_zones
 
 
 def polylines(model, q) -> list[tuple[np.ndarray, bool]]:

@@ -21,7 +21,7 @@ import json
 import sqlite3
 from pathlib import Path
 
-from ..errors import InputError
+from ..inputs.errors import InputError
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS sweeps (

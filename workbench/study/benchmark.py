@@ -10,9 +10,9 @@ from __future__ import annotations
 import statistics
 import time
 
-from .planners import PLANNERS
-from .solve import solve
-from .problem import load_problem
+from ..planners import PLANNERS
+from ..solve import solve
+from ..solve import load_problem
 
 
 def run(problem_path: str, repeat: int = 5, solvers: str | None = None) -> list[dict]:

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import yaml
 
-from .reading import parse_yaml
+from ..inputs.reading import parse_yaml
 
 HOSTILE = [
     None, True, False, 0, -1, 1, 2.5, -0.0, 1e308, "1e400", 1e-320, "10**80", "9" * 400,
@@ -94,11 +94,11 @@ class Corpus:
 
     @classmethod
     def load(cls, root: str | Path) -> "Corpus":
-        from .models import LIBRARY
+        from ..models import LIBRARY
         root = Path(root)
         problems = sorted(p for p in (root / "problems").rglob("*.yaml") if "sweeps" not in p.parts)
         if not problems:
-            from .errors import InputError
+            from ..inputs.errors import InputError
             raise InputError(f"--root: {root} has no problems/*.yaml; run from a checkout of nhplan")
         configs = {str(p.relative_to(root)): p.read_bytes() for p in (root / "configs").rglob("*")
                    if p.is_file()}
@@ -110,9 +110,9 @@ class Corpus:
 
 def _a_result(root: Path) -> bytes:
     """result.json of the sinusoid's plan of the paper's task (a warm start to mutate)."""
-    from .problem import load_problem
-    from .results import result_dict
-    from .solve import solve
+    from ..solve import load_problem
+    from ..results import result_dict
+    from ..solve import solve
     result = solve(load_problem(root / "problems" / "src_paper.yaml"), "sinusoid")
     return json.dumps(result_dict(result), indent=1).encode()
 
@@ -307,11 +307,10 @@ def _limit_memory() -> None:
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT, MEMORY_LIMIT))
 
 
-def _child(argv, folder, conn) -> None:
+def _child(main, argv, folder, conn) -> None:
     _limit_memory()
     os.chdir(folder)
     out, err = io.StringIO(), io.StringIO()
-    from .cli import main
     try:
         with redirect_stdout(out), redirect_stderr(err):
             rc = main(argv)
@@ -327,7 +326,7 @@ def _child(argv, folder, conn) -> None:
 class _Running:
     """One case in flight: its folder, and a forked child or a real process."""
 
-    def __init__(self, case: Case, cli: bool, time_limit: float):
+    def __init__(self, case: Case, cli: bool, time_limit: float, main):
         self.case, self.cli = case, cli
         self.folder = Path(tempfile.mkdtemp(prefix="nhplan-fuzz-"))
         for rel, data in case.files.items():
@@ -346,7 +345,7 @@ class _Running:
         else:
             ctx = get_context("fork")
             self.conn, send = ctx.Pipe(duplex=False)
-            self.proc = ctx.Process(target=_child, args=(case.argv, self.folder, send),
+            self.proc = ctx.Process(target=_child, args=(main, case.argv, self.folder, send),
                                     daemon=True)
             self.proc.start()
             send.close()
@@ -423,9 +422,13 @@ def _judge(case, rc, stdout, stderr, seconds, folder, before) -> Outcome:
 
 
 def run(corpus: Corpus, cases: int, seed: int = 0, jobs: int = 2, cli_cases: int = 0,
-        time_limit: float = 60.0, progress=None) -> list[Outcome]:
+        time_limit: float = 60.0, progress=None, *, main) -> list[Outcome]:
     """``cases`` in-process cases and ``cli_cases`` real processes, ``jobs`` at a time (one
-    thread: children are forked from a process that runs nothing else meanwhile)."""
+    thread: children are forked from a process that runs nothing else meanwhile).
+
+    ``main`` is the command line's entry point (argv -> exit code), run in the forked child
+    of each in-process case; the command line passes its own, so that this module does not
+    import the layer above it."""
     todo = [(make_case(corpus, seed, i), False) for i in range(cases)]
     todo += [(make_case(corpus, seed, cases + i), True) for i in range(cli_cases)]
     todo.reverse()
@@ -433,7 +436,7 @@ def run(corpus: Corpus, cases: int, seed: int = 0, jobs: int = 2, cli_cases: int
     while todo or running:
         while todo and len(running) < jobs:
             case, cli = todo.pop()
-            running.append(_Running(case, cli, time_limit))
+            running.append(_Running(case, cli, time_limit, main))
         finished = [r for r in running if r.done()]
         if not finished:
             time.sleep(0.005)

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .errors import InputError
-from .planners import PLANNERS, planner_class
-from .solve import solve
-from .status import Status
-from .problem import load_problem
-from .quality import relative_warnings
+from ..inputs.errors import InputError
+from ..planners import PLANNERS, planner_class
+from ..solve import solve
+from ..planners.status import Status
+from ..solve import load_problem
+from ..verification.quality import relative_warnings
 
 
 def problem_files(paths: list[str]) -> list[Path]:

@@ -1,7 +1,7 @@
 """Independent verification of a plan and the metrics every result carries.
 
 The planner's control is re-simulated by CVODES at tolerance 1e-13 (see
-:mod:`workbench.simulate`); the endpoint error, control energy and trajectories in
+:mod:`workbench.dynamics.simulate`); the endpoint error, control energy and trajectories in
 a result come from this re-simulation, never from the planner's own scheme.
 """
 
@@ -14,14 +14,14 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from .models import ControlAffineSystem
-from .constraints import margins
-from .controls import Control
-from .jacobian import lyapunov_rate
-from .simulate import simulate
+from ..models import ControlAffineSystem
+from ..problem.constraints import margins
+from ..dynamics.controls import Control
+from ..dynamics.jacobian import lyapunov_rate
+from ..dynamics.simulate import simulate
 
 if TYPE_CHECKING:
-    from .problem import Problem
+    from ..problem.task import Problem
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ class Verification:
         (``path_length`` for a length budget: budget - length).
     gramian : ndarray, shape (n, n)
         The Gram matrix (12) of the plan, W' = A W + W A^T + B B^T integrated with the
-        state (see :mod:`workbench.jacobian`).
+        state (see :mod:`workbench.dynamics.jacobian`).
     """
     t: np.ndarray
     q: np.ndarray

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from . import controls
-from .models import ControlAffineSystem
+from ...dynamics import controls
+from ...models import ControlAffineSystem
 
 
 @dataclass(frozen=True)

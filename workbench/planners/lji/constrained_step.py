@@ -2,7 +2,7 @@
 linearised end point *and* the linearised constraints (an active-set projection of the
 Jacobian inverse, solved as a quadratic programme).
 
-On the collocation grid of :mod:`workbench.collocation`, a step dU solves
+On the collocation grid of :mod:`workbench.planners.lji.collocation`, a step dU solves
 
     min  1/2 dU^T W dU
     s.t. J dU = -gamma e                                   (the homotopy (18))

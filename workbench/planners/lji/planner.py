@@ -2,8 +2,8 @@
 
 The homotopy (18), du/dtheta = -gamma J#(u) (H(u) - qd), is followed by Euler steps
 of length gamma * dtheta = ``step`` (1: a Newton-like step) on the collocated
-end-point map of :mod:`workbench.collocation`, with J# a Lagrangian Jacobian inverse
-from :mod:`workbench.inverses`.  The error then decays as e <- (1 - step) e up to
+end-point map of :mod:`workbench.planners.lji.collocation`, with J# a Lagrangian Jacobian inverse
+from :mod:`workbench.planners.lji.inverses`.  The error then decays as e <- (1 - step) e up to
 second-order terms, the discrete picture of (11).
 
 Three safeguards and one variant, all settings:
@@ -24,7 +24,7 @@ Three safeguards and one variant, all settings:
   the LJI saves control energy by design.
 
 With constraints (the problem's ``constraints:``), each step is instead the projection of
-:mod:`workbench.constrained_step` (energy_step is not used), tried from the initial
+:mod:`workbench.planners.lji.constrained_step` (energy_step is not used), tried from the initial
 control and then from ``starts`` seeded random controls, since a Jacobian homotopy is local
 and can stop where the linearised end point and constraints exclude each other.
 """
@@ -35,17 +35,17 @@ import time
 
 import numpy as np
 
-from ..collocation import CollocatedSystem, scheme
-from ..constrained_step import ConstrainedStep
-from ..errors import ProblemError
-from ..inverses import FORMULATIONS, INVERSES, weights
-from .. import controls
-from ..control_files import from_description
-from ..verify import violations
+from .collocation import CollocatedSystem, scheme
+from .constrained_step import ConstrainedStep
+from ...inputs.errors import ProblemError
+from .inverses import FORMULATIONS, INVERSES, weights
+from ...dynamics import controls
+from ...dynamics.control_files import from_description
+from ...verification.verify import violations
 from ..status import Status
-from ..validation import (Field, Schema, boolean, choice, int_between, nonnegative_number,
+from ...inputs.validation import (Field, Schema, boolean, choice, int_between, nonnegative_number,
                           positive_number)
-from .base import PlanOutcome, Planner, register, settings_key
+from ..base import PlanOutcome, Planner, register, settings_key
 
 
 def _any(value, where):
@@ -100,7 +100,7 @@ SCHEMA = Schema(
 
 def _check_custom(settings: dict, n: int, m: int, where: str) -> dict:
     """Validate the constant Q, S, R of a custom inverse against the conditions under (15)."""
-    from ..validation import matrix
+    from ...inputs.validation import matrix
     missing = [k for k in ("Q", "S", "R") if settings[k] is None]
     if missing:
         raise ProblemError(f"{where}.{missing[0]}: required by inverse: custom "
@@ -416,7 +416,7 @@ class LJIPlanner(Planner):
     def _constrained(self, U, history, used, log, margin):
         """From U, steps of (18) that also take a fraction of every constraint's violation
         away: the step dU meets J dU = -gamma e and each linearised constraint relaxed to
-        (1 - gamma) times its present violation (:mod:`workbench.constrained_step`);
+        (1 - gamma) times its present violation (:mod:`workbench.planners.lji.constrained_step`);
         gamma = 1 is a Newton-like step for both, it is halved while the programme is
         infeasible or the step raises |e| + violation, and doubled again after a good step."""
         s, pb, cs = self.settings, self.problem, self.cs

@@ -4,7 +4,7 @@
    steers (:data:`STEERABLE`: the Pfaff-Darboux form (25), for the SRC manipulator by
    (22) then (27); the chained form of order 3, for the unicycle); start and goal must
    lie in one chart of the feedback;
-2. steer the normal form by the closed-form sinusoids of :mod:`workbench.sinusoids`:
+2. steer the normal form by the closed-form sinusoids of :mod:`workbench.planners.sinusoid.closed_forms`:
    the endpoint is met exactly, for any choice of the free amplitude a, harmonic k and
    sign;
 3. choose those free parameters to minimise int |u|^2 in the *original* controls
@@ -23,13 +23,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .. import controls
-from ..models import feedback_to
-from ..sinusoids import Sinusoid, amplitudes, endpoint_constraint, path
-from ..validation import Field, Schema, int_between, positive_number
-from ..vectorized import NumpyFunction
+from ...dynamics import controls
+from ...models import feedback_to
+from .closed_forms import Sinusoid, amplitudes, endpoint_constraint, path
+from ...inputs.validation import Field, Schema, int_between, positive_number
+from .vectorized import NumpyFunction
 from ..status import Status
-from .base import PlanOutcome, Planner, register
+from ..base import PlanOutcome, Planner, register
 
 SCHEMA = Schema(
     Field("harmonics", int_between(1, 500), 24, "largest harmonic k tried (omega = 2 pi k / T): k "
@@ -49,7 +49,7 @@ SCHEMA = Schema(
 @dataclass(frozen=True)
 class Steering:
     """How a normal form's state x and input u map onto the sinusoid family of
-    :mod:`workbench.sinusoids`: (z1, z2, z3) = x[states], (v1, v2) = u[inputs]."""
+    :mod:`workbench.planners.sinusoid.closed_forms`: (z1, z2, z3) = x[states], (v1, v2) = u[inputs]."""
     drift: float
     states: tuple[int, int, int]
     inputs: tuple[int, int]

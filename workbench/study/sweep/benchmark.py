@@ -15,7 +15,7 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-from .database import RunDatabase
+from ...storage.run_database import RunDatabase
 from .runner import run_sweep
 from .spec import load_sweep
 
@@ -31,7 +31,7 @@ def run(sweep_path: str, tasks: int = 60, scaling_planner: str = "lji",
         dask: bool = True) -> dict:
     sweep = load_sweep(sweep_path)
     if not any(a.random for a in sweep.axes):
-        from ..errors import InputError
+        from ...inputs.errors import InputError
         raise InputError(f"{sweep_path}: bench-sweep needs a sweep with random axes "
                          f"(samples sets the number of tasks)")
     sized = replace(sweep, samples=tasks, repeat=1)

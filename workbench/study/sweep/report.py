@@ -17,10 +17,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..outputs import staged_folder
-from ..report import plots
-from ..results import write_atomic
-from .database import RunDatabase
+from ...storage.writing import staged_folder
+from ...report import plots, style
+from ...storage.writing import write_atomic
+from ...storage.run_database import RunDatabase
 
 MARKER = "sweep_report.md"
 TIE = 1e-3
@@ -78,10 +78,10 @@ def _q(values, q):
 def figures(rows: list[dict], planners: list[str], spec: dict, found: dict) -> dict:
     """Matplotlib figures by file stem."""
     figs = {}
-    fig, axes = plots._new(1, 2, size=(10, 3.4))
+    fig, axes = style._new(1, 2, size=(10, 3.4))
     ax = axes[0]
     rates = [100 * found["stats"][p]["rate"] for p in planners]
-    ax.barh(planners, rates, color=[plots.color(_solver(rows, p)) for p in planners])
+    ax.barh(planners, rates, color=[style.color(_solver(rows, p)) for p in planners])
     for i, p in enumerate(planners):
         s = found["stats"][p]
         ax.text(1, i, f"{s['verified']}/{s['runs']}", va="center", color="white", fontsize=9)
@@ -97,7 +97,7 @@ def figures(rows: list[dict], planners: list[str], spec: dict, found: dict) -> d
     ax.set_title("control energy relative to the best planner")
     ax.invert_yaxis()
     figs["success_and_energy"] = fig
-    fig, axes = plots._new(size=(6.4, 3.2))
+    fig, axes = style._new(size=(6.4, 3.2))
     ax = axes[0]
     times = [[r["solve_time"] for r in rows if r["planner"] == p and r["success"]] or [np.nan]
              for p in planners]
@@ -119,7 +119,7 @@ def task_map(rows, planners, ax_a, ax_b):
     import matplotlib.colors as mcolors
     cols = min(len(planners), 3)
     nrows = -(-len(planners) // cols)
-    fig, axes = plots._new(nrows, cols, size=(4.2 * cols, 3.4 * nrows))
+    fig, axes = style._new(nrows, cols, size=(4.2 * cols, 3.4 * nrows))
     energies = [r["energy"] for r in rows if r["success"] and r["energy"]]
     norm = mcolors.LogNorm(min(energies), max(energies)) if energies else None
     grid = ax_a["kind"] != "uniform" and ax_b["kind"] != "uniform"
@@ -191,7 +191,7 @@ def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> lis
         specs = db.sweeps()
         names = [sweep] if sweep else list(specs)
         if sweep and sweep not in specs:
-            from ..errors import InputError
+            from ...inputs.errors import InputError
             raise InputError(f"--sweep: {db_path} holds no sweep {sweep!r} (it holds: "
                              f"{', '.join(specs) or 'none'})")
         runs = {n: db.runs(n) for n in names}

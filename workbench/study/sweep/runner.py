@@ -20,10 +20,10 @@ from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
-from ..errors import InputError
-from ..results import versions
-from ..solve import BuildCache, solve
-from .database import RunDatabase
+from ...inputs.errors import InputError
+from ...results import versions
+from ...solve import BuildCache, solve
+from ...storage.run_database import RunDatabase
 from .spec import Sweep, content_hash, task_problem
 
 _CACHE = BuildCache(16)

@@ -37,11 +37,12 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ProblemError
-from ..planners import PLANNERS, planner_class
-from ..problem import Problem, load_problem, problem_from_dict
-from ..reading import read_yaml
-from ..validation import check_keys, did_you_mean, int_between, number
+from ...inputs.errors import ProblemError
+from ...planners import PLANNERS, planner_class
+from ...problem import Problem
+from ...solve import load_problem, problem_from_dict
+from ...inputs.reading import read_yaml
+from ...inputs.validation import check_keys, did_you_mean, int_between, number
 
 TOP_KEYS = ("name", "description", "problem", "seed", "samples", "axes", "planners", "repeat")
 KINDS = ("values", "linspace", "uniform")

@@ -1,5 +1,6 @@
-"""Output folders written whole or not at all.
+"""Files and folders written whole or not at all.
 
+A file goes through a temporary sibling and an atomic rename (:func:`write_atomic`).
 A report is several files (tables, figures, HTML).  :func:`staged_folder` writes them into
 a hidden sibling folder and renames it into place at the end, so a process killed or a
 disk filled half way leaves the previous report (or nothing), never a mix; the hidden
@@ -17,7 +18,7 @@ import tempfile
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import InputError
+from ..inputs.errors import InputError
 
 
 def check_replaceable(out: Path, marker: str, flag: str = "--out") -> None:
@@ -83,7 +84,7 @@ def _umask() -> int:
 
 
 _TEMPORARY = re.compile(r"^\..+\.[A-Za-z0-9_]{8}\.tmp$")
-"""The names :func:`workbench.results.write_atomic_bytes` gives its temporary files."""
+"""The names :func:`write_atomic_bytes` gives its temporary files."""
 
 
 def remove_stale_temporaries(folder: Path) -> None:
@@ -109,3 +110,29 @@ def output_errors(flag: str = "--out"):
                 errno.EROFS: "the filesystem is read-only"}.get(exc.errno, exc.strerror)
         raise InputError(f"{flag}: cannot write {exc.filename or 'the output'}: {what}; "
                          f"nothing is left half written") from None
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and an atomic rename."""
+    write_atomic_bytes(Path(path), text.encode("utf-8"))
+
+
+def write_atomic_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file and an atomic rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)          # mkstemp creates 0600; honour the umask
+        os.replace(tmp, path)
+    except BaseException as exc:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        if isinstance(exc, OSError) and exc.filename is None:    # say which file failed
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
+        raise
