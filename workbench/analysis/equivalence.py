@@ -288,7 +288,7 @@ def _vanishes(factor: sp.Expr, model: ControlAffineSystem, symbols: dict) -> boo
 
 def builtin_equivalence_files() -> list[Path]:
     """The equivalence files shipped with nhplan (package data)."""
-    folder = Path(__file__).resolve().parent / "library" / "equivalences"
+    folder = Path(__file__).resolve().parent.parent / "library" / "equivalences"
     if not folder.is_dir():
         raise ProblemError(f"built-in equivalence files not found in {folder}; pass the files "
                            f"to check explicitly")
