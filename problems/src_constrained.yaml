@@ -20,7 +20,7 @@ solver:
   name: ipopt
   settings: ../configs/ipopt.yaml
 planner_settings:
-  # degree 2: the controls are linear on each interval, so bounds at the interval ends hold
-  # on the whole interval; max_iter per start (the constrained LJI tries several starts),
-  # time_limit for all of them
-  lji: {N: 100, degree: 2, max_iter: 40, time_limit: 300}
+  # degree 2: the controls are linear on each interval (bounded exactly by their
+  # Bernstein coefficients, the interval ends); max_iter per start (the constrained LJI
+  # tries several starts)
+  lji: {N: 100, degree: 2, max_iter: 40}

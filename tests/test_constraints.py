@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from workbench import Status, load_problem, problem_from_dict, solve
-from workbench.problem.constraints import margins
+from workbench.verification.verify import verify
 from workbench.inputs.errors import ProblemError
 from workbench.planners import PLANNERS, Planner, PlanOutcome, register
 from workbench.report import plots
@@ -41,9 +41,7 @@ def test_every_unconstrained_plan_violates_the_constrained_file(src_paper, const
     for name in sorted(PLANNERS):
         r = solve(src_paper, solver=name)
         assert r.success, name
-        v = r.verification
-        found = {m["constraint"]: m["margin"] for m in margins(constrained.constraints,
-                                                                constrained.model, v.t, v.q, v.u)}
+        found = {m["constraint"]: m["margin"] for m in verify(constrained, r.control).margins}
         assert found["theta1 <= 1.6"] < -0.1 and found["keep_out"] < 0, (name, found)
 
 
@@ -148,7 +146,13 @@ def test_the_lji_refuses_a_path_length_budget(src_paper):
 
 
 def test_the_lji_on_infeasible_bounds_gives_a_failure_not_a_plan():
+    """Bounds the joints cannot reach the goal within are refused before planning; bounds
+    that allow the joints but not the base rotation end in the LJI's search over starts."""
     problem = _with_constraints({"controls": {"dtheta1": [-1e-3, 1e-3], "dtheta2": [-1e-3, 1e-3]}})
+    r = solve(problem, solver="lji", settings={"starts": 2, "max_iter": 10, "verbose": False})
+    assert r.status is Status.INFEASIBLE and r.status.remedy and r.control is None
+    assert "out of reach" in r.message and "theta1" in r.message
+    problem = _with_constraints({"controls": {"dtheta1": [-0.03, 0.03], "dtheta2": [-0.06, 0.06]}})
     r = solve(problem, solver="lji", settings={"starts": 2, "max_iter": 10, "verbose": False})
     assert not r.success and r.status.remedy
     assert "no start of 3" in r.message

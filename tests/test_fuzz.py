@@ -11,7 +11,9 @@ from workbench.study import fuzzing
 
 def test_a_seeded_fuzz_run_finds_no_defect():
     corpus = fuzzing.Corpus.load(ROOT)
-    outcomes = fuzzing.run(corpus, cases=240, seed=2026, jobs=2, cli_cases=8, time_limit=120,
+    # 300 s a case: the slowest valid ones (ipopt from a wild start, restarting from the
+    # constrained LJI) take about 120 s on a busy 2-core machine
+    outcomes = fuzzing.run(corpus, cases=240, seed=2026, jobs=2, cli_cases=8, time_limit=300,
                            main=main)
     found = fuzzing.summary(outcomes)
     assert found["cases"] == 248

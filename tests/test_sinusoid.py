@@ -62,8 +62,10 @@ def test_paper_task_is_reached_and_the_plan_is_tracked(src_paper):
     assert r.endpoint_error <= 1e-8
     assert r.planner_endpoint_error <= 1e-12          # the closed-form endpoint
     planned = np.array(r.extra["planned"]["q"])
-    np.testing.assert_allclose(r.verification.t, r.extra["planned"]["t"], rtol=1e-15)
-    assert np.abs(planned - r.verification.q).max() < 1e-8
+    times = np.array(r.extra["planned"]["t"])          # a subset of the verification's samples
+    at = np.searchsorted(r.verification.t, times - 1e-12)
+    np.testing.assert_allclose(r.verification.t[at], times, rtol=1e-15, atol=1e-13)
+    assert np.abs(planned - r.verification.q[at]).max() < 1e-8
     assert np.sin(r.verification.q[:, 2]).min() ** 2 >= 0.01 * (1 - 1e-6)
     # the energy the planner minimised (24-point quadrature) is that of the verified control
     assert r.history[0]["planned_energy"] == pytest.approx(r.energy, rel=2e-3)

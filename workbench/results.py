@@ -46,6 +46,8 @@ class PlanResult:
     planner_endpoint_error: float | None
     extra: dict
     warnings: list[str] = field(default_factory=list)
+    yardstick: dict | None = None
+    """A quick estimate of the minimum energy (:func:`workbench.solve.energy_yardstick`)."""
 
     @property
     def success(self) -> bool:
@@ -82,6 +84,7 @@ class PlanResult:
             "state_energy": None if v is None else v.state_energy,
             "path_length": None if v is None else v.path_length,
             "constraint_margins": None if v is None else v.margins,
+            "energy_yardstick": None if self.yardstick is None else self.yardstick["energy"],
             "tolerance": self.problem.tolerance,
         }
 

@@ -16,13 +16,15 @@ import numpy as np
 
 from .inputs.errors import InputError, ProblemError
 from .inputs.validation import did_you_mean
+from .models.base import domain_margin
 from .planners import PLANNERS, planner_class
 from .problem import Problem
+from .problem.constraints import out_of_reach
 from .problem.task import problem_from_dict as read_problem_dict, read_problem
 from .verification.quality import plan_warnings
 from .results import PlanResult
 from .planners.status import Status
-from .verification.verify import verify, violations
+from .verification.verify import describe_violation, verify, violations, worst_violation
 
 
 NUMERICAL_FAILURES = (RuntimeError, ArithmeticError, np.linalg.LinAlgError)
@@ -101,7 +103,7 @@ class _Verifier:
 
 def solve(problem: Problem, solver: str | None = None, settings: dict | None = None,
           log: Callable[[str], None] | None = None,
-          cache: BuildCache | None = None) -> PlanResult:
+          cache: BuildCache | None = None, yardstick: bool = True) -> PlanResult:
     """Plan a motion for ``problem`` and verify it.
 
     Parameters
@@ -115,6 +117,9 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
         Receives progress lines; silent by default.
     cache : BuildCache, optional
         Reuse planners built for an earlier problem with the same build key.
+    yardstick : bool
+        Measure a verified plan against a quick estimate of the minimum energy
+        (:func:`energy_yardstick`); False skips it.
 
     Bad input raises :class:`~workbench.inputs.errors.InputError` before any work; every other
     outcome, a planner that does not apply included, is a result with a status.
@@ -132,6 +137,11 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     reason = cls.applies(problem)
     if reason:
         return PlanResult(Status.NOT_APPLICABLE, reason, problem, name, checked, None, None,
+                          0, {}, [], None, {})
+    unreachable = out_of_reach(problem.constraints, problem.model, problem.q0, problem.qd,
+                               problem.T)
+    if unreachable:
+        return PlanResult(Status.INFEASIBLE, unreachable, problem, name, checked, None, None,
                           0, {}, [], None, {})
     verifier = _Verifier(problem)
     hooks = (log, lambda other: solve(problem, solver=other, cache=cache), verifier)
@@ -175,15 +185,54 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
         broken = violations(problem, verification) if verification is not None else []
         if status.success and broken:
             status = Status.NOT_VERIFIED
-            worst = min(broken, key=lambda m: m["margin"])
             message = (f"the re-simulated motion violates {len(broken)} constraint(s): "
-                       f"{worst['constraint']} by {-worst['margin']:.3e} at t = "
-                       f"{worst['time']:.3g} (tolerance {problem.constraints.tolerance:g})")
+                       f"{describe_violation(worst_violation(broken))} (tolerance "
+                       f"{problem.constraints.tolerance:g})")
+        near = domain_margin(problem.model, verification.q) if verification is not None \
+            else None
+        if near is not None and near.crossing is not None:   # the motion leaves the model
+            left = (f"the re-simulated motion leaves the model's domain: "
+                    f"{near.crossing_condition} fails by t = "
+                    f"{verification.t[near.crossing]:.3g}; keep the motion away from it")
+            if status.success:
+                status, message = Status.NOT_VERIFIED, left
+            else:
+                message += f" ({left})"
     result = PlanResult(status, message, problem, name, checked, outcome.control, verification,
                         outcome.iterations, times, outcome.history,
                         outcome.planner_endpoint_error, outcome.extra)
     if status.success:                   # the quality checks count as verification time
         t0 = time.perf_counter()
+        if yardstick:
+            result.yardstick = energy_yardstick(problem, cache)
         result.warnings = plan_warnings(result)
         times["verify"] += time.perf_counter() - t0
     return result
+
+
+YARDSTICK_REACH = 1e-3
+"""A yardstick plan counts when its re-simulation ends within this fraction of
+max(1, |qd - q0|) from the goal and violates no constraint by more than this."""
+
+
+def energy_yardstick(problem: Problem, cache: BuildCache | None = None) -> dict | None:
+    """A quick estimate of the minimum control energy of the task, needing no second planner
+    in the run: the coarse run that a planner declares as its ``yardstick_settings`` (the
+    first that declares one and applies), re-simulated like every plan.  Its control is a
+    motion that nearly reaches the goal (within YARDSTICK_REACH), so a plan that spends ten
+    times its energy is wasteful whatever the true minimum is.  None where no declared
+    yardstick applies or its plan does not nearly reach the goal."""
+    reach = YARDSTICK_REACH * max(1.0, float(np.linalg.norm(problem.qd - problem.q0)))
+    for name in sorted(PLANNERS):
+        cls = PLANNERS[name]
+        if cls.yardstick_settings is None or cls.applies(problem):
+            continue
+        quick = solve(problem, name, dict(cls.yardstick_settings), cache=cache,
+                      yardstick=False)
+        v = quick.verification
+        if v is None or not v.endpoint_error <= reach or any(
+                not m["margin"] >= -reach for m in v.margins):
+            return None
+        return {"planner": name, "settings": dict(cls.yardstick_settings),
+                "energy": v.energy, "endpoint_error": v.endpoint_error}
+    return None

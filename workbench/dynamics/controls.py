@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from math import comb
 
 import casadi as ca
 import numpy as np
@@ -108,6 +109,22 @@ def _tau_function(degree: int, m: int) -> ca.Function:
     coeffs = ca.reshape(p[2:], m, degree + 1)   # column j: coefficient of tau^j
     powers = ca.vertcat(*[tau ** j for j in range(degree + 1)])
     return ca.Function("u_piecewise", [t, p], [ca.mtimes(coeffs, powers)], ["t", "p"], ["u"])
+
+
+@lru_cache(maxsize=16)
+def bernstein_matrix(degree: int) -> np.ndarray:
+    """M with b = M c: the Bernstein coefficients b of a polynomial of ``degree`` on [0, 1]
+    from its monomial coefficients c (b_k = sum_j<=k binom(k, j) / binom(degree, j) c_j).
+
+    A polynomial lies between the smallest and the largest of its Bernstein coefficients
+    (they are the control points of a Bezier curve, which lies in their convex hull), so
+    lo <= b_k <= hi for every k bounds it on the whole interval, exactly at degree <= 1.
+    """
+    M = np.zeros((degree + 1, degree + 1))
+    for k in range(degree + 1):
+        for j in range(k + 1):
+            M[k, j] = comb(k, j) / comb(degree, j)
+    return M
 
 
 def piecewise_polynomial(breakpoints, coefficients) -> Control:

@@ -74,3 +74,12 @@ def simulate(rhs: ca.Function, control: Control, x0, samples_per_segment: int = 
         ts.append(bp[k] + h * frac)
         xk = out[:, -1]
     return np.concatenate(ts), np.vstack(xs)
+
+
+def state_at(rhs: ca.Function, control: Control, segment: int, t_a: float, x_a, t: float,
+             tol: float = DEFAULT_TOLERANCE) -> np.ndarray:
+    """x(t) from x(t_a) = x_a, both times inside control segment ``segment`` (t >= t_a):
+    the same CVODES integration as :func:`simulate`, over [t_a, t] alone."""
+    F = _segment_integrator(rhs, control, 1, tol)
+    p = np.concatenate([[t_a, t - t_a], control.params[segment]])
+    return np.array(F(x0=np.asarray(x_a, float), p=p)["xf"]).ravel()

@@ -14,14 +14,23 @@ One layer, so that every file meets the same checks before it is parsed:
   reported as an error.
 
 Every error is one line naming the file.
+
+While :func:`record_reads` is active, every file read here (and every other input a
+reader reports with :func:`report_read`, such as a run of a run database) is recorded by
+the SHA-256 of its content: a sweep learns which files a task depends on, whatever their
+kind, and reruns the task when one of them changes.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 import stat
+from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import yaml
 
@@ -31,9 +40,60 @@ MAX_BYTES = 16 * 2 ** 20
 MAX_ALIASES = 100
 MAX_VALUES = 100_000
 
+_RECORDERS: ContextVar[tuple[dict, ...]] = ContextVar("nhplan_read_recorders", default=())
+
+
+@contextmanager
+def record_reads() -> Iterator[dict[str, str]]:
+    """Record the inputs read while the block runs.
+
+    Yields
+    ------
+    dict
+        Filled while the block runs: label -> SHA-256 (hex) of the bytes read.  A file's
+        label is the absolute form of the path its reader gave (``os.path.abspath``);
+        other inputs carry the label their reader gives (:func:`report_read`).  A file
+        read twice keeps the digest of its last read.
+
+    Notes
+    -----
+    Recorders nest (each active one records every read) and belong to the current thread
+    (or asyncio context).  A cache that serves a result without reading replays the reads of
+    the load that filled it (:func:`replay_reads`), as ``workbench.models`` does.
+    """
+    reads: dict[str, str] = {}
+    token = _RECORDERS.set(_RECORDERS.get() + (reads,))
+    try:
+        yield reads
+    finally:
+        _RECORDERS.reset(token)
+
+
+def report_read(label: str, data: bytes | str) -> None:
+    """Tell the active recorders (:func:`record_reads`) that ``data`` was read as ``label``.
+
+    For inputs that are not read as whole files by this module: a run database reports the
+    control of one run as ``PATH#ID`` (the database file itself grows while a sweep writes
+    to it).  Text is hashed as UTF-8.  Costs nothing when no recorder is active.
+    """
+    recorders = _RECORDERS.get()
+    if not recorders:
+        return
+    digest = hashlib.sha256(data.encode("utf-8") if isinstance(data, str) else data).hexdigest()
+    for reads in recorders:
+        reads[label] = digest
+
+
+def replay_reads(reads: dict[str, str]) -> None:
+    """Report reads recorded earlier (label -> digest) to the active recorders again: for a
+    cache that serves a result without reading (:func:`workbench.models.load_model`)."""
+    for recorder in _RECORDERS.get():
+        recorder.update(reads)
+
 
 def read_text(path: str | Path, where: str = "") -> str:
-    """The UTF-8 text of a regular file of at most MAX_BYTES."""
+    """The UTF-8 text of a regular file of at most MAX_BYTES (its bytes are reported to the
+    active :func:`record_reads`)."""
     label = where or str(path)
     if "\0" in str(path):
         raise ProblemError(f"{label}: a file name cannot contain a NUL character")
@@ -53,6 +113,7 @@ def read_text(path: str | Path, where: str = "") -> str:
             data = fh.read(MAX_BYTES + 1)
     except OSError as exc:
         raise ProblemError(f"{label}: cannot read {path}: {exc.strerror}") from None
+    report_read(os.path.abspath(path), data)
     if len(data) > MAX_BYTES:
         raise ProblemError(f"{label}: {path} is larger than {MAX_BYTES} bytes")
     try:

@@ -12,6 +12,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from ..inputs.errors import ModelError
+from ..inputs.reading import record_reads, replay_reads
 from ..inputs.validation import did_you_mean
 from .base import ControlAffineSystem, from_pfaffian
 from .feedback import Feedback, identity
@@ -26,14 +27,23 @@ def library() -> dict[str, Path]:
 
 
 @lru_cache(maxsize=64)
-def _load(path: str, stamp: float) -> ControlAffineSystem:
-    return load_model_file(path, build_model)
+def _load(path: str, stamp: float) -> tuple[ControlAffineSystem, dict]:
+    with record_reads() as reads:
+        return load_model_file(path, build_model), reads
 
 
 @lru_cache(maxsize=64)
-def _load_urdf(path: str, stamp: float, options: str) -> ControlAffineSystem:
+def _load_urdf(path: str, stamp: float, options: str) -> tuple[ControlAffineSystem, dict]:
     from .urdf import load_urdf_model
-    return load_urdf_model(path, json.loads(options))
+    with record_reads() as reads:
+        return load_urdf_model(path, json.loads(options)), reads
+
+
+def _served(loaded: tuple[ControlAffineSystem, dict]) -> ControlAffineSystem:
+    """The cached model, its files reported as read (so content keys see them)."""
+    model, reads = loaded
+    replay_reads(reads)
+    return model
 
 
 def load_model(path: str | Path, urdf_options: dict | None = None) -> ControlAffineSystem:
@@ -46,9 +56,9 @@ def load_model(path: str | Path, urdf_options: dict | None = None) -> ControlAff
     except OSError as exc:
         raise ModelError(f"cannot read the model file {path}: {exc.strerror}") from None
     if path.suffix.lower() == ".urdf" or urdf_options is not None:
-        return _load_urdf(str(path), stamp, json.dumps(urdf_options or {}, sort_keys=True,
-                                                       default=str))
-    return _load(str(path), stamp)
+        return _served(_load_urdf(str(path), stamp, json.dumps(urdf_options or {},
+                                                               sort_keys=True, default=str)))
+    return _served(_load(str(path), stamp))
 
 
 def build_model(name: str, parameters: dict | None = None) -> ControlAffineSystem:

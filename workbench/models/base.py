@@ -5,17 +5,46 @@ parameters, so that the same expressions serve numerical planning (parameters
 substituted by their values) and symbolic proofs (parameters kept).  It can be
 built directly or from an affine Pfaffian constraint A(q) q' = b(q) (eq. (1)) by
 :func:`from_pfaffian`.
+
+A model may be defined on part of the state space only (tan(delta) has a pole where
+cos(delta) = 0; a Pfaffian constraint cannot be solved where det A_u = 0): its ``domain``
+lists the conditions (:class:`DomainCondition`) and :func:`domain_margin` measures how close
+states come to the set where one fails, and whether a trajectory crosses it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping, NamedTuple, Sequence
 
 import casadi as ca
+import numpy as np
 
 from ..inputs.errors import ModelError
+
+
+DOMAIN_THRESHOLD = 1e-9
+"""A state whose normalised condition (see :func:`domain_margin`) is at most this is on the
+set where the model is not defined (a start or goal there is refused)."""
+
+
+class DomainCondition(NamedTuple):
+    """One condition of a model's domain: ``expr != 0`` (kind ``nonzero``) or ``expr > 0``
+    (kind ``positive``), ``expr`` a scalar SX in the states and the symbolic parameters."""
+    text: str
+    expr: ca.SX
+    kind: str = "nonzero"
+
+    @property
+    def statement(self) -> str:
+        """The condition in words: ``cos(delta) != 0`` or ``x > 0``."""
+        return f"{self.text} != 0" if self.kind == "nonzero" else f"{self.text} > 0"
+
+    @property
+    def failure(self) -> str:
+        """Where it fails: ``cos(delta) = 0`` or ``x <= 0``."""
+        return f"{self.text} = 0" if self.kind == "nonzero" else f"{self.text} <= 0"
 
 
 @dataclass(frozen=True, eq=False)
@@ -61,6 +90,10 @@ class ControlAffineSystem:
         Declared feedbacks to other systems by target name (``Feedback`` objects).
     source : str
         Where the model was defined (a model file's path, or "python").
+    domain : tuple of DomainCondition
+        Where the model is defined: every condition holds (empty: everywhere).  Model
+        files declare some (``domain:``) and derive others (see :mod:`.files`);
+        :func:`from_pfaffian` adds det A_u != 0.  Evaluated by :attr:`domain_function`.
     """
 
     name: str
@@ -82,6 +115,7 @@ class ControlAffineSystem:
     drawing: Mapping[str, tuple] = field(default_factory=dict)
     feedbacks: Mapping[str, Any] = field(default_factory=dict)
     source: str = "python"
+    domain: tuple[DomainCondition, ...] = ()
 
     def __post_init__(self):
         n, m = self.q.numel(), self.u.numel()
@@ -194,9 +228,121 @@ class ControlAffineSystem:
         exprs = [self.substitute_parameters(self.drawing[k][0]) for k in names]
         return ca.Function("drawing", [self.q], exprs, ["q"], names)
 
+    @cached_property
+    def domain_function(self) -> ca.Function:
+        """Function q -> the expressions of :attr:`domain`, shape (k, 1), numerical
+        parameters (called with q of shape (n, K) it gives (k, K))."""
+        exprs = [self.substitute_parameters(c.expr) for c in self.domain]
+        return ca.Function("domain", [self.q], [ca.vertcat(*exprs) if exprs else ca.SX(0, 1)],
+                           ["q"], ["values"])
+
+    @cached_property
+    def domain_scale(self) -> np.ndarray:
+        """Scale of each domain expression, shape (k,): the median of its absolute value at
+        64 seeded random states in [-3, 3]^n (1 if that is 0 or not finite)."""
+        if not self.domain:
+            return np.zeros(0)
+        points = np.random.default_rng(0).uniform(-3, 3, (self.n, 64))
+        values = np.abs(np.array(self.domain_function(points)))
+        scale = np.array([np.median(v[np.isfinite(v)]) if np.isfinite(v).any() else 0.0
+                          for v in values])
+        return np.where((scale > 0) & np.isfinite(scale), scale, 1.0)
+
     def state_index(self, name: str) -> int:
         """Index of a named state coordinate."""
         return self.state_names.index(name)
+
+
+class DomainMargin(NamedTuple):
+    """What :func:`domain_margin` finds along sampled states q_0, ..., q_{K-1}."""
+    margin: float
+    """The smallest normalised condition value: |c(q_k)| / scale for ``nonzero``,
+    c(q_k) / scale for ``positive`` (inf for a model defined everywhere)."""
+    index: int | None
+    """The sample k where it is attained (None for a model defined everywhere)."""
+    condition: str
+    """That condition's statement, e.g. ``cos(delta) != 0`` ("" if none)."""
+    crossing: int | None
+    """The first sample k where a condition fails: a ``nonzero`` one is exactly 0 at q_k or
+    has another sign than at q_{k-1}, a ``positive`` one is <= 0, or its value is not
+    finite; None if there is none."""
+    crossing_condition: str
+    """The statement of the condition that fails there ("" if none); of several, the one
+    closest to zero at q_{k-1} and q_k."""
+
+
+def domain_margin(model: ControlAffineSystem, q_samples) -> DomainMargin:
+    """How close the states ``q_samples`` (shape (K, n), e.g. a re-simulated trajectory,
+    in time order) come to the set where ``model`` is not defined, and where they cross it.
+
+    Each condition c of ``model.domain`` is divided by its ``model.domain_scale``.  A
+    crossing between two samples is seen by the sign change of c, which assumes c is
+    continuous (no pole) between them; a trajectory that crosses and comes back between two
+    samples is not seen.
+    """
+    q = np.atleast_2d(np.asarray(q_samples, dtype=float))
+    if not model.domain or q.shape[0] == 0:
+        return DomainMargin(np.inf, None, "", None, "")
+    values = np.array(model.domain_function(q.T)).reshape(len(model.domain), -1)
+    values = values / model.domain_scale[:, None]
+    finite = np.isfinite(values)
+    nonzero = np.array([c.kind == "nonzero" for c in model.domain])
+    normalised = np.where(nonzero[:, None], np.abs(values), values)
+    normalised = np.where(finite, normalised, 0.0)
+    row, index = np.unravel_index(int(np.argmin(normalised)), normalised.shape)
+    failed = ~finite | (normalised <= 0)
+    failed[:, 1:] |= nonzero[:, None] & (values[:, 1:] * values[:, :-1] < 0)
+    crossing, crossed = None, ""
+    if failed.any():
+        crossing = int(np.argmax(failed.any(axis=0)))
+        rows = np.flatnonzero(failed[:, crossing])
+        near = normalised[rows, max(crossing - 1, 0):crossing + 1].min(axis=1)
+        crossed = model.domain[int(rows[np.argmin(near)])].statement
+    return DomainMargin(float(normalised[row, index]), int(index),
+                        model.domain[row].statement, crossing, crossed)
+
+
+def outside_domain(model: ControlAffineSystem, q,
+                   threshold: float = DOMAIN_THRESHOLD) -> str | None:
+    """Why ``model`` is not defined at the state ``q`` (a condition of its domain fails,
+    or holds by at most ``threshold`` of its scale), e.g. ``the model is not defined where
+    cos(delta) = 0 (cos(delta) = 6.12e-17 here)``; None if it is defined there."""
+    if not model.domain:
+        return None
+    values = np.array(model.domain_function(np.asarray(q, dtype=float))).ravel()
+    for c, value, scale in zip(model.domain, values, model.domain_scale):
+        normalised = abs(value) / scale if c.kind == "nonzero" else value / scale
+        if not normalised > threshold:
+            return f"the model is not defined where {c.failure} ({c.text} = {value:.3g} here)"
+    return None
+
+
+def singular_denominators(expr: ca.SX, q: ca.SX, params: ca.SX) -> list[ca.SX]:
+    """The expressions of the states ``q`` that ``expr`` divides by: the denominators of
+    its divisions, bases raised to negative constant powers, and cos(a) for each tan(a);
+    in ``q`` and ``params``, in the order CasADi evaluates them, each once (by its text)."""
+    fn = ca.Function("walk", [q, params], [ca.vec(expr)])
+    sx = fn.instructions_sx()
+    slots, found = {}, {}
+    for k in range(fn.n_instructions()):
+        op, inputs = fn.instruction_id(k), fn.instruction_input(k)
+        if op == ca.OP_OUTPUT:
+            continue
+        den = None
+        if op == ca.OP_DIV:
+            den = slots[inputs[1]]
+        elif op == ca.OP_INV:
+            den = slots[inputs[0]]
+        elif op == ca.OP_TAN:
+            den = ca.cos(slots[inputs[0]])
+        elif op in (ca.OP_CONSTPOW, ca.OP_POW) and slots[inputs[1]].is_constant() \
+                and float(slots[inputs[1]]) < 0:
+            den = slots[inputs[0]]
+        if den is not None and ca.depends_on(den, q):
+            found.setdefault(str(den), den)
+        slots[fn.instruction_output(k)[0]] = \
+            (q, params)[inputs[0]][inputs[1]] if op == ca.OP_INPUT else sx[k]
+    return list(found.values())
 
 
 def symbols(names: Sequence[str]) -> ca.SX:
@@ -234,7 +380,9 @@ def from_pfaffian(name: str, q: ca.SX, A: ca.SX, b: ca.SX, actuated: Sequence[in
         G = [ -A_u^{-1} A_a ; I ]     (columns span ker A),
         f = [  A_u^{-1} b   ; 0 ]     (f = A# b with the right inverse A# = [A_u^{-1}; 0]),
 
-    rows ordered as the coordinates.
+    rows ordered as the coordinates.  The system is defined where det A_u != 0: unless
+    det A_u is free of the states, that condition is appended to the ``domain`` (its text
+    det A_u itself when short, else ``det A_u (A_u: the columns of A at ...)``).
 
     Parameters
     ----------
@@ -262,6 +410,13 @@ def from_pfaffian(name: str, q: ca.SX, A: ca.SX, b: ca.SX, actuated: Sequence[in
     f[unactuated, :] = ca.mtimes(A_u_inv, b)
     for col, i in enumerate(actuated):
         G[i, col] = 1
+    det = ca.simplify(ca.det(A_u))
+    if ca.depends_on(det, q):                 # one free of the states cannot be crossed
+        text = str(det)
+        if len(text) > 40 or "@" in text:
+            names = ", ".join(str(state_names[i]) for i in unactuated)
+            text = f"det A_u (A_u: the columns of A at {names})"
+        declarations["domain"] = (*declarations.get("domain", ()), DomainCondition(text, det))
     u = symbols(control_names)
     return ControlAffineSystem(
         name=name, q=q, u=u, f_sym=ca.simplify(f), G_sym=ca.simplify(G),

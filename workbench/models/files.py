@@ -5,8 +5,8 @@ Formulas are evaluated by :mod:`workbench.models.formulas`; declared feedbacks a
 
 A model file (YAML, formulas parsed by :mod:`workbench.inputs.expressions`, never ``eval``-ed)
 declares the states, controls, parameters (with defaults and the signs proofs may
-assume), named expressions, the dynamics in one of three forms, outputs and their roles,
-an optional drawing and feedbacks to other systems::
+assume), named expressions, the dynamics in one of three forms, the domain where they are
+defined, outputs and their roles, an optional drawing and feedbacks to other systems::
 
     name: unicycle
     states: [x, y, {name: theta, angle: true}]
@@ -28,6 +28,16 @@ The three forms of the dynamics:
     :func:`~workbench.models.base.from_pfaffian` (2).
 ``affine``
     The drift ``f`` (default 0) and the columns of G, one per control: (2) directly.
+
+``domain`` (optional) declares where the dynamics are defined, as the feedbacks' domains
+do: ``{nonzero: cos(delta)}``, or lists, ``{nonzero: [cos(delta), x], positive: [d]}``
+(formulas of the states and parameters; each must depend on the states).  Conditions are
+also derived: det A_u != 0 for the lagrangian and pfaffian forms (by
+:func:`~workbench.models.base.from_pfaffian`, unless det A_u is free of the states), and
+for every form a denominator of the states in what the file writes (f and G, or A and b)
+must be nonzero, as must cos(a) for each tan(a)
+(:func:`~workbench.models.base.singular_denominators`).  Declared conditions come first;
+one with the same expression as an earlier one is dropped.
 """
 
 from __future__ import annotations
@@ -41,12 +51,13 @@ import numpy as np
 from ..inputs.errors import ModelError, ProblemError
 from ..inputs.reading import read_yaml
 from ..inputs.validation import boolean, check_keys, choice, did_you_mean, number
-from .base import ControlAffineSystem, from_pfaffian, parameter_symbols, symbols
+from .base import (ControlAffineSystem, DomainCondition, from_pfaffian, parameter_symbols,
+                   singular_denominators, symbols)
 from .feedback_files import declared_feedback
 from .formulas import Scope
 
 TOP_KEYS = ("name", "description", "states", "controls", "parameters", "named", "lagrangian",
-            "pfaffian", "affine", "outputs", "roles", "drawing", "feedbacks")
+            "pfaffian", "affine", "domain", "outputs", "roles", "drawing", "feedbacks")
 DYNAMICS = ("lagrangian", "pfaffian", "affine")
 SIGNS = ("positive", "nonzero", "real")
 ROLES = ("path", "orientation")
@@ -133,10 +144,12 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
         scope.add(f"d{n}", dq[i], "velocity", f"states[{i}] (its velocity d{n})")
     scope.motion(q, dq)
     named = _named(data.get("named"), scope, params, values, signs)
+    domain = _domain(data.get("domain"), scope, q, dq)
 
     if form == "affine":
         controls = _entries(data.get("controls"), where, "controls", allow_angle=False)
         f, G = _affine(data["affine"], scope, [c["name"] for c in controls], len(states))
+        written = {"affine.f": f, "affine.G": G}
         model = ControlAffineSystem(
             name=name, q=q, u=symbols([c["name"] for c in controls]), f_sym=f, G_sym=G,
             state_names=tuple(state_names), control_names=tuple(c["name"] for c in controls),
@@ -146,6 +159,7 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
             A, b, actuated = _lagrangian(data["lagrangian"], scope, q, dq, state_names)
         else:
             A, b, actuated = _pfaffian(data["pfaffian"], scope, state_names)
+        written = {f"{form} (A)": A, f"{form} (b)": b}
         controls = (_entries(data["controls"], where, "controls", allow_angle=False)
                     if "controls" in data else
                     [{"name": f"d{state_names[i]}", "unit": ""} for i in actuated])
@@ -169,13 +183,22 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
     _no_velocities(where, dq, {"the dynamics": ca.vertcat(model.f_sym, ca.vec(model.G_sym)),
                                **{f"outputs.{k}": v for k, v in outputs.items()},
                                **{f"drawing.{k}": v[0] for k, v in drawing.items()}})
+    domain += model.domain
+    for at, expr in written.items():
+        for den in singular_denominators(expr, q, params):
+            text = str(den)
+            domain.append(DomainCondition(text if len(text) <= 40 and "@" not in text
+                                          else f"a denominator in {at}", den))
+    unique: dict[str, DomainCondition] = {}
+    for c in domain:                         # the first of the same expression
+        unique.setdefault(str(c.expr), c)
     model = ControlAffineSystem(
         name=name, q=model.q, u=model.u, f_sym=model.f_sym, G_sym=model.G_sym,
         state_names=model.state_names, control_names=tuple(control_names), params=params,
         parameter_values=values, description=str(data.get("description", "")),
         outputs=outputs, named=named, signs=signs, units=unit_of,
         angles=tuple(s["name"] for s in states if s["angle"]), roles=roles, drawing=drawing,
-        source=source)
+        source=source, domain=tuple(unique.values()))
     feedbacks = {}
     specs = data.get("feedbacks") or {}
     if not isinstance(specs, Mapping):
@@ -219,6 +242,35 @@ def _named(value: Any, scope: Scope, params: ca.SX, values: dict, signs: dict) -
             raise ProblemError(f"{scope.where}: {at}.sign: only expressions of the parameters "
                                f"alone carry a sign")
     return coefficients
+
+
+def _domain(value: Any, scope: Scope, q: ca.SX, dq: ca.SX) -> list[DomainCondition]:
+    """``domain: {nonzero: formula or list, positive: formula or list}``."""
+    where = scope.where
+    if value is None:
+        return []
+    check_keys(value, ("nonzero", "positive"), f"{where}: domain")
+    out = []
+    for kind, items in value.items():
+        many = isinstance(items, list)
+        if many and not items:
+            raise ProblemError(f"{where}: domain.{kind}: expected a formula or a non-empty "
+                               f"list of formulas of the states")
+        for i, text in enumerate(items if many else [items]):
+            at = f"domain.{kind}[{i}]" if many else f"domain.{kind}"
+            expr = scope.formula(text, at)
+            if ca.depends_on(expr, dq):
+                raise ProblemError(f"{where}: {at}: uses a velocity (d<state>); a domain is "
+                                   f"a condition on the states")
+            if expr.is_zero() or (ca.depends_on(expr, q) and _vanishes(expr)):
+                raise ProblemError(f"{where}: {at}: {text!r} is zero everywhere, so the "
+                                   f"model would be defined nowhere; fix the formula")
+            if not ca.depends_on(expr, q):
+                raise ProblemError(f"{where}: {at}: {text!r} does not depend on the states; "
+                                   f"declare what a parameter must be by its sign in "
+                                   f"parameters")
+            out.append(DomainCondition(str(text), expr, kind))
+    return out
 
 
 def _affine(spec: Any, scope: Scope, control_names: list[str], n: int):

@@ -82,6 +82,9 @@ class Planner:
     schema: ClassVar[Schema] = Schema()
     refine_hint: ClassVar[str] = "refine the planner's discretisation"
     iterative: ClassVar[bool] = True          # False: a closed form, no iterations to count
+    yardstick_settings: ClassVar[dict | None] = None
+    """Settings of a quick, coarse run of this planner that estimates the minimum energy of a
+    task: the yardstick every verified plan is measured against (None: it offers none)."""
 
     def __init__(self, problem: "Problem", settings: dict, log: Callable[[str], None],
                  consult: Callable[[str], object] | None = None,

@@ -2,11 +2,13 @@
 
     minimise   int_0^T |u(t)|^2 dt
     subject to q' = f(q) + G(q) u,  q(0) = q0,  q(T) = qd,
-               the problem's constraints: state bounds and path constraints g(q) >= 0 at
-               the N + 1 shooting nodes and at the M - 1 interior RK4 sub-steps of every
-               interval (at the nodes only with integrator: cvodes); control bounds on
-               the coefficients (degree 0) or at the sub-step times (degree > 0); the
-               path-length budget on the polyline through those points,
+               the problem's constraints: state bounds and path constraints
+               g(q) >= constraint_margin at the N + 1 shooting nodes and at the M - 1
+               interior RK4 sub-steps of every interval (at the nodes only with
+               integrator: cvodes); control bounds on the coefficients (degree 0) or on
+               the Bernstein coefficients of each interval's polynomial (degree > 0),
+               which bounds the whole polynomial; the path-length budget by Simpson's
+               rule on those points,
 
 with u a polynomial of degree ``degree`` on each of N intervals (coefficients in
 the monomials of the local time tau in [0, 1]), so the energy is the exact
@@ -15,6 +17,11 @@ integrated by M RK4 steps (or by a CasADi integrator); the interval end states a
 decision variables, initialised by simulating the initial guess: the problem's initial
 control, another planner's verified plan (``initial_guess: {planner: sinusoid}``) or a
 result file (``initial_guess: {result: run/result.json}``).
+
+The margin is a back-off for what happens between the points where the constraints are
+imposed: the driver's verification searches the whole motion
+(:mod:`workbench.verification.margins`).  Where it still finds a violation, the NLP is
+solved again from its own solution with the margin ten times larger, up to 1e-2.
 
 Retry strategy (``retry_from``): if IPOPT fails from its initial guess, it is restarted
 once from the verified plan of the first planner in ``retry_from`` that applies and
@@ -29,9 +36,10 @@ import numpy as np
 from ..dynamics import controls
 from ..dynamics.control_files import from_result
 from ..inputs.errors import ProblemError
-from ..inputs.validation import (Field, Schema, boolean, choice, int_between, positive_number,
-                          scalar_mapping)
+from ..inputs.validation import (Field, Schema, boolean, choice, int_between,
+                                 nonnegative_number, positive_number, scalar_mapping)
 from .status import Status
+from ..verification.verify import describe_violation, violations, worst_violation
 from .base import PlanOutcome, Planner, register, settings_key
 
 DEFAULT_IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-12}
@@ -152,6 +160,10 @@ SCHEMA = Schema(
           "seconds of wall-clock time (IPOPT's max_wall_time; then status time_limit)"),
     Field("initial_guess", _guess, None, "{planner: NAME}: start from that planner's verified "
           "plan; {result: FILE}: from a result file; default: the problem's initial control"),
+    Field("constraint_margin", nonnegative_number, 1e-4, "with constraints: state and path "
+          "constraints must hold with this margin at the nodes and sub-steps, for what happens "
+          "between them (raised tenfold, up to 1e-2, where the verification finds a "
+          "violation; 0: no back-off)"),
     Field("retry_from", _planner_names, ["sinusoid", "lji"], "if IPOPT fails, restart once "
           "from the verified plan of the first of these planners that applies and succeeds"),
     moved={"state_bounds": "constraints.states", "control_bounds": "constraints.controls"},
@@ -208,6 +220,9 @@ class IpoptPlanner(Planner):
 
     schema = SCHEMA
     refine_hint = "raise N or M, or use integrator: cvodes"
+    yardstick_settings = {"N": 25, "M": 2, "retry_from": [], "time_limit": 10.0}
+    """Minimum energy on 25 intervals: within a few per cent of the fine minimum where it
+    finds the same local minimum, in tens of milliseconds."""
 
     @classmethod
     def check_settings(cls, settings: dict, problem, where: str) -> None:
@@ -264,8 +279,9 @@ class IpoptPlanner(Planner):
 
     def _constraints(self, X, U, sub, gaps):
         """The NLP's constraint rows: continuity (= 0), then the problem's constraints
-        g >= 0 on the states at the interior nodes and sub-steps, the control bounds at the
-        sub-step times (degree > 0) and the path-length budget."""
+        g >= 0 on the states at the interior nodes and sub-steps (their lower bound is the
+        margin, set in :meth:`plan`), the control bounds on the Bernstein coefficients
+        (degree > 0) and the path-length budget."""
         s, model, pb = self.settings, self.problem.model, self.problem
         cons, N, d, m = pb.constraints, s["N"], s["degree"], model.m
         rows, lower = [ca.vec(gaps)], [np.zeros(gaps.numel())]
@@ -276,12 +292,14 @@ class IpoptPlanner(Planner):
         if gq.numel():
             rows.append(ca.vec(ca.Function("gq", [x], [gq]).map(points.shape[1])(points)))
             lower.append(np.zeros(rows[-1].numel()))
-        if cons.controls and d > 0:
-            taus = np.linspace(0.0, 1.0, self._substeps + 1)
+        self._state_rows = slice(0, 0)
+        if gq.numel():
+            self._state_rows = slice(gaps.numel(), gaps.numel() + rows[-1].numel())
+        if cons.controls and d > 0:              # the Bernstein coefficients bound u(tau)
             C = ca.reshape(U, m * (d + 1), N)
             gu = ca.Function("gu", [u], [cons.control_g(model, u)])
-            for tau in taus:
-                basis = np.kron([tau ** j for j in range(d + 1)], np.eye(m))
+            for row in controls.bernstein_matrix(d):
+                basis = np.kron(row, np.eye(m))
                 rows.append(ca.vec(gu.map(N)(ca.mtimes(ca.DM(basis), C))))
                 lower.append(np.zeros(rows[-1].numel()))
         if cons.path_length is not None:
@@ -363,10 +381,11 @@ class IpoptPlanner(Planner):
 
     def plan(self) -> PlanOutcome:
         self._bounds(self.settings["N"], self.settings["degree"])
+        self.margin = self.settings["constraint_margin"]
         control, origin, used = self._first_guess()
         outcome = self._solve_from(control, origin)
         if outcome.success or outcome.status is Status.TIME_LIMIT:   # a retry would double it
-            return outcome
+            return self._widen_margin(outcome)
         for other in self.settings["retry_from"]:
             if other == used or self.consult_applies(other) is not None:
                 continue
@@ -380,7 +399,28 @@ class IpoptPlanner(Planner):
             second.history = outcome.history + second.history
             second.extra["retry"] = {"first_status": outcome.status.value,
                                      "first_message": outcome.message, "restarted_from": other}
-            return second
+            return self._widen_margin(second)
+        return outcome
+
+    def _widen_margin(self, outcome: PlanOutcome) -> PlanOutcome:
+        """While the driver's verification finds a constraint violated between the points
+        where the NLP imposes it, solve again from the plan with the margin ten times
+        larger (up to 1e-2; a margin of 0 turns the back-off off)."""
+        pb = self.problem
+        while outcome.success and self.margin > 0 and self._verify is not None \
+                and self._state_rows.stop > self._state_rows.start:
+            verification = self._verify(outcome.control)
+            broken = [] if verification is None else violations(pb, verification)
+            if not broken or self.margin >= 1e-2:
+                break
+            self.log(f"ipopt: between the nodes {describe_violation(worst_violation(broken))}"
+                     f"; solving again with margin {10 * self.margin:g}")
+            self.margin = 10 * self.margin
+            again = self._solve_from(outcome.control, f"its own plan, margin {self.margin:g}")
+            again.iterations += outcome.iterations
+            again.history = outcome.history + again.history
+            outcome = again
+        outcome.extra["constraint_margin"] = self.margin
         return outcome
 
     def _solve_from(self, control, origin: str) -> PlanOutcome:
@@ -388,8 +428,10 @@ class IpoptPlanner(Planner):
         N, d, n, m = s["N"], s["degree"], model.n, model.m
         self.log(f"ipopt: {N} intervals ({s['integrator']}), {self.lbx.size} unknowns, "
                  f"{self.lbg.size} constraints; IPOPT iterating from {origin}")
+        lbg = self.lbg.copy()
+        lbg[self._state_rows] = self.margin
         sol = self.solver(x0=self.initial_guess(control), lbx=self.lbx, ubx=self.ubx,
-                          lbg=self.lbg, ubg=self.ubg)
+                          lbg=lbg, ubg=self.ubg)
         stats = self.solver.stats()
         w = np.array(sol["x"]).ravel()
         coeffs = w[n * (N + 1):].reshape(m * (d + 1), N, order="F")

@@ -62,28 +62,31 @@ class Constraints:
             out += [f"{n} >= {self.controls[n][0]:g}", f"{n} <= {self.controls[n][1]:g}"]
         return out + [c.name for c in self.path]
 
+    def _bound_rows(self, bounds, names, x) -> list:
+        rows = []
+        for n, (lo, hi) in bounds.items():
+            v = x[names.index(n)]
+            rows += [v - lo, hi - v]
+        return rows
+
     def state_g(self, model, q) -> ca.SX:
         """The constraints on the state (bounds, then path constraints) as g(q) >= 0."""
-        rows = []
-        for n, (lo, hi) in self.states.items():
-            x = q[model.state_index(n)]
-            rows += [x - lo, hi - x]
+        rows = self._bound_rows(self.states, list(model.state_names), q)
         rows += [ca.substitute(c.expr, model.q, q) for c in self.path]
         return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
     def control_g(self, model, u) -> ca.SX:
         """The control bounds as g(u) >= 0."""
-        rows = []
-        for n, (lo, hi) in self.controls.items():
-            x = u[model.control_names.index(n)]
-            rows += [x - lo, hi - x]
+        rows = self._bound_rows(self.controls, list(model.control_names), u)
         return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
     def g(self, model, q, u) -> ca.SX:
-        """All constraints as one column g(q, u) >= 0, in the order of :meth:`names`."""
-        gs, gu = self.state_g(model, q), self.control_g(model, u)
-        nb = 2 * len(self.states)
-        return ca.vertcat(gs[:nb], gu, gs[nb:])
+        """All constraints as one column g(q, u) >= 0, in the order of :meth:`names`: state
+        bounds, control bounds, path constraints."""
+        rows = self._bound_rows(self.states, list(model.state_names), q)
+        rows += self._bound_rows(self.controls, list(model.control_names), u)
+        rows += [ca.substitute(c.expr, model.q, q) for c in self.path]
+        return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
     def function(self, model) -> ca.Function:
         """(q, u) -> g, the constraints as a CasADi Function."""
@@ -91,18 +94,38 @@ class Constraints:
                            ["q", "u"], ["g"])
 
 
-def margins(constraints: Constraints, model, t: np.ndarray, q: np.ndarray,
-            u: np.ndarray) -> list[dict]:
-    """Per constraint: the smallest g over the samples and when (negative: violated)."""
-    if not constraints:
-        return []
-    fn = constraints.function(model).map(len(t))
-    g = np.array(fn(q.T, u.T))
-    out = []
-    for i, name in enumerate(constraints.names()):
-        k = int(np.argmin(g[i]))
-        out.append({"constraint": name, "margin": float(g[i, k]), "time": float(t[k])})
-    return out
+def out_of_reach(constraints: Constraints, model, q0, qd, T: float) -> str | None:
+    """Why the goal cannot be reached within the control bounds, where a simple bound proves
+    it (None otherwise): a state whose rate is a constant combination of the controls,
+    q_i' = sum_j G_ij u_j with no drift, moves by at most T sum_j |G_ij| max(|lo_j|, |hi_j|)."""
+    if not constraints.controls:
+        return None
+    G = ca.Function("G", [model.q], [model.G])
+    rate = ca.Function("f", [model.q], [model.f])
+    for i, name in enumerate(model.state_names):
+        row, drift = model.G[i, :], model.f[i]
+        if ca.depends_on(row, model.q) or ca.depends_on(drift, model.q) or \
+                float(rate(q0)[i]) != 0.0:
+            continue
+        coeffs = np.array(G(q0))[i]
+        speed = 0.0
+        for j, c in enumerate(coeffs):
+            if c == 0.0:
+                continue
+            bounds = constraints.controls.get(model.control_names[j])
+            if bounds is None:
+                speed = np.inf
+                break
+            speed += abs(c) * max(abs(bounds[0]), abs(bounds[1]))
+        need = abs(float(qd[i] - q0[i]))
+        if need > T * speed * (1 + 1e-12):
+            limits = ", ".join(f"{model.control_names[j]} in [{constraints.controls[model.control_names[j]][0]:g}, "
+                               f"{constraints.controls[model.control_names[j]][1]:g}]"
+                               for j, c in enumerate(coeffs) if c != 0.0)
+            return (f"the goal is out of reach within the control bounds: {name} must change "
+                    f"by {need:.4g}, but with {limits} it changes by at most "
+                    f"{T * speed:.4g} in T = {T:g}; loosen the bounds or lengthen the horizon")
+    return None
 
 
 def from_dict(data: Any, model, where: str = "constraints") -> Constraints:
@@ -204,4 +227,4 @@ def _path(spec: Any, model, where: str, index: int) -> PathConstraint:
                           f"around ({cx:g}, {cy:g})", (cx, cy, r, tuple(of)))
 
 
-__all__ = ["Constraints", "PathConstraint", "from_dict", "margins"]
+__all__ = ["Constraints", "PathConstraint", "from_dict", "out_of_reach"]

@@ -12,7 +12,8 @@ its settings.  Example (``problems/src_paper.yaml``)::
     solver: {name: ipopt, settings: {N: 100}}
 
 YAML is read with ``yaml.safe_load`` and numbers may be formulas (``pi/8``), parsed
-by :mod:`workbench.inputs.expressions`.
+by :mod:`workbench.inputs.expressions`.  The start and the goal must lie in the model's
+domain (:func:`workbench.models.base.outside_domain`).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from ..dynamics import controls
 from ..dynamics.control_files import default_initial_control, from_description
 from ..inputs.errors import ModelError, ProblemError
 from ..models import ControlAffineSystem, build_model, library, load_model
+from ..models.base import outside_domain
 from ..models.urdf import OPTIONS as URDF_OPTIONS
 from ..inputs.reading import read_yaml
 from ..inputs.validation import check_keys, did_you_mean, number, positive_number, vector
@@ -147,6 +149,10 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     T = positive_number(data["horizon"], "horizon")
     q0 = np.array(vector(data["start"], model.n, "start", f"({', '.join(model.state_names)})"))
     qd = np.array(vector(data["goal"], model.n, "goal", f"({', '.join(model.state_names)})"))
+    for key, q in (("start", q0), ("goal", qd)):      # before anything simulates from them
+        reason = outside_domain(model, q)
+        if reason:
+            raise ProblemError(f"{key}: {reason}; move the {key} away from it")
     tol = positive_number(data.get("tolerance", DEFAULT_TOLERANCE), "tolerance")
     rank_tol = positive_number(data.get("rank_tolerance", DEFAULT_RANK_TOLERANCE), "rank_tolerance")
     u0 = from_description(data.get("initial_control"), model.m, T, base_dir) \

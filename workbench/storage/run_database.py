@@ -6,7 +6,9 @@ Tables:
 * ``runs``: one row per (task, planner, repeat): the task's inputs, the content hash of
   the full task problem, the planner and its settings, status, verified metrics, times,
   warnings, versions and where it ran; ``run_key`` (the hash of problem, planner,
-  settings and repeat) is unique, so a sweep that is run again skips what is done;
+  settings, repeat and the content of the files the run reads:
+  :func:`workbench.study.sweep.runner.run_key`) is unique, so a sweep that is run again
+  skips what is done, and does again what an edited file changes;
 * ``controls``: the verified-or-not control of each run that produced one, as the JSON
   of a result file's ``control``, so any run can be re-verified or used as a warm start
   (``initial_control: {result: runs.sqlite#ID}``).
@@ -18,10 +20,12 @@ killed at any moment leaves the database as it was after the last committed run.
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
 from pathlib import Path
 
 from ..inputs.errors import InputError
+from ..inputs.reading import report_read
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS sweeps (
@@ -145,21 +149,32 @@ class RunDatabase:
 
     def control(self, run_id: int) -> dict | None:
         """The control JSON of a run, or None if it has no control."""
+        text = self.control_text(run_id)
+        return None if text is None else json.loads(text)
+
+    def control_text(self, run_id: int) -> str | None:
+        """The control of a run as stored (JSON text), or None if it has no control."""
         found = self.conn.execute("SELECT control FROM controls WHERE run_id = ?",
                                   (run_id,)).fetchone()
-        return None if found is None else json.loads(found[0])
+        return None if found is None else found[0]
 
 
 def read_control(path: Path, run_id: int, where: str) -> dict:
-    """The control of run ``run_id`` in the database at ``path`` (for warm starts)."""
+    """The control of run ``run_id`` in the database at ``path`` (for warm starts).
+
+    The control's stored JSON text is reported to the active
+    :func:`~workbench.inputs.reading.record_reads` as ``ABSOLUTE_PATH#ID``: the run, not
+    the database file, which grows while a sweep writes to it.
+    """
     if not path.is_file():
         raise InputError(f"{where}: no run database {path}")
     db = RunDatabase(path, create=False)
     try:
-        found = db.control(run_id)
+        text = db.control_text(run_id)
     finally:
         db.close()
-    if found is None:
+    if text is None:
         raise InputError(f"{where}: run {run_id} of {path} has no control (it failed "
                          f"before planning, or there is no such run)")
-    return found
+    report_read(f"{os.path.abspath(path)}#{run_id}", text)
+    return json.loads(text)

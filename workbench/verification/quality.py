@@ -8,6 +8,11 @@ Every check reads the independent re-simulation (never the planner's own numbers
   task, shapes the plan);
 * a nearly singular controllability Gramian (12) of the plan (condition number >= 1e6,
   the square root of the default rank threshold): a control close to a singular one;
+* a motion that comes within DOMAIN_WARNING (relative) of where the model is not defined
+  (its declared or derived ``domain``, e.g. cos(delta) != 0 for the car's steering): near
+  a pole the energy may have no minimum, and the plan leans on the model where it fails;
+* energy against the yardstick, a quick estimate of the minimum that needs no second planner
+  (:func:`workbench.solve.energy_yardstick`): ENERGY_RATIO times its energy or more;
 * energy against another planner's verified plan of the same problem
   (:func:`relative_warnings`, used by ``nhplan compare`` and ``nhplan suite``).
 """
@@ -16,8 +21,11 @@ from __future__ import annotations
 
 import numpy as np
 
-ENERGY_RATIO = 10.0          # against another planner's verified plan
+from ..models.base import domain_margin
+
+ENERGY_RATIO = 10.0          # against another planner's verified plan, or the yardstick
 GRAM_CONDITION = 1e6
+DOMAIN_WARNING = 1e-2         # |condition| / its typical size along the motion
 
 
 def plan_warnings(result) -> list[str]:
@@ -39,6 +47,17 @@ def plan_warnings(result) -> list[str]:
         at = np.mean((np.abs(v.u[:, j] - lo) < 1e-6 * scale) | (np.abs(v.u[:, j] - hi) < 1e-6 * scale))
         if at > 0.25:
             out.append(f"{name} is at its bound for {100 * at:.0f}% of the horizon")
+    near = domain_margin(model, v.q)
+    if near.crossing is None and near.margin < DOMAIN_WARNING:
+        out.append(f"the motion comes within {near.margin:.1e} (relative) of where the model "
+                   f"is not defined (it needs {near.condition}) at t = {v.t[near.index]:.3g}: "
+                   f"the energy may have no minimum there; bound the state away from it")
+    stick = getattr(result, "yardstick", None)
+    if stick and stick["energy"] > 0 and v.energy >= ENERGY_RATIO * stick["energy"]:
+        out.append(f"control energy {v.energy:.4g} is {v.energy / stick['energy']:.0f} times "
+                   f"the yardstick {stick['energy']:.4g} (a quick {stick['planner']} plan on a "
+                   f"coarse grid ending {stick['endpoint_error']:.1e} from the goal): a far "
+                   f"cheaper motion exists")
     condition = gramian_condition(result)
     if condition >= GRAM_CONDITION:
         out.append(f"the controllability Gramian (12) of the plan is nearly singular "

@@ -15,10 +15,10 @@ import casadi as ca
 import numpy as np
 
 from ..models import ControlAffineSystem
-from ..problem.constraints import margins
 from ..dynamics.controls import Control
 from ..dynamics.jacobian import lyapunov_rate
 from ..dynamics.simulate import simulate
+from .margins import constraint_margins
 
 if TYPE_CHECKING:
     from ..problem.task import Problem
@@ -44,7 +44,8 @@ class Verification:
         Length int |(x', y')| dt of the planar point the model declares as its ``path``
         role (for the SRC the end effector (x_e, y_e)); None if it declares none.
     margins : list of dict
-        Per constraint of the problem: the smallest g >= 0 over the trajectory and when
+        Per constraint of the problem: the smallest g >= 0 over the whole motion and when,
+        found by :mod:`workbench.verification.margins` independently of the planner's grid
         (``path_length`` for a length budget: budget - length).
     gramian : ndarray, shape (n, n)
         The Gram matrix (12) of the plan, W' = A W + W A^T + B B^T integrated with the
@@ -68,11 +69,12 @@ class Verification:
 def verify(problem: "Problem", control: Control, samples: int | None = None) -> Verification:
     """Re-simulate ``control`` from q0 and measure it against the goal.
 
-    ``samples`` output points per control segment; by default enough for about
-    400 points over the horizon.
+    ``samples`` output points per control segment; by default at least 8, and enough for
+    about 800 points over the horizon.  Constraint margins are searched between them
+    (:func:`~workbench.verification.margins.constraint_margins`).
     """
     if samples is None:
-        samples = max(1, int(np.ceil(400 / control.segments)))
+        samples = max(8, int(np.ceil(800 / control.segments)))
     model, n = problem.model, problem.model.n
     x0 = np.concatenate([problem.q0, [0.0, 0.0], np.zeros(n * n)])
     t, x = simulate(_augmented(model), control, x0, samples)
@@ -82,7 +84,7 @@ def verify(problem: "Problem", control: Control, samples: int | None = None) -> 
     err = float(np.linalg.norm(q[-1] - problem.qd))
     length = float(x[-1, model.n + 1]) if "path" in model.roles else None
     cons = problem.constraints
-    found = margins(cons, model, t, q, u)
+    found = constraint_margins(cons, model, control, t, q, samples, cons.tolerance)
     if cons.path_length is not None:
         found.append({"constraint": f"path length <= {cons.path_length:g}",
                       "margin": cons.path_length - length, "time": float(t[-1])})
@@ -91,9 +93,22 @@ def verify(problem: "Problem", control: Control, samples: int | None = None) -> 
 
 
 def violations(problem: "Problem", verification: Verification) -> list[dict]:
-    """The constraints the verified trajectory violates by more than their tolerance."""
+    """The constraints the verified trajectory violates by more than their tolerance, or
+    that cannot be evaluated somewhere on it (margin NaN)."""
     tol = problem.constraints.tolerance
-    return [m for m in verification.margins if m["margin"] < -tol]
+    return [m for m in verification.margins if not m["margin"] >= -tol]
+
+
+def worst_violation(broken: list[dict]) -> dict:
+    """The violation to report first: one that cannot be evaluated, else the deepest."""
+    return min(broken, key=lambda m: -np.inf if np.isnan(m["margin"]) else m["margin"])
+
+
+def describe_violation(m: dict) -> str:
+    """One violation in words: 'keep_out by 3.4e-04 at t = 4.12'."""
+    if np.isnan(m["margin"]):
+        return f"{m['constraint']} is not a number at t = {m['time']:.4g} ({m['note']})"
+    return f"{m['constraint']} by {-m['margin']:.3e} at t = {m['time']:.4g}"
 
 
 def named_expression(model: ControlAffineSystem, name: str) -> ca.SX:

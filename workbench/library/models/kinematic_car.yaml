@@ -12,6 +12,7 @@ parameters:
   L: {value: 0.5, unit: m, description: wheelbase}
 affine:
   G: {v: [cos(theta), sin(theta), tan(delta)/L, 0], omega: [0, 0, 0, 1]}
+domain: {nonzero: cos(delta)}      # tan(delta) has its pole at delta = pi/2 (the wheel across)
 roles: {path: [x, y], orientation: theta}
 drawing:
   body: {points: [[x, y], [x + L*cos(theta), y + L*sin(theta)]]}

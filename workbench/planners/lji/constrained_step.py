@@ -13,8 +13,9 @@ Moore-Penrose inverse's), J the discrete Jacobian (8), v_i the present shortfall
 below the margin delta, relax = 1 - gamma (the step removes the fraction gamma of every
 violation as of the error).  The rows: state and path constraints at the collocation nodes
 and the interval ends, their derivatives through the forward sensitivities of the
-collocated states; control bounds at the interval ends (a control of degree <= 1 is
-bounded on its interval where it is at both ends).  Only rows a trust-region step can
+collocated states; control bounds on the Bernstein coefficients of each interval's
+polynomial (:func:`~workbench.dynamics.controls.bernstein_matrix`), which bound the whole
+polynomial, not only its values at the check points.  Only rows a trust-region step can
 reach enter.  Solved by DAQP (a dual active-set method, through CasADi's conic interface;
 on one of these programmes qpOASES took 26 s and OSQP 12 s against DAQP's 0.2 s).  The driver's
 dense re-simulation decides whether the margin was enough between the check points.
@@ -25,6 +26,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ...dynamics.controls import bernstein_matrix
 from .collocation import CollocatedSystem
 
 
@@ -46,11 +48,9 @@ class ConstrainedStep:
             if gu.numel() else np.zeros((0, m))
         self.cu = np.array(ca.Function("c", [u], [gu])(np.zeros(m))).ravel() \
             if gu.numel() else np.zeros(0)
-        # the node values' Lagrange basis at the interval ends: a control of degree <= 1
-        # is bounded on the whole interval where it is bounded at both ends
-        taus = np.array([0.0, 1.0])
-        V = cs.scheme.to_monomial                        # node values -> monomial coeffs
-        self.basis = np.array([[tau ** p for p in range(d)] for tau in taus]) @ V  # (2, d)
+        # node values -> Bernstein coefficients of the interval's polynomial (degree d - 1):
+        # bounds on them bound the polynomial on the whole interval
+        self.basis = bernstein_matrix(d - 1) @ cs.scheme.to_monomial          # (d, d)
         self.nu = N * d * m
         self.w = np.tile(np.repeat(cs.h * cs.scheme.weights, m), N)   # W, per node value
 
@@ -99,10 +99,10 @@ class ConstrainedStep:
         return np.concatenate([g.ravel(), gc]), np.vstack([Gs, Gc])
 
     def _control_g(self, U) -> np.ndarray:
-        """The control bounds at both ends of every interval."""
+        """The control bounds on the Bernstein coefficients of every interval."""
         if not self.n_control:
             return np.zeros(0)
-        values = np.einsum("pj,kjm->kpm", self.basis, U)          # (N, 2, m)
+        values = np.einsum("pj,kjm->kpm", self.basis, U)          # (N, d, m)
         return (np.einsum("gm,kpm->kpg", self.Cu, values) + self.cu).ravel()
 
     def _control_rows(self) -> np.ndarray:
@@ -115,13 +115,18 @@ class ConstrainedStep:
         return rows.reshape(N * P * self.n_control, self.nu)
 
     # -- the programme ----------------------------------------------------------------
-    def __call__(self, g, G, J, e, gamma: float, radius: float):
-        """The variation dU (flat), whether the programme was solved, and the number of
-        constraint rows in it.  The rows (g, G from :meth:`rows`) are relaxed to
-        (1 - gamma) times their present shortfall below the margin; only those a step of
-        energy norm ``radius`` could make active enter, g_i - floor_i <=
-        |dg_i/dU|_(W^-1) radius (the others cannot be reached within the trust region;
-        leaving them out keeps the programme small)."""
+    def __call__(self, g, G, J, e, gamma: float, radius: float, U=None):
+        """The variation dU (flat), whether the programme was solved, the number of
+        constraint rows in it and the multipliers of the end-point rows.  The rows (g, G
+        from :meth:`rows`) are relaxed to (1 - gamma) times their present shortfall below
+        the margin; only those a step of energy norm ``radius`` could make active enter,
+        g_i - floor_i <= |dg_i/dU|_(W^-1) radius (the others cannot be reached within the
+        trust region; leaving them out keeps the programme small).
+
+        With ``U`` given, the objective is the energy after the step, 1/2 |U + dU|_W^2,
+        instead of the step's: a step of sequential quadratic programming for minimum
+        energy under the linearised end point and constraints (the LJI's energy variant
+        under constraints)."""
         floor = self.margin - (1.0 - gamma) * np.maximum(0.0, self.margin - g)
         reach = np.sqrt(np.einsum("ru,u,ru->r", G, 1.0 / self.w, G)) * radius
         keep = g - floor <= reach
@@ -132,9 +137,10 @@ class ConstrainedStep:
         qp = ca.conic("step", "daqp", {"h": ca.Sparsity.dense(self.nu, self.nu),
                                        "a": ca.Sparsity.dense(*A.shape)},
                       {"error_on_fail": False})
-        sol = qp(h=np.diag(self.w), g=np.zeros(self.nu), a=A, lba=lba, uba=uba)
+        linear = np.zeros(self.nu) if U is None else self.w * np.ravel(U)
+        sol = qp(h=np.diag(self.w), g=linear, a=A, lba=lba, uba=uba)
         return np.array(sol["x"]).ravel(), bool(qp.stats().get("success", False)), \
-            int(keep.sum())
+            int(keep.sum()), np.array(sol["lam_a"]).ravel()[:n]
 
     def violation(self, U, x, Z) -> float:
         """The largest shortfall of any constraint at the check points below half the

@@ -24,9 +24,12 @@ Three safeguards and one variant, all settings:
   the LJI saves control energy by design.
 
 With constraints (the problem's ``constraints:``), each step is instead the projection of
-:mod:`workbench.planners.lji.constrained_step` (energy_step is not used), tried from the initial
-control and then from ``starts`` seeded random controls, since a Jacobian homotopy is local
-and can stop where the linearised end point and constraints exclude each other.
+:mod:`workbench.planners.lji.constrained_step`, tried from the initial control and then from
+``starts`` seeded random controls, since a Jacobian homotopy is local and can stop where the
+linearised end point and constraints exclude each other.  With energy_step > 0, a feasible
+plan is then improved by steps of sequential quadratic programming for minimum energy under
+the same linearised end point and constraints (:meth:`LJIPlanner._constrained_energy`), and
+the result says how that descent ended.
 """
 
 from __future__ import annotations
@@ -85,8 +88,10 @@ SCHEMA = Schema(
     Field("constraint_margin", nonnegative_number, 1e-4, "with constraints: each must hold "
           "with this margin at the check points (nodes, interval ends), for what happens "
           "between them"),
-    Field("time_limit", positive_number, 120.0, "with constraints: the longest the search "
-          "over starts may run, in seconds (then status time_limit)"),
+    Field("time_limit", positive_number, 300.0, "with constraints: a safety net, in seconds "
+          "of wall-clock time, for the search over starts (then status time_limit with the "
+          "best plan found); the work is bounded by starts and max_iter, so the same input "
+          "gives the same plan on a busy machine or a quiet one"),
     Field("starts", int_between(0, 100), 8, "with constraints: seeded random initial "
           "controls to try after the initial control, where the homotopy stops short"),
     Field("seed", int_between(0, 2 ** 32 - 1), 0, "with constraints: the seed of the random "
@@ -348,12 +353,15 @@ class LJIPlanner(Planner):
         s, pb, cs = self.settings, self.problem, self.cs
         history, total, outcome = [], 0, None
         deadline = time.perf_counter() + s["time_limit"]
+        best, tried = None, []            # the failed start nearest to the goal so far
+        self._energy_note = None
         for k, u0 in enumerate([self.u0] + self._random_starts(s["starts"], s["seed"])):
             if k and time.perf_counter() > deadline:
-                outcome.status = Status.TIME_LIMIT
-                outcome.message = (f"time_limit = {s['time_limit']:g} s reached after {k} of "
-                                   f"{1 + s['starts']} starts; the last: {outcome.message}")
-                return outcome
+                best.status = Status.TIME_LIMIT
+                best.message = (f"the safety net time_limit = {s['time_limit']:g} s was "
+                                f"reached after {k} of {1 + s['starts']} starts; the best "
+                                f"(start {best.extra['start']}): {best.message}")
+                return best
             self.cs, self.inverse = self._grid(s["N"])
             cs = self.cs
             U, margin, used = cs.node_values(u0), s["constraint_margin"], 0   # max_iter per start
@@ -369,10 +377,14 @@ class LJIPlanner(Planner):
                 if verification is not None and verification.endpoint_error <= pb.tolerance \
                         and not broken:
                     where = "the initial control" if k == 0 else f"random start {k}"
+                    extra = {"initial_control": u0.to_dict(), "start": k, "margin": margin,
+                             "starts": tried + [{"start": k, "status": status.value,
+                                                 "shortfall": 0.0, "iterations": used}]}
+                    if self._energy_note:
+                        message += f"; energy descent: {self._energy_note}"
+                        extra["energy_descent"] = self._energy_note
                     return PlanOutcome(status, f"{message} (from {where}, margin {margin:g})",
-                                       plan, total, history, err,
-                                       {"initial_control": u0.to_dict(), "start": k,
-                                        "margin": margin})
+                                       plan, total, history, err, extra)
                 if not broken and verification is not None and 2 * cs.N <= s["max_N"]:
                     log(f"  the re-simulation misses the goal by "
                         f"{verification.endpoint_error:.2e}: continuing on N = {2 * cs.N}")
@@ -389,11 +401,18 @@ class LJIPlanner(Planner):
                 log(f"  between the check points {broken[0]['constraint']} is violated by "
                     f"{-broken[0]['margin']:.2e}: margin {margin:g}")
             outcome = PlanOutcome(status, message, plan, total, history, err,
-                                  {"initial_control": u0.to_dict(), "start": k})
+                                  {"initial_control": u0.to_dict(), "start": k,
+                                   "shortfall": history[-1]["error"] + history[-1]["violation"]})
+            tried.append({"start": k, "status": status.value,
+                          "shortfall": outcome.extra["shortfall"], "iterations": used})
+            if best is None or outcome.extra["shortfall"] < best.extra["shortfall"]:
+                best = outcome
+            best.iterations, best.history, best.extra["starts"] = total, history, tried
             log(f"  start {k}: {status.value} - {message}")
-        outcome.message = (f"no start of {1 + s['starts']} reached the goal within the "
-                           f"constraints; the last: {outcome.message}")
-        return outcome
+        best.message = (f"no start of {1 + s['starts']} reached the goal within the "
+                        f"constraints; the nearest (start {best.extra['start']}): "
+                        f"{best.message}")
+        return best
 
     def _random_starts(self, count: int, seed: int) -> list:
         """Seeded random controls: a constant and two harmonics per input, amplitudes of the
@@ -425,6 +444,7 @@ class LJIPlanner(Planner):
         gamma = 1.0
         reference = float(np.linalg.norm(pb.qd - pb.q0)) / np.sqrt(pb.T)
         viol = stepper.violation(U, x, Z)
+        descended = False
         while True:
             e = x[-1] - pb.qd
             err = float(np.linalg.norm(e))
@@ -434,8 +454,19 @@ class LJIPlanner(Planner):
             log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e} violation "
                 f"{viol:.2e}")
             if err <= s["tol"] and viol == 0.0:
-                return (Status.CONVERGED, f"|e| = {err:.3e} <= tol = {s['tol']:g}, every "
-                        f"constraint met at the check points", U, used, err)
+                message = (f"|e| = {err:.3e} <= tol = {s['tol']:g}, every constraint met at "
+                           f"the check points")
+                if s["energy_step"] and not descended:
+                    descended = True
+                    U_new, used, note = self._constrained_energy(stepper, U, x, Z, used,
+                                                                  history, log)
+                    self._energy_note = note
+                    if U_new is not U:       # continue from the descended control
+                        U = U_new
+                        x, Z = cs.simulate(pb.q0, U)
+                        viol = stepper.violation(U, x, Z)
+                        continue
+                return Status.CONVERGED, message, U, used, err
             if used >= s["max_iter"]:
                 return (Status.MAX_ITERATIONS, f"|e| = {err:.3e}, violation {viol:.2e} after "
                         f"{used} steps; raise max_iter", U, used, err)
@@ -443,7 +474,7 @@ class LJIPlanner(Planner):
             lin = cs.linearise(x, Z, U)
             J, (g, G) = cs.jacobian_rows(lin), stepper.rows(U, x, Z, lin)
             while True:
-                dU, ok, rows = stepper(g, G, J, e, gamma, radius)
+                dU, ok, rows, _ = stepper(g, G, J, e, gamma, radius)
                 if ok:
                     U_new = U + dU.reshape(U.shape)
                     x_new, Z_new = cs.simulate(pb.q0, U_new)
@@ -460,6 +491,62 @@ class LJIPlanner(Planner):
             U, x, Z, viol = U_new, x_new, Z_new, viol_new
             gamma = min(1.0, 2 * gamma)
             used += 1
+
+    def _constrained_energy(self, stepper, U, x, Z, used, history, log):
+        """From a feasible U, steps of sequential quadratic programming for minimum energy:
+        each dU minimises 1/2 |U + dU|_W^2 subject to the linearised end point J dU = -e
+        and the linearised constraints (:class:`ConstrainedStep` with the energy
+        objective), shortened by halving until the exact penalty function
+        E(U) + mu (|e| + violation), mu = 2 |lambda| + 1 from the end-point multipliers,
+        falls.  Stops when |dU| <= stationarity_tol |U| (a first-order point of minimum
+        energy under the constraints), when no step lowers the penalty function, or when
+        the budget leaves POLISH steps for the feasibility steps that follow.
+
+        Returns the control, the steps used and a note on how the descent ended."""
+        s, pb, cs = self.settings, self.problem, self.cs
+        mu, start_energy = 1.0, cs.energy(U)
+        reference = float(np.linalg.norm(pb.qd - pb.q0)) / np.sqrt(pb.T)
+        note = f"the energy descent ran out of steps (max_iter = {s['max_iter']})"
+        while used < s["max_iter"] - POLISH:
+            e = x[-1] - pb.qd
+            err, viol, energy = float(np.linalg.norm(e)), stepper.violation(U, x, Z), cs.energy(U)
+            lin = cs.linearise(x, Z, U)
+            J, (g, G) = cs.jacobian_rows(lin), stepper.rows(U, x, Z, lin)
+            radius = s["trust"] * max(self._norm(U), reference)
+            dU, ok, rows, lam = stepper(g, G, J, e, 1.0, radius, U=U)
+            if not ok:
+                note = "the energy step's quadratic programme failed; kept the last control"
+                break
+            dU = dU.reshape(U.shape)
+            if self._norm(dU) <= s["stationarity_tol"] * max(self._norm(U), 1e-300):
+                note = (f"|dU|/|U| = {self._norm(dU) / max(self._norm(U), 1e-300):.1e} <= "
+                        f"stationarity_tol: a first-order point of minimum energy under the "
+                        f"constraints")
+                break
+            if self._norm(dU) > radius:
+                dU = dU * radius / self._norm(dU)
+            mu = max(mu, 2 * float(np.linalg.norm(lam)) + 1)
+            merit = energy + mu * (err + viol)
+            alpha = 1.0
+            while alpha >= 1 / 64:
+                U_new = U + alpha * dU
+                x_new, Z_new = cs.simulate(pb.q0, U_new)
+                err_new = float(np.linalg.norm(x_new[-1] - pb.qd))
+                viol_new = stepper.violation(U_new, x_new, Z_new)
+                if cs.energy(U_new) + mu * (err_new + viol_new) < merit:
+                    break
+                alpha /= 2
+            else:
+                note = "no energy step lowers the penalty function: a local minimum"
+                break
+            used += 1
+            U, x, Z = U_new, x_new, Z_new
+            history.append({"iteration": used, "N": cs.N, "error": err_new,
+                            "control_energy": cs.energy(U), "violation": viol_new,
+                            "energy_step": alpha})
+            log(f"{used:>4} {err_new:>10.3e} {cs.energy(U):>12.6e} violation {viol_new:.2e} "
+                f"energy step {alpha:.3g}")
+        return U, used, (f"{note}; energy {start_energy:.6g} -> {cs.energy(U):.6g}")
 
     def _energy_step(self, U, x, Z, e, null, err_before, lin):
         """U - eta d (d the descent direction, P u without curvature pairs) followed by a second-order correction (one step of (18) with the

@@ -24,21 +24,40 @@ from ...inputs.errors import InputError
 from ...results import versions
 from ...solve import BuildCache, solve
 from ...storage.run_database import RunDatabase
-from .spec import Sweep, content_hash, task_problem
+from .spec import Sweep, content_hash, task_problem, task_reads
 
 _CACHE = BuildCache(16)
 _VERSIONS: dict = {}
 
 
+def run_key(problem: dict, planner: str, settings: dict, repeat: int,
+            reads: dict[str, str]) -> str:
+    """The key of a run in the database: what the run computes from.
+
+    The SHA-256 (:func:`~workbench.study.sweep.spec.content_hash`) of the task's problem
+    mapping, the registered planner, its settings, the repeat number and ``reads``, the
+    inputs the run reads by content (label -> SHA-256, from
+    :func:`~workbench.study.sweep.spec.task_reads`) as sorted pairs.  An edited model file,
+    URDF or result file, or another control under a run database's ``#ID``, gives another
+    key, so the run is done again instead of being taken as already in the database.
+
+    Keys written before ``reads`` joined the key hold no file contents; a database written
+    then matches none of its runs, and the sweep runs them all once more.
+    """
+    return content_hash({"problem": problem, "planner": planner, "settings": settings,
+                         "repeat": repeat, "reads": sorted(reads.items())})
+
+
 def jobs(sweep: Sweep) -> list[dict]:
-    """Every run of the sweep as a job, in task order (duplicates dropped)."""
+    """Every run of the sweep as a job, in task order (duplicates dropped), keyed by
+    :func:`run_key`; each distinct task is loaded once here to learn what it reads."""
     out, seen = [], set()
-    for task in sweep.tasks():
+    tasks = sweep.tasks()
+    for task, reads in zip(tasks, task_reads(sweep, tasks)):
         problem_hash = content_hash(task.problem)
         for entry in sweep.planners:
             for r in range(sweep.repeat):
-                key = content_hash({"problem": task.problem, "planner": entry.name,
-                                    "settings": entry.settings, "repeat": r})
+                key = run_key(task.problem, entry.name, entry.settings, r, reads[entry.label])
                 if key in seen:
                     continue
                 seen.add(key)
@@ -226,4 +245,4 @@ def summary_rows(rows: Iterable[dict]) -> list[dict]:
     return out
 
 
-__all__ = ["jobs", "run_job", "run_sweep", "summary_rows"]
+__all__ = ["jobs", "run_job", "run_key", "run_sweep", "summary_rows"]

@@ -21,8 +21,11 @@ the order the file gives them.  Axis paths: ``horizon``, ``tolerance``, ``start`
 ``model.parameters.NAME`` and ``initial_control`` (``values``: a list of descriptions).
 
 A task's problem is the base problem file with the axes' values written in and its
-settings files read in, so that a task is one self-contained mapping: its content hash
-identifies a run in the database, and a worker on another machine needs no files.
+settings files read in, so that a task is one self-contained mapping.  The files it still
+names (a model file or URDF, a result file or run database as initial control, in the
+problem or in planner settings) are read where the task is loaded; their contents, learnt
+by :func:`task_reads`, join the mapping in the key of a run in the database, so a run is
+done again when one of them changes.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import copy
 import hashlib
 import itertools
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -41,7 +45,7 @@ from ...inputs.errors import ProblemError
 from ...planners import PLANNERS, planner_class
 from ...problem import Problem
 from ...solve import load_problem, problem_from_dict
-from ...inputs.reading import read_yaml
+from ...inputs.reading import read_yaml, record_reads
 from ...inputs.validation import check_keys, did_you_mean, int_between, number
 
 TOP_KEYS = ("name", "description", "problem", "seed", "samples", "axes", "planners", "repeat")
@@ -191,6 +195,78 @@ def apply(base: dict, inputs: dict, problem: Problem) -> dict:
 
 def task_problem(task_data: dict, base_dir: str | Path) -> Problem:
     return problem_from_dict(task_data, base_dir=base_dir, default_name="task")
+
+
+def task_reads(sweep: Sweep, tasks: list[Task]) -> list[dict[str, dict[str, str]]]:
+    """What each run of the sweep reads, by content: the part of its run key that the task
+    mapping does not hold.
+
+    Parameters
+    ----------
+    sweep : Sweep
+    tasks : list of Task
+        ``sweep.tasks()``.
+
+    Returns
+    -------
+    list of dict
+        One per task, in the order of ``tasks``: planner label -> {label: SHA-256 hex}, the
+        inputs recorded by :func:`workbench.inputs.reading.record_reads` while the task's
+        problem is loaded (as a worker loads it) and that planner's settings are checked
+        against it: model files and URDFs (with the library models their feedbacks name),
+        result files and runs of run databases (``runs.sqlite#ID``), wherever the task or
+        the settings name them.  Labels are relative to the base problem's folder, so a
+        sweep folder moved elsewhere keeps its keys.
+
+    Notes
+    -----
+    Each distinct task mapping is loaded once, in this process.  A task that is not a valid
+    problem (or whose settings do not fit it) keeps what was read before the error: its run
+    is a row of status ``invalid_input``, run again once a file it read changes.  Models
+    served from ``workbench.models``' memo report the files of the load that filled it.
+    """
+    base_dir = sweep.base_dir.resolve()
+    by_mapping, out = {}, []
+    for task in tasks:
+        key = content_hash(task.problem)
+        if key not in by_mapping:
+            by_mapping[key] = _reads(task.problem, sweep.planners, base_dir)
+        out.append(by_mapping[key])
+    return out
+
+
+def _reads(data: dict, planners: tuple, base_dir: Path) -> dict[str, dict[str, str]]:
+    """Planner label -> the inputs that loading ``data`` and checking that planner's
+    settings read (labels relative to ``base_dir``)."""
+    problem = None
+    with record_reads() as loading:
+        try:
+            problem = task_problem(data, base_dir)
+        except Exception:                 # noqa: BLE001 - the worker reports it in the row
+            pass
+    out = {}
+    for entry in planners:
+        reads = dict(loading)
+        if problem is not None:
+            where = f"planners.{entry.label}.settings"
+            cls = planner_class(entry.name)
+            with record_reads() as checking:
+                try:
+                    cls.check_settings(cls.schema.validate(entry.settings, where), problem, where)
+                except Exception:         # noqa: BLE001 - likewise
+                    pass
+            reads.update(checking)
+        out[entry.label] = {_relative(k, base_dir): v for k, v in reads.items()}
+    return out
+
+
+def _relative(label: str, base_dir: Path) -> str:
+    """A recorded label relative to ``base_dir`` (absolute where it cannot be: another
+    drive)."""
+    try:
+        return Path(os.path.relpath(label, base_dir)).as_posix()
+    except ValueError:
+        return label
 
 
 def _mapping(value: Any, where: str) -> dict:
