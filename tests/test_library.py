@@ -17,7 +17,8 @@ PROBLEMS = sorted((ROOT / "problems" / "library").glob("*.yaml"))
 
 
 def test_every_library_model_has_a_problem_file():
-    checked_elsewhere = {"src_manipulator", "src_reduced", "src_printed_21"}   # src_paper.yaml
+    checked_elsewhere = {"src_manipulator", "src_reduced", "src_printed_21",   # src_paper.yaml
+                         "space_arm3", "space_iiwa14"}                        # problems/spatial
     assert {p.stem for p in PROBLEMS} == set(library()) - checked_elsewhere
 
 

@@ -155,6 +155,53 @@ def cmd_singular(args) -> int:
     return EXIT_OK if verdict.regular else EXIT_FAILED
 
 
+def cmd_simulate(args) -> int:
+    """Re-simulate a control without planning: what does this motion do to the robot?"""
+    from types import SimpleNamespace
+    import numpy as np
+    from .dynamics.control_files import from_result
+    from .results import trajectories_csv
+    from .solve import load_problem
+    from .storage.writing import output_errors, write_atomic
+    from .verification.verify import verify
+    _check_out(args.out)
+    problem = load_problem(args.problem)
+    model = problem.model
+    if args.control:
+        control = from_result(args.control, model.m, problem.T, Path("."), "--control")
+        source = args.control
+    else:
+        control, source = problem.initial_control, "the problem's initial control"
+    print(f"nhplan simulate {args.problem}: {source}, model {model.name}, T = {problem.T:g}")
+    try:
+        v = verify(problem, control)
+    except RuntimeError as exc:
+        print(f"  the re-simulation failed: {str(exc).splitlines()[-1][:200]}")
+        return EXIT_FAILED
+    end = ", ".join(f"{n} {x:.6g}" for n, x in zip(model.state_names, v.endpoint))
+    rows = [("reached q(T)", end), ("to the goal", f"{v.endpoint_error:.3e}"),
+            ("control energy", f"{v.energy:.6e}  (int_0^T |u|^2 dt)")]
+    if model.quaternion is not None:
+        from .models.spatial import rotation_between
+        idx = list(model.quaternion)
+        angle, axis = rotation_between(v.q[0, idx], v.q[-1, idx])
+        rows.append(("base rotation", f"{angle:.9g} rad ({np.degrees(angle):.6g} deg) about "
+                                      f"({', '.join(f'{a:.6f}' for a in axis)}), start's base "
+                                      f"frame"))
+    for name, value in model.output_function(q=v.endpoint).items():
+        rows.append((f"{name}(T)", f"{float(value):.6g}"))
+    rows += [("margin", f"{m['constraint']}: {m['margin']:.3e} at t = {m['time']:.4g}")
+             for m in v.margins]
+    for key, value in rows:
+        print(f"  {key:<16}{value}")
+    if args.out:
+        with output_errors():
+            path = Path(args.out) / "trajectories.csv"
+            write_atomic(path, trajectories_csv(SimpleNamespace(verification=v, problem=problem)))
+            print(f"  wrote {path}")
+    return EXIT_OK
+
+
 def cmd_settings(args) -> int:
     from .planners import planner_class
     cls = planner_class(args.planner)
@@ -358,6 +405,13 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--control", help="result.json whose control to test "
                    "(default: the problem's initial control)")
     p.set_defaults(run=cmd_singular)
+    p = sub.add_parser("simulate", help="re-simulate a control without planning (reached "
+                       "state, base rotation, outputs, constraint margins)")
+    p.add_argument("problem")
+    p.add_argument("--control", help="a result file or runs.sqlite#ID (default: the problem's "
+                   "initial control)")
+    p.add_argument("--out", help="write trajectories.csv into this folder")
+    p.set_defaults(run=cmd_simulate)
     p = sub.add_parser("settings", help="print a planner's settings template")
     p.add_argument("planner", help=planners)
     p.set_defaults(run=cmd_settings)

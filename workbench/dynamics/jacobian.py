@@ -165,7 +165,20 @@ def gram_verdict(model: ControlAffineSystem, control: Control, q0,
     integrator's tolerance (1e-13) bounds the error of each entry, so thresholds below
     about 1e-10 relative would count integration noise.
     """
-    W = gram_matrix(model, control, q0)
+    W = tangent_gramian(model, gram_matrix(model, control, q0), control, q0)
     s = np.linalg.svd(W, compute_uv=False)
     rank = int(np.sum(s > rank_tolerance * s[0])) if s[0] > 0 else 0
-    return GramVerdict(W, s, rank, model.n, rank_tolerance)
+    return GramVerdict(W, s, rank, W.shape[0], rank_tolerance)
+
+
+def tangent_gramian(model: ControlAffineSystem, W: np.ndarray, control: Control = None, q0=None,
+                    qT=None) -> np.ndarray:
+    """E W E^T with E = ``model.goal_tangent`` at q(T): the Gram matrix (12) on the variations
+    that move the goal residual (W itself for a model without an attitude quaternion, whose
+    unit norm would otherwise make W singular by construction)."""
+    if model.quaternion is None:
+        return W
+    if qT is None:
+        qT = simulate(model.dynamics, control, np.asarray(q0, float))[1][-1]
+    E = np.array(model.goal_tangent(qT))
+    return E @ W @ E.T

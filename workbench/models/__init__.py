@@ -21,9 +21,14 @@ from .files import load_model_file
 LIBRARY = Path(__file__).resolve().parent.parent / "library" / "models"
 
 
+ROBOTS = LIBRARY.parent / "robots"
+
+
 def library() -> dict[str, Path]:
-    """Library model name -> its file."""
-    return {p.stem: p for p in sorted(LIBRARY.glob("*.yaml"))}
+    """Library model name -> its file: model files, and the spatial robots' URDFs."""
+    found = {p.stem: p for p in sorted(LIBRARY.glob("*.yaml"))}
+    found.update({p.stem: p for p in sorted(ROBOTS.glob("*.urdf"))})
+    return found
 
 
 @lru_cache(maxsize=64)
@@ -46,15 +51,30 @@ def _served(loaded: tuple[ControlAffineSystem, dict]) -> ControlAffineSystem:
     return model
 
 
+@lru_cache(maxsize=64)
+def _load_spatial(path: str, stamp: float, options: str) -> tuple[ControlAffineSystem, dict]:
+    from .urdf_spatial import load_spatial_urdf
+    with record_reads() as reads:
+        return load_spatial_urdf(path, {"urdf": path, **json.loads(options)}), reads
+
+
 def load_model(path: str | Path, urdf_options: dict | None = None) -> ControlAffineSystem:
     """The system of a model file, or of a URDF (``*.urdf``, with ``urdf_options``: base,
-    momentum, plane, end_effector; see :mod:`workbench.models.urdf`); cached while the
-    file is unchanged."""
+    momentum, plane, end_effector for a planar robot, see :mod:`workbench.models.urdf`;
+    ``spatial: true`` and base, momentum, end_effector for a spatial one, see
+    :mod:`workbench.models.urdf_spatial`); cached while the file is unchanged."""
     path = Path(path).resolve()
     try:
         stamp = path.stat().st_mtime
     except OSError as exc:
         raise ModelError(f"cannot read the model file {path}: {exc.strerror}") from None
+    if urdf_options and urdf_options.get("spatial") is not None:
+        options = dict(urdf_options)
+        if options.pop("spatial") is not True:
+            raise ModelError("spatial: expected true (a spatial robot) or leave it out (a "
+                             "planar one)")
+        return _served(_load_spatial(str(path), stamp, json.dumps(options, sort_keys=True,
+                                                                  default=str)))
     if path.suffix.lower() == ".urdf" or urdf_options is not None:
         return _served(_load_urdf(str(path), stamp, json.dumps(urdf_options or {},
                                                                sort_keys=True, default=str)))
@@ -67,7 +87,8 @@ def build_model(name: str, parameters: dict | None = None) -> ControlAffineSyste
     if not isinstance(name, str) or name not in models:
         raise ModelError(f"unknown model {name!r} (known: {', '.join(models)})"
                          f"{did_you_mean(name, models)}")
-    model = load_model(models[name])
+    path = models[name]
+    model = load_model(path, {"spatial": True} if path.parent == ROBOTS else None)
     return model.with_parameters(parameters) if parameters else model
 
 

@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.errors import ModelError
+from .spatial import attitude_angle, attitude_residual
 
 
 DOMAIN_THRESHOLD = 1e-9
@@ -94,6 +95,11 @@ class ControlAffineSystem:
         Where the model is defined: every condition holds (empty: everywhere).  Model
         files declare some (``domain:``) and derive others (see :mod:`.files`);
         :func:`from_pfaffian` adds det A_u != 0.  Evaluated by :attr:`domain_function`.
+    quaternion : tuple of 4 int, optional
+        The indices of the states (w, x, y, z) that form a unit quaternion (the attitude of
+        a spatial base, :mod:`.free_floating`).  The goal is then met up to the sign of the
+        quaternion, and the error is the angle between attitudes (:attr:`goal_residual`,
+        :attr:`goal_error`).
     """
 
     name: str
@@ -116,6 +122,7 @@ class ControlAffineSystem:
     feedbacks: Mapping[str, Any] = field(default_factory=dict)
     source: str = "python"
     domain: tuple[DomainCondition, ...] = ()
+    quaternion: tuple[int, int, int, int] | None = None
 
     def __post_init__(self):
         n, m = self.q.numel(), self.u.numel()
@@ -151,18 +158,19 @@ class ControlAffineSystem:
 
     @cached_property
     def f(self) -> ca.SX:
-        """Drift f(q) with numerical parameters, shape (n, 1)."""
-        return self.substitute_parameters(self.f_sym)
+        """Drift f(q) with numerical parameters, shape (n, 1) (common subexpressions shared,
+        ``casadi.cse``: a spatial model's dynamics shrink to about a third)."""
+        return ca.cse(self.substitute_parameters(self.f_sym))
 
     @cached_property
     def G(self) -> ca.SX:
         """Control matrix G(q) with numerical parameters, shape (n, m)."""
-        return self.substitute_parameters(self.G_sym)
+        return ca.cse(self.substitute_parameters(self.G_sym))
 
     @cached_property
     def rhs(self) -> ca.SX:
         """f(q) + G(q) u, shape (n, 1)."""
-        return self.f + ca.mtimes(self.G, self.u)
+        return ca.cse(self.f + ca.mtimes(self.G, self.u))
 
     # -- compiled Functions ----------------------------------------------------
     @cached_property
@@ -180,6 +188,47 @@ class ControlAffineSystem:
     def fields(self) -> ca.Function:
         """Function q -> (f(q), G(q))."""
         return ca.Function("fields", [self.q], [self.f, self.G], ["q"], ["f", "G"])
+
+    @cached_property
+    def goal_residual(self) -> ca.Function:
+        """(q, qd) -> r, zero exactly where q meets the goal qd: q - qd, or, for a model with
+        a quaternion, the other states' difference and the vector part of qd* (x) q (3
+        rows; zero where q = +-qd, the same attitude).  Planners drive r to zero."""
+        qd = ca.SX.sym("qd", self.n)
+        return ca.Function("goal_residual", [self.q, qd], [self._residual(qd)], ["q", "qd"],
+                           ["r"])
+
+    @cached_property
+    def goal_error(self) -> ca.Function:
+        """(q, qd) -> the distance to the goal the tolerance bounds: |q - qd|, or, with a
+        quaternion, sqrt(|other states' difference|^2 + angle^2), the angle of the rotation
+        between the attitudes (the log map's norm on SO(3))."""
+        qd = ca.SX.sym("qd", self.n)
+        if self.quaternion is None:
+            error = ca.norm_2(self.q - qd)
+        else:
+            idx = list(self.quaternion)
+            rest = [i for i in range(self.n) if i not in idx]
+            error = ca.sqrt(ca.sumsqr(self.q[rest] - qd[rest])
+                            + attitude_angle(self.q[idx], qd[idx]) ** 2)
+        return ca.Function("goal_error", [self.q, qd], [error], ["q", "qd"], ["error"])
+
+    @cached_property
+    def goal_tangent(self) -> ca.Function:
+        """q -> E = dr/dq (q, q), shape (n_r, n): the end-point variations that change the goal
+        residual, the identity without a quaternion.  With one, E drops the quaternion's
+        normal (its norm is a first integral), so E W E^T is the Gram matrix (12) on the
+        tangent space of the attitude and can have full rank n - 1."""
+        qd = ca.SX.sym("qd", self.n)
+        E = ca.substitute(ca.jacobian(self._residual(qd), self.q), qd, self.q)
+        return ca.Function("goal_tangent", [self.q], [E], ["q"], ["E"])
+
+    def _residual(self, qd: ca.SX) -> ca.SX:
+        if self.quaternion is None:
+            return self.q - qd
+        idx = list(self.quaternion)
+        rest = [i for i in range(self.n) if i not in idx]
+        return ca.vertcat(self.q[rest] - qd[rest], attitude_residual(self.q[idx], qd[idx]))
 
     @cached_property
     def output_function(self) -> ca.Function:

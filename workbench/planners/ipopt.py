@@ -220,9 +220,11 @@ class IpoptPlanner(Planner):
 
     schema = SCHEMA
     refine_hint = "raise N or M, or use integrator: cvodes"
-    yardstick_settings = {"N": 25, "M": 2, "retry_from": [], "time_limit": 10.0}
-    """Minimum energy on 25 intervals: within a few per cent of the fine minimum where it
-    finds the same local minimum, in tens of milliseconds."""
+    yardstick_settings = {"N": 25, "M": 2, "retry_from": [], "time_limit": 10.0,
+                          "ipopt": {"hessian_approximation": "limited-memory"}}
+    """Minimum energy on 25 intervals, quasi-Newton (no second derivatives to build): within
+    a few per cent of the fine minimum where it finds the same local minimum, in tens of
+    milliseconds for the planar models, a few seconds for a 7-joint spatial one."""
 
     @classmethod
     def check_settings(cls, settings: dict, problem, where: str) -> None:
@@ -271,6 +273,12 @@ class IpoptPlanner(Planner):
         w = ca.vertcat(ca.vec(X), ca.vec(U))
         g, self.lbg, self.ubg = self._constraints(X, U, sub, gaps)
         nlp = {"x": w, "f": energy, "g": g}
+        if model.quaternion is not None:     # the goal up to the quaternion's sign
+            goal = ca.MX.sym("qd", n)
+            end = model.goal_residual(X[:, -1], goal)
+            nlp.update(g=ca.vertcat(g, end), p=goal)
+            self.lbg = np.concatenate([self.lbg, np.zeros(end.numel())])
+            self.ubg = np.concatenate([self.ubg, np.zeros(end.numel())])
         opts = dict(DEFAULT_IPOPT_OPTIONS, max_wall_time=s["time_limit"])
         opts.update(s["ipopt"])
         self.solver = ca.nlpsol("ms", "ipopt", nlp, {
@@ -342,7 +350,8 @@ class IpoptPlanner(Planner):
         xlo = np.full((n, N + 1), -np.inf)
         xhi = np.full((n, N + 1), np.inf)
         xlo[:, 0] = xhi[:, 0] = pb.q0
-        xlo[:, -1] = xhi[:, -1] = pb.qd
+        if model.quaternion is None:         # else the goal residual's rows hold it
+            xlo[:, -1] = xhi[:, -1] = pb.qd
         ulo = np.full((m * (d + 1), N), -np.inf)
         uhi = np.full((m * (d + 1), N), np.inf)
         if d == 0:
@@ -430,8 +439,9 @@ class IpoptPlanner(Planner):
                  f"{self.lbg.size} constraints; IPOPT iterating from {origin}")
         lbg = self.lbg.copy()
         lbg[self._state_rows] = self.margin
+        extra = {} if pb.model.quaternion is None else {"p": pb.qd}
         sol = self.solver(x0=self.initial_guess(control), lbx=self.lbx, ubx=self.ubx,
-                          lbg=lbg, ubg=self.ubg)
+                          lbg=lbg, ubg=self.ubg, **extra)
         stats = self.solver.stats()
         w = np.array(sol["x"]).ravel()
         coeffs = w[n * (N + 1):].reshape(m * (d + 1), N, order="F")
@@ -447,4 +457,4 @@ class IpoptPlanner(Planner):
         self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations from {origin}, "
                  f"energy {float(sol['f']):.6e}")
         return PlanOutcome(status, message, control, int(stats.get("iter_count", 0)), history,
-                           float(np.linalg.norm(x_end - pb.qd)), {"initial_guess": origin})
+                           float(model.goal_error(x_end, pb.qd)), {"initial_guess": origin})

@@ -30,12 +30,14 @@ from ..dynamics.control_files import default_initial_control, from_description
 from ..inputs.errors import ModelError, ProblemError
 from ..models import ControlAffineSystem, build_model, library, load_model
 from ..models.base import outside_domain
-from ..models.urdf import OPTIONS as URDF_OPTIONS
+from ..models.urdf import OPTIONS as PLANAR_URDF_OPTIONS
+from ..models.urdf_spatial import SPATIAL_OPTIONS
 from ..inputs.reading import read_yaml
 from ..inputs.validation import check_keys, did_you_mean, number, positive_number, vector
 
 TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
             "tolerance", "rank_tolerance", "constraints", "solver", "planner_settings")
+URDF_OPTIONS = tuple(dict.fromkeys(PLANAR_URDF_OPTIONS + SPATIAL_OPTIONS))
 DEFAULT_TOLERANCE = 1e-8
 DEFAULT_RANK_TOLERANCE = 1e-8
 
@@ -149,6 +151,8 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     T = positive_number(data["horizon"], "horizon")
     q0 = np.array(vector(data["start"], model.n, "start", f"({', '.join(model.state_names)})"))
     qd = np.array(vector(data["goal"], model.n, "goal", f"({', '.join(model.state_names)})"))
+    if model.quaternion is not None:
+        q0, qd = _unit_attitude(q0, model, "start"), _unit_attitude(qd, model, "goal")
     for key, q in (("start", q0), ("goal", qd)):      # before anything simulates from them
         reason = outside_domain(model, q)
         if reason:
@@ -168,6 +172,20 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
                    model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data),
                    base_dir, cons)
+
+
+def _unit_attitude(q: np.ndarray, model, where: str) -> np.ndarray:
+    """The state with its attitude quaternion normalised; one further than 1e-6 from unit
+    norm is refused (a typo, not rounding)."""
+    idx = list(model.quaternion)
+    norm = float(np.linalg.norm(q[idx]))
+    names = ", ".join(model.state_names[i] for i in idx)
+    if not abs(norm - 1.0) <= 1e-6:
+        raise ProblemError(f"{where}: the attitude quaternion ({names}) must have unit norm, "
+                           f"got {norm:.6g}; e.g. [1, 0, 0, 0] for the identity")
+    out = q.copy()
+    out[idx] = q[idx] / norm
+    return out
 
 
 def _settings(value: Any, base_dir: Path, where: str) -> dict:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..dynamics.jacobian import tangent_gramian
 from ..models.base import domain_margin
 
 ENERGY_RATIO = 10.0          # against another planner's verified plan, or the yardstick
@@ -67,7 +68,8 @@ def plan_warnings(result) -> list[str]:
 
 def gramian_condition(result) -> float:
     """Condition number of the Gramian (12) along the plan, from the re-simulation."""
-    W = result.verification.gramian
+    v = result.verification
+    W = tangent_gramian(result.problem.model, v.gramian, qT=v.q[-1])
     s = np.linalg.svd(W, compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
 

@@ -35,7 +35,8 @@ class Verification:
     u : ndarray, shape (K, m)
         The control sampled at ``t`` (right limits at breakpoints).
     endpoint_error : float
-        |q(T) - qd|, Euclidean norm.
+        The distance of q(T) to the goal, the model's ``goal_error``: |q(T) - qd|, or with
+        an attitude quaternion the joints' distance and the angle between the attitudes.
     energy : float
         int_0^T |u|^2 dt.
     state_energy : float
@@ -81,7 +82,7 @@ def verify(problem: "Problem", control: Control, samples: int | None = None) -> 
     q = x[:, :n]
     W = x[-1, n + 2:].reshape(n, n, order="F")
     u = control(t)
-    err = float(np.linalg.norm(q[-1] - problem.qd))
+    err = float(model.goal_error(q[-1], problem.qd))
     length = float(x[-1, model.n + 1]) if "path" in model.roles else None
     cons = problem.constraints
     found = constraint_margins(cons, model, control, t, q, samples, cons.tolerance)

@@ -145,6 +145,10 @@ class LJIPlanner(Planner):
 
     @classmethod
     def applies(cls, problem) -> str | None:
+        if problem.model.quaternion is not None:
+            return ("the LJI drives the end point in coordinates, and an attitude quaternion's "
+                    "four lie on the unit sphere, where the Jacobian's Gramian (12) has rank "
+                    "n - 1; plan spatial robots with ipopt")
         if problem.constraints.path_length is not None:
             return ("the LJI does not honour a path-length budget (an integral constraint); "
                     "plan with ipopt")
