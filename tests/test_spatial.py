@@ -222,3 +222,22 @@ def test_the_library_lists_the_spatial_robots():
     assert model.n == 11 and model.m == 7 and model.quaternion == (0, 1, 2, 3)
     assert sum(v for k, v in model.parameter_values.items() if k.startswith("m_")) == \
         pytest.approx(400 + 6.404 + 7.89 + 2.54 + 4.82 + 1.76 + 2.5 + 0.42)
+
+
+def test_an_end_effector_keep_out_sphere_is_honoured():
+    """The sphere sits where the unconstrained plan's tool passes; the constrained plan goes
+    around it, and the verification's margin is the true distance (squared) outside."""
+    free = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
+    pb = load_problem(ROOT / "problems" / "spatial" / "keep_out_arm3.yaml")
+    settings = {"N": 25, "ipopt": {"hessian_approximation": "limited-memory"}}
+    unconstrained = solve(free, "ipopt", settings)
+    (inside,) = verify(pb, unconstrained.control).margins
+    assert inside["margin"] < -0.005
+    r = solve(pb, "ipopt", settings)
+    assert r.success, r.message
+    (m,) = r.verification.margins
+    tr = r.trajectory
+    c = np.array([0.456, 0.006, -0.064])
+    dense = ((tr["x_e"] - c[0]) ** 2 + (tr["y_e"] - c[1]) ** 2 + (tr["z_e"] - c[2]) ** 2
+             - 0.1 ** 2)
+    assert m["margin"] >= -pb.constraints.tolerance and m["margin"] <= dense.min() + 1e-12

@@ -13,5 +13,5 @@ constraints:
     - {name: attitude_bound, formula: 1e4*(qw - cos(pi/180))}
 solver:
   name: ipopt
-  # quasi-Newton: the exact Hessian of a spatial model's dynamics is costly to build and evaluate
-  settings: {N: 50, ipopt: {hessian_approximation: limited-memory}}
+  # the exact Hessian here: quasi-Newton stalls at the bound (a worse local minimum)
+  settings: {N: 40, time_limit: 120}

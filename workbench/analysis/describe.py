@@ -35,8 +35,25 @@ def _readable(expr: sp.Expr, seconds: float) -> sp.Expr:
         return expr
 
 
+PRINTABLE = 300
+"""The most CasADi operations an expression may take to be printed as a formula: converting a
+shared expression graph to a SymPy tree can grow it exponentially (a spatial robot's
+dynamics take thousands of operations)."""
+
+
+def _operations(*exprs) -> int:
+    import casadi as ca
+    free = ca.symvar(ca.vertcat(*[ca.vec(e) for e in exprs]))
+    return ca.Function("size", free, [ca.densify(e) for e in exprs]).n_instructions()
+
+
 def equations(model: ControlAffineSystem, seconds: float = 5.0) -> list[str]:
-    """The lines q_i' = f_i + sum_j G_ij u_j, simplified where SymPy manages in time."""
+    """The lines q_i' = f_i + sum_j G_ij u_j, simplified where SymPy manages in time (one
+    line saying how large they are where they are too large to print)."""
+    size = _operations(model.f_sym, model.G_sym)
+    if size > PRINTABLE:
+        return [f"(f and G take {size} operations in CasADi, too many to print as formulas; "
+                f"the model is built from {model.source})"]
     symbols = sympy_symbols(model, model.u)
     f = to_sympy(model.f_sym, symbols, model.named)
     G = to_sympy(model.G_sym, symbols, model.named)
@@ -68,6 +85,8 @@ def describe(model: ControlAffineSystem) -> str:
         symbols = sympy_symbols(model)
         lines += ["", "  outputs:"] + [
             f"    {k}{unit(k)} = {sp.sstr(to_sympy(e, symbols, model.named)[0])}"
+            if _operations(e) <= PRINTABLE else
+            f"    {k}{unit(k)}: {_operations(e)} operations, too many to print"
             for k, e in model.outputs.items()]
     if model.roles:
         lines.append("  roles: " + ", ".join(

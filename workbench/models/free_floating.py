@@ -164,7 +164,8 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
         control_names=tuple(f"d{n}" for n in names), params=params,
         parameter_values=values, description=description, outputs=outputs,
         signs={masses[n]: "positive" for n in massive}, units=units, angles=tuple(names),
-        roles={"path": ("x_e", "z_e"), "orientation": "attitude"}, drawing=drawing,
+        roles={"path": ("x_e", "z_e"), "orientation": "attitude",
+               "point": ("x_e", "y_e", "z_e")}, drawing=drawing,
         source=source, quaternion=(0, 1, 2, 3))
 
 

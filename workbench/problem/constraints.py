@@ -187,11 +187,11 @@ def _symbols(model) -> dict:
 def _path(spec: Any, model, where: str, index: int) -> PathConstraint:
     if isinstance(spec, str):
         spec = {"formula": spec}
-    check_keys(spec, ("name", "formula", "circle", "of"), where)
-    kinds = [k for k in ("formula", "circle") if k in spec]
+    check_keys(spec, ("name", "formula", "circle", "sphere", "of"), where)
+    kinds = [k for k in ("formula", "circle", "sphere") if k in spec]
     if len(kinds) != 1:
-        raise ProblemError(f"{where}: give exactly one of formula (g >= 0) or circle "
-                           f"(a keep-out circle)")
+        raise ProblemError(f"{where}: give exactly one of formula (g >= 0), circle (a "
+                           f"keep-out circle) or sphere (a keep-out sphere)")
     name = str(spec.get("name", f"path[{index}]"))
     if "formula" in spec:
         if "of" in spec:
@@ -207,6 +207,8 @@ def _path(spec: Any, model, where: str, index: int) -> PathConstraint:
         if not ca.depends_on(expr, model.q):
             raise ProblemError(f"{where}.formula: {text!r} does not depend on the state")
         return PathConstraint(name, expr, f"{text} >= 0")
+    if "sphere" in spec:
+        return _sphere(spec, model, where, name)
     circle = check_keys(spec["circle"], ("center", "radius"), f"{where}.circle",
                         required=("center", "radius"))
     cx, cy = vector(circle["center"], 2, f"{where}.circle.center", "[x, y]")
@@ -225,6 +227,29 @@ def _path(spec: Any, model, where: str, index: int) -> PathConstraint:
     expr = (x - cx) ** 2 + (y - cy) ** 2 - r ** 2
     return PathConstraint(name, expr, f"({of[0]}, {of[1]}) outside the circle of radius {r:g} "
                           f"around ({cx:g}, {cy:g})", (cx, cy, r, tuple(of)))
+
+
+def _sphere(spec, model, where: str, name: str) -> PathConstraint:
+    """A keep-out sphere around (c_x, c_y, c_z) of radius r for a point in space: by default
+    the model's ``point`` role (a spatial robot's end effector)."""
+    sphere = check_keys(spec["sphere"], ("center", "radius"), f"{where}.sphere",
+                        required=("center", "radius"))
+    centre = vector(sphere["center"], 3, f"{where}.sphere.center", "[x, y, z]")
+    r = positive_number(sphere["radius"], f"{where}.sphere.radius")
+    of = spec.get("of", model.roles.get("point"))
+    if of is None:
+        raise ProblemError(f"{where}.of: model {model.name} declares no point in space; name "
+                           f"the three states or outputs the sphere keeps out, e.g. of: "
+                           f"[x_e, y_e, z_e]")
+    if not isinstance(of, (list, tuple)) or len(of) != 3:
+        raise ProblemError(f"{where}.of: expected three names of states or outputs")
+    symbols = _symbols(model)
+    for n in of:
+        if n not in symbols or n in model.parameter_values:
+            raise ProblemError(f"{where}.of: {n!r} is neither a state nor an output")
+    expr = sum((symbols[n] - c) ** 2 for n, c in zip(of, centre)) - r ** 2
+    return PathConstraint(name, expr, f"({', '.join(of)}) outside the sphere of radius {r:g} "
+                          f"around ({', '.join(f'{c:g}' for c in centre)})")
 
 
 __all__ = ["Constraints", "PathConstraint", "from_dict", "out_of_reach"]
