@@ -187,13 +187,16 @@ def test_a_state_named_by_a_mapping_in_a_model_file(tmp_path):
 
 
 def test_a_start_far_outside_the_model_gives_statuses_not_exceptions():
-    """CVODES gives up on the default initial control's Gramian; the load goes on and the
-    planners report what happens (a singular discrete Gramian, an IPOPT failure): a status,
-    and no plan passed off as verified."""
+    """A start at the largest magnitude accepted (10^9; 2^63 is refused at load, issue 26):
+    the load goes on and the planners report what happens (a singular discrete Gramian, an
+    IPOPT failure): a status, and no plan passed off as verified."""
     from workbench import solve
     from workbench import problem_from_dict
+    with pytest.raises(ProblemError, match="limited to"):
+        problem_from_dict({"model": {"name": "three_link"}, "horizon": 20,
+                           "start": [0, 0.3, 0.6, 2 ** 63], "goal": [-0.3, 0.9, 0.2, 1.0]})
     problem = problem_from_dict({"model": {"name": "three_link"}, "horizon": 20,
-                                 "start": [0, 0.3, 0.6, 2 ** 63], "goal": [-0.3, 0.9, 0.2, 1.0]})
+                                 "start": [0, 0.3, 0.6, 1e9], "goal": [-0.3, 0.9, 0.2, 1.0]})
     for name in ("lji", "ipopt"):
         result = solve(problem, name, {"time_limit": 5} if name == "ipopt" else {"verbose": False})
         assert not result.success and result.status.remedy and result.message, result

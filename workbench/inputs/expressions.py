@@ -14,9 +14,10 @@ import ast
 import difflib
 import math
 import operator
+import unicodedata
 from typing import Any, Callable, Mapping
 
-from .errors import ExpressionError
+from .errors import ExpressionError, shown_value
 
 _BINARY = {
     ast.Add: operator.add,
@@ -67,11 +68,15 @@ def evaluate(text: str, names: Mapping[str, Any] | None = None,
     if len(str(text)) > MAX_LENGTH:
         raise ExpressionError(f"{where}: a formula of {len(str(text))} characters; formulas "
                               f"are limited to {MAX_LENGTH}")
+    if not unicodedata.is_normalized("NFKC", str(text)):
+        raise ExpressionError(f"{where}: the formula has characters that Python's parser reads "
+                              f"as others (a fullwidth 'ｘ' as 'x', '²' as '2': Unicode NFKC); "
+                              f"write names and digits in their plain form")
     try:
         # "^" means a power, as in the paper; replacing it keeps the precedence of "**".
         tree = ast.parse(str(text).strip().replace("^", "**"), mode="eval")
     except (SyntaxError, RecursionError, MemoryError, ValueError):
-        raise ExpressionError(f"{where}: cannot parse {text!r} as a formula") from None
+        raise ExpressionError(f"{where}: cannot parse {shown_value(text)} as a formula") from None
 
     def walk(node: ast.AST) -> Any:
         if isinstance(node, ast.Expression):
@@ -85,7 +90,7 @@ def evaluate(text: str, names: Mapping[str, Any] | None = None,
             known = ", ".join(sorted(table)) or "none"
             hint = difflib.get_close_matches(node.id, list(table), n=1)
             tip = f"; did you mean {hint[0]!r}?" if hint else ""
-            raise ExpressionError(f"{where}: unknown name {node.id!r} in {str(text)[:80]!r} "
+            raise ExpressionError(f"{where}: unknown name {shown_value(node.id)} in {shown_value(str(text))} "
                                   f"(known: {known}){tip}")
         if isinstance(node, ast.BinOp) and type(node.op) in _BINARY:
             return _BINARY[type(node.op)](walk(node.left), walk(node.right))
@@ -95,9 +100,9 @@ def evaluate(text: str, names: Mapping[str, Any] | None = None,
             if node.func.id not in funcs:
                 known = ", ".join(sorted(funcs))
                 raise ExpressionError(
-                    f"{where}: unknown function {node.func.id!r} in {text!r} (known: {known})")
+                    f"{where}: unknown function {shown_value(node.func.id)} in {shown_value(text)} (known: {known})")
             return funcs[node.func.id](*[walk(a) for a in node.args])
-        raise ExpressionError(f"{where}: {text!r} is not an arithmetic formula "
+        raise ExpressionError(f"{where}: {shown_value(text)} is not an arithmetic formula "
                               f"(only numbers, names, + - * / ** and functions are allowed)")
 
     try:
@@ -105,17 +110,17 @@ def evaluate(text: str, names: Mapping[str, Any] | None = None,
     except RecursionError:
         raise ExpressionError(f"{where}: the formula nests too deeply") from None
     except ZeroDivisionError:
-        raise ExpressionError(f"{where}: division by zero in {text!r}") from None
+        raise ExpressionError(f"{where}: division by zero in {shown_value(text)}") from None
     except (OverflowError, ValueError, TypeError) as exc:
         if isinstance(exc, ExpressionError):
             raise
-        raise ExpressionError(f"{where}: cannot evaluate {text!r}: {exc}") from None
+        raise ExpressionError(f"{where}: cannot evaluate {shown_value(text)}: {exc}") from None
 
 
 def evaluate_number(value: Any, where: str) -> float:
     """Turn a YAML scalar (number or formula string) into a finite float."""
     if isinstance(value, bool):
-        raise ExpressionError(f"{where}: expected a number, got {value!r}")
+        raise ExpressionError(f"{where}: expected a number, got {shown_value(value)}")
     if isinstance(value, (int, float)):
         try:
             result = float(value)
@@ -124,14 +129,14 @@ def evaluate_number(value: Any, where: str) -> float:
     elif isinstance(value, str):
         result = evaluate(value, where=where)
         if not isinstance(result, (int, float)):
-            raise ExpressionError(f"{where}: {value!r} is not a number")
+            raise ExpressionError(f"{where}: {shown_value(value)} is not a number")
         try:
             result = float(result)
         except OverflowError:
-            raise ExpressionError(f"{where}: {value[:20]!r}... is too large a number") from None
+            raise ExpressionError(f"{where}: {shown_value(value[:20])}... is too large a number") from None
     else:
         raise ExpressionError(f"{where}: expected a number or a formula like 'pi/8', "
                               f"got {type(value).__name__}")
     if not math.isfinite(result):
-        raise ExpressionError(f"{where}: expected a finite number, got {value!r}")
+        raise ExpressionError(f"{where}: expected a finite number, got {shown_value(value)}")
     return result

@@ -26,7 +26,9 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import re
 import stat
+import sys
 from contextlib import contextmanager
 from contextvars import ContextVar
 from pathlib import Path
@@ -34,11 +36,31 @@ from typing import Any, Iterator
 
 import yaml
 
-from .errors import ProblemError
+from .errors import ProblemError, shown_key
 
 MAX_BYTES = 16 * 2 ** 20
 MAX_ALIASES = 100
 MAX_VALUES = 100_000
+NAME_MAX = 255
+"""The longest file or folder name (bytes of one path component), as Linux and macOS allow."""
+PATH_MAX = 4096
+
+
+def check_path(path: str | Path, where: str) -> None:
+    """A path the user gave can name a file at all: no NUL character, no component longer
+    than :data:`NAME_MAX` bytes, at most :data:`PATH_MAX` bytes in all (one line naming
+    ``where``, before the file system says "File name too long")."""
+    text = os.fspath(path) if isinstance(path, (str, os.PathLike)) else str(path)
+    if "\0" in text:
+        raise ProblemError(f"{where}: a file name cannot contain a NUL character")
+    encoded = os.fsencode(text)
+    if len(encoded) > PATH_MAX:
+        raise ProblemError(f"{where}: a path of {len(encoded)} bytes; paths are limited to "
+                           f"{PATH_MAX}")
+    for part in encoded.split(b"/"):
+        if len(part) > NAME_MAX:
+            raise ProblemError(f"{where}: a file or folder name of {len(part)} bytes in the "
+                               f"path; names are limited to {NAME_MAX} bytes")
 
 _RECORDERS: ContextVar[tuple[dict, ...]] = ContextVar("nhplan_read_recorders", default=())
 
@@ -94,9 +116,8 @@ def replay_reads(reads: dict[str, str]) -> None:
 def read_text(path: str | Path, where: str = "") -> str:
     """The UTF-8 text of a regular file of at most MAX_BYTES (its bytes are reported to the
     active :func:`record_reads`)."""
-    label = where or str(path)
-    if "\0" in str(path):
-        raise ProblemError(f"{label}: a file name cannot contain a NUL character")
+    label = where or str(path)[:200]
+    check_path(path, label)
     path = Path(path)
     try:
         info = path.stat()
@@ -170,7 +191,7 @@ class _Loader(yaml.SafeLoader):
                 raise yaml.YAMLError(f"a mapping key on line {key_node.start_mark.line + 1} "
                                      f"is not a plain value") from None
             if key in seen:
-                raise yaml.YAMLError(f"duplicate key {str(key)[:40]!r} on lines {seen[key]} and "
+                raise yaml.YAMLError(f"duplicate key {shown_key(key)} on lines {seen[key]} and "
                                      f"{key_node.start_mark.line + 1}; keep one")
             seen[key] = key_node.start_mark.line + 1
         return super().construct_mapping(node, deep)
@@ -209,13 +230,28 @@ def parse_yaml(text: str, label: str) -> Any:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        reason = str(getattr(exc, "problem", None) or exc).splitlines()[0][:200]
+        reason = _without_content(str(getattr(exc, "problem", None) or exc).splitlines()[0][:200])
         raise ProblemError(f"{label}: not valid YAML{at}: {reason}") from None
+    except ValueError as exc:        # an integer beyond Python's digit limit for int(str)
+        if "digits" not in str(exc):
+            raise
+        raise ProblemError(f"{label}: an integer of more than {sys.get_int_max_str_digits()} "
+                           f"digits; numbers are limited far below that (write 1e300 or less)"
+                           ) from None
     except RecursionError:
         raise ProblemError(f"{label}: the YAML nests too deeply (or refers to itself)") from None
     finally:
         if loader is not None:
             loader.dispose()
+
+
+def _without_content(reason: str) -> str:
+    """A YAML parser's complaint without the text it quotes from the file (our own messages
+    show keys only through :func:`~workbench.inputs.errors.shown_key`)."""
+    if reason.startswith(("duplicate key ", "more than ", "the alias ", "the file expands",
+                          "a mapping key")):
+        return reason
+    return re.sub(r"'(?:[^'\\]|\\.)*'|\"(?:[^\"\\]|\\.)*\"", "(…)", reason)
 
 
 def read_json(path: str | Path, where: str = "") -> Any:
@@ -226,7 +262,7 @@ def read_json(path: str | Path, where: str = "") -> Any:
         out = {}
         for k, v in items:
             if k in out:
-                raise ValueError(f"duplicate key {k[:40]!r}")
+                raise ValueError(f"duplicate key {shown_key(k)}")
             out[k] = v
         return out
 
@@ -235,4 +271,7 @@ def read_json(path: str | Path, where: str = "") -> Any:
     except RecursionError:
         raise ProblemError(f"{where or path}: the JSON nests too deeply") from None
     except ValueError as exc:
-        raise ProblemError(f"{where or path}: not valid JSON: {str(exc)[:200]}") from None
+        text = str(exc)
+        if "digits" in text:
+            text = "an integer of too many digits"
+        raise ProblemError(f"{where or path}: not valid JSON: {text[:200]}") from None

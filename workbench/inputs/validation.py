@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable, Iterable, Mapping
 
-from .errors import ProblemError
+from .errors import ProblemError, key_name, shown_value
 from .expressions import evaluate_number
 
 
@@ -37,35 +37,55 @@ def check_keys(data: Any, allowed: Iterable[str], where: str,
     allowed = list(allowed)
     for key in data:
         if key not in allowed:
-            tip = did_you_mean(key, allowed) or f" (allowed: {', '.join(allowed)})"
-            raise ProblemError(f"{_join(where, str(key))}: unknown key{tip}")
+            name = key_name(key)         # a key that is no identifier is not shown: it may be
+            tip = did_you_mean(name, allowed) if name else ""      # a line of another file
+            tip = tip or f" (allowed: {', '.join(allowed)})"
+            if name is None:
+                raise ProblemError(f"{where or 'problem'}: a key that is not one of nhplan's "
+                                   f"(not shown: it is no plain name){tip}")
+            raise ProblemError(f"{_join(where, name)}: unknown key{tip}")
     for key in required:
         if key not in data:
             raise ProblemError(f"{_join(where, key)}: missing (required)")
     return data
 
 
-def number(value: Any, where: str) -> float:
-    """A finite float, from a number or a formula like ``pi/8``."""
+MAX_MAGNITUDE = 1e9
+"""The largest magnitude of a number in a task, a model's parameters or planner settings.
+A robot's lengths, masses, angles, times and rates are far below it (10^9 m is three times
+the distance to the Moon; sin and cos of an angle of 10^16 rad have no correct digit
+left), and integrating or optimising from numbers beyond it only spends minutes before
+failing."""
+
+
+def number(value: Any, where: str, limit: float = MAX_MAGNITUDE) -> float:
+    """A finite float of magnitude at most ``limit``, from a number or a formula like
+    ``pi/8``."""
     try:
-        return evaluate_number(value, where)
+        x = evaluate_number(value, where)
     except ProblemError:
         raise
     except ValueError as exc:          # ExpressionError is a ValueError too
         raise ProblemError(str(exc)) from None
+    if abs(x) > limit:
+        raise ProblemError(f"{where}: {x:.6g} is beyond the magnitude of any quantity of a robot "
+                           f"task; numbers are limited to {limit:g} in size (metres, radians, "
+                           f"kilograms, seconds: sin and cos of huge angles are noise, and "
+                           f"the integrators would spend minutes on them)")
+    return x
 
 
 def positive_number(value: Any, where: str) -> float:
     x = number(value, where)
     if x <= 0:
-        raise ProblemError(f"{where}: expected a positive number, got {value!r}")
+        raise ProblemError(f"{where}: expected a positive number, got {shown_value(value)}")
     return x
 
 
 def nonnegative_number(value: Any, where: str) -> float:
     x = number(value, where)
     if x < 0:
-        raise ProblemError(f"{where}: expected a number >= 0, got {value!r}")
+        raise ProblemError(f"{where}: expected a number >= 0, got {shown_value(value)}")
     return x
 
 
@@ -74,14 +94,14 @@ def int_between(lo: int, hi: int, why: str = ""):
     def check(value: Any, where: str) -> int:
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
             raise ProblemError(f"{where}: expected a whole number from {lo} to {hi}"
-                               f"{' (' + why + ')' if why else ''}, got {str(value)[:40]}")
+                               f"{' (' + why + ')' if why else ''}, got {shown_value(value)}")
         return value
     return check
 
 
 def boolean(value: Any, where: str) -> bool:
     if not isinstance(value, bool):
-        raise ProblemError(f"{where}: expected true or false, got {value!r}")
+        raise ProblemError(f"{where}: expected true or false, got {shown_value(value)}")
     return value
 
 
@@ -112,7 +132,7 @@ def choice(options: Iterable[str]) -> Callable[[Any, str], str]:
     def check(value: Any, where: str) -> str:
         if value not in options:
             tip = did_you_mean(value, options)
-            raise ProblemError(f"{where}: expected one of {', '.join(options)}, got {value!r}{tip}")
+            raise ProblemError(f"{where}: expected one of {', '.join(options)}, got {shown_value(value)}{tip}")
         return value
     return check
 
