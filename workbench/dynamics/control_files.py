@@ -11,6 +11,7 @@ allow, made regular by a small sinusoid where it is singular.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -18,10 +19,16 @@ import numpy as np
 
 from . import controls
 from ..inputs.errors import ProblemError
-from ..inputs.reading import read_json
-from ..inputs.validation import check_keys, matrix, vector
+from ..inputs.reading import check_path, read_json
+from ..inputs.validation import MAX_MAGNITUDE, check_keys, matrix, vector
 
 DEFAULT_SEGMENTS = 40
+MAX_SEGMENTS = 100_000
+"""The most segments of a stored control (a warm start)."""
+MAX_HARMONICS = 1000
+"""The most harmonics of a ``fourier`` control."""
+MAX_RUN_ID = 2 ** 63 - 1
+"""The largest run id of a run database (SQLite's largest integer)."""
 
 
 def from_description(data: Any, m: int, T: float, base_dir: Path,
@@ -43,6 +50,12 @@ def from_description(data: Any, m: int, T: float, base_dir: Path,
     if kind == "fourier":
         check_keys(spec, ("constant", "cosines", "sines"), f"{where}.fourier", required=("constant",))
         a0 = vector(spec["constant"], m, f"{where}.fourier.constant", "(one per control)")
+        for key in ("cosines", "sines"):
+            rows = spec.get(key)
+            if isinstance(rows, list) and any(isinstance(r, list) and len(r) > MAX_HARMONICS
+                                              for r in rows):
+                raise ProblemError(f"{where}.fourier.{key}: more than {MAX_HARMONICS} "
+                                   f"harmonics; no planner's grid resolves them")
         cos = matrix(spec["cosines"], m, None, f"{where}.fourier.cosines") if "cosines" in spec else None
         sin = matrix(spec["sines"], m, None, f"{where}.fourier.sines") if "sines" in spec else None
         return controls.fourier(T, a0, cos, sin)
@@ -53,8 +66,18 @@ def from_dict_checked(data: Any, m: int, T: float, where: str) -> controls.Contr
     """A control as stored in a result file, checked against the problem's m and T."""
     try:
         control = controls.from_dict(data)
-    except (ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise ProblemError(f"{where} holds no readable control ({exc})") from None
+    except (ValueError, KeyError, TypeError, AttributeError, OverflowError) as exc:
+        raise ProblemError(f"{where} holds no readable control ({str(exc)[:120]})") from None
+    except RecursionError:
+        raise ProblemError(f"{where} holds no readable control (it nests too deeply)") from None
+    values = np.asarray(control.params, float)
+    if values.size and np.max(np.abs(values)) > MAX_MAGNITUDE:
+        raise ProblemError(f"{where}: the control reaches {np.max(np.abs(values)):.3g}; "
+                           f"controls are limited to {MAX_MAGNITUDE:g} in size (no robot "
+                           f"moves at such rates)")
+    if control.breakpoints.size > MAX_SEGMENTS + 1:
+        raise ProblemError(f"{where}: the control has {control.breakpoints.size - 1} "
+                           f"segments; at most {MAX_SEGMENTS} are read")
     if control.m != m or abs(control.T - T) > 1e-12 * max(1.0, T):
         raise ProblemError(f"{where}: the control has {control.m} inputs on [0, "
                            f"{control.T:g}], the problem needs {m} on [0, {T:g}]")
@@ -68,10 +91,14 @@ def from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> cont
         raise ProblemError(f"{where}: expected the path of a result.json or runs.sqlite#ID")
     if "#" in spec:
         name, run = spec.rsplit("#", 1)
-        if not run.isdigit():
-            raise ProblemError(f"{where}: expected runs.sqlite#ID with ID a run number, got "
-                               f"{spec[:80]!r}")
+        if not re.fullmatch(r"[0-9]{1,19}", run) or not 1 <= int(run) <= MAX_RUN_ID:
+            raise ProblemError(f"{where}: expected runs.sqlite#ID with ID a run number (digits "
+                               f"0-9 only, from 1 to {MAX_RUN_ID}), got {ascii(spec[:80])}")
+        if not name:
+            raise ProblemError(f"{where}: expected runs.sqlite#ID: the run database's name is "
+                               f"missing before '#'")
         from ..storage.run_database import read_control
+        check_path(name, where)
         path = Path(name) if Path(name).is_absolute() else base_dir / name
         return from_dict_checked(read_control(path, int(run), where), m, T,
                                  f"{where}: {path}#{run}")
@@ -98,17 +125,27 @@ def default_initial_control(model, q0, qd, T: float, rank_tolerance: float = 1e-
     grid = np.linspace(0.0, T, DEFAULT_SEGMENTS + 1)
     mid = 0.5 * (grid[:-1] + grid[1:])
     velocity = (qd - q0) / T
+    f, G = (np.array(a, float) for a in model.fields(q0))
+    if not (np.all(np.isfinite(f)) and np.all(np.isfinite(G))):
+        raise ProblemError(f"model: its dynamics f(q), G(q) are not a number at the start "
+                           f"(a division by zero in the model's formulas, such as "
+                           f"1/(x - x)?); fix the model or move the start")
     values = []
     for t in mid:
-        f, G = (np.array(a) for a in model.fields(q0 + t / T * (qd - q0)))
-        u, *_ = np.linalg.lstsq(G, velocity - f.ravel(), rcond=None)
+        f, G = (np.array(a, float) for a in model.fields(q0 + t / T * (qd - q0)))
+        u = np.zeros(model.m)
+        if np.all(np.isfinite(f)) and np.all(np.isfinite(G)):
+            try:
+                u, *_ = np.linalg.lstsq(G, velocity - f.ravel(), rcond=None)
+            except np.linalg.LinAlgError:      # SVD did not converge: keep u = 0 there
+                u = np.zeros(model.m)
         values.append(u if np.all(np.isfinite(u)) else np.zeros(model.m))
     values = np.array(values)
     u0 = controls.piecewise_constant(grid, values)
     try:
         if gram_verdict(model, u0, q0, rank_tolerance).regular:
             return u0
-    except RuntimeError:          # CVODES gives up (a start far outside the model's range):
+    except (RuntimeError, ArithmeticError, np.linalg.LinAlgError):   # CVODES or the SVD gives up:
         return u0                 # the planners will say what goes wrong from there
     amplitude = max(float(np.linalg.norm(velocity)), 0.05)
     wiggle = np.column_stack([amplitude * np.sin(2 * np.pi * (i + 1) * mid / T)

@@ -20,12 +20,14 @@ killed at any moment leaves the database as it was after the last committed run.
 from __future__ import annotations
 
 import json
+import math
 import os
+import re
 import sqlite3
 from pathlib import Path
 
 from ..inputs.errors import InputError
-from ..inputs.reading import report_read
+from ..inputs.reading import check_path, report_read
 
 SCHEMA = """
 CREATE TABLE IF NOT EXISTS sweeps (
@@ -70,43 +72,179 @@ COLUMNS = ("run_key", "sweep", "task", "repeat", "planner", "solver", "settings"
            "problem_hash", "problem", "status", "success", "message", "endpoint_error",
            "energy", "state_energy", "path_length", "min_margin", "iterations", "build_time",
            "solve_time", "verify_time", "warnings", "versions", "worker", "finished")
-JSON_COLUMNS = ("settings", "inputs", "problem", "warnings", "versions")
+JSON_COLUMNS = {"settings": dict, "inputs": dict, "problem": dict, "warnings": list,
+                "versions": dict}
+"""The columns holding JSON, and the type of the value each holds."""
+TEXT_COLUMNS = ("run_key", "sweep", "planner", "solver", "problem_hash", "status", "message",
+                "worker", "finished")
+INTEGER_COLUMNS = ("task", "repeat", "success")
+REAL_COLUMNS = ("endpoint_error", "energy", "state_energy", "path_length", "min_margin",
+                "build_time", "solve_time", "verify_time")
+NONNEGATIVE = ("endpoint_error", "energy", "state_energy", "path_length", "build_time",
+               "solve_time", "verify_time")
+APPLICATION_ID = 0x6E68706C
+"""``PRAGMA application_id`` of nhplan's run databases ("nhpl")."""
+SCHEMA_VERSION = 1
+"""``PRAGMA user_version`` of the schema above.  A database without either stamp is taken
+for one written before the stamps if its tables, columns, indexes are exactly nhplan's
+(and then stamped when a sweep writes to it)."""
+MAX_RUN_ID = 2 ** 63 - 1
+FIX = "name a run database written by 'nhplan sweep', or a new file"
+
+
+def _reference_schema() -> dict:
+    conn = sqlite3.connect(":memory:")
+    try:
+        conn.executescript(SCHEMA)
+        return _schema_of(conn)
+    finally:
+        conn.close()
+
+
+def _schema_of(conn) -> dict:
+    """The shape of a database: its objects (type, name, table) and every table's columns
+    (name, declared type, not null, default, primary key)."""
+    objects = sorted(conn.execute("SELECT type, name, tbl_name FROM sqlite_master"))
+    columns = {}
+    for kind, name, _ in objects:
+        if kind == "table":
+            columns[name] = [tuple(c[1:]) for c in conn.execute(f"PRAGMA table_info(\"{name}\")")]
+    return {"objects": objects, "columns": columns}
+
+
+def _reason(exc: BaseException) -> str:
+    """What SQLite said, without any content of the file (SQLite quotes the text it cannot
+    decode)."""
+    text = str(exc)
+    if "decode" in text.lower():
+        return "a text that is not UTF-8"
+    if "not a database" in text:
+        return "not an SQLite database"
+    if "malformed" in text or "corrupt" in text.lower():
+        return "the file is damaged (SQLite: database disk image is malformed)"
+    return "SQLite cannot read it (" + re.sub(r"'[^']*'|\"[^\"]*\"", "'…'", text)[:80] + ")"
 
 
 class RunDatabase:
-    """An SQLite run database (created if absent)."""
+    """An SQLite run database (created if absent).
 
-    def __init__(self, path: str | Path, create: bool = True):
+    An existing file is checked before anything is written to it or read from it: an
+    SQLite database stamped as nhplan's (``application_id``, ``user_version``), with
+    exactly nhplan's tables, columns and indexes (no triggers, no views), passing SQLite's
+    ``quick_check``.  Anything else (another program's database, a damaged file, a schema
+    changed by hand) is refused with one line, and nothing is written.  Every value read
+    back is checked for its type (a damaged row is refused, naming the run and column).
+    """
+
+    def __init__(self, path: str | Path, create: bool = True, where: str = "--db",
+                 empty_ok: bool = False):
+        check_path(path, where)
         self.path = Path(path)
-        if not create and not self.path.is_file():
+        self.where = where
+        if str(path).endswith(("/", os.sep)):
+            raise InputError(f"{where}: {str(path)[:200]} ends with '/', which names a folder; "
+                             f"give a file name such as runs.sqlite")
+        try:
+            exists, is_file = self.path.exists(), self.path.is_file()
+        except OSError as exc:
+            raise InputError(f"{where}: cannot use {self.path}: {exc.strerror}") from None
+        if not create and not is_file:
             raise InputError(f"{self.path}: no such run database (run 'nhplan sweep ... "
                              f"--db {self.path}' first)")
-        if self.path.exists() and not self.path.is_file():
-            raise InputError(f"--db: {self.path} is not a regular file")
+        if exists and not is_file:
+            raise InputError(f"{where}: {self.path} is not a regular file (a folder, pipe or "
+                             f"device); give the name of a run database file")
+        self.conn = None
         try:
             if create:
                 self.conn = sqlite3.connect(str(self.path), timeout=30)
-                self.conn.execute("PRAGMA journal_mode=WAL")
-                self.conn.execute("PRAGMA synchronous=NORMAL")
-                self.conn.executescript(SCHEMA)
             else:                          # reading: the file is not changed
                 self.conn = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro",
                                             uri=True, timeout=30)
-            tables = {t for (t,) in self.conn.execute(
-                "SELECT name FROM sqlite_master WHERE type = 'table'")}
-            if not {"sweeps", "runs", "controls"} <= tables:
-                raise sqlite3.DatabaseError("it has no runs table")
-        except sqlite3.DatabaseError as exc:
-            raise InputError(f"{self.path}: not a run database of nhplan ({exc})") from None
+            self._check(create, empty_ok)
+            if create:
+                self.conn.execute("PRAGMA journal_mode=WAL")
+                self.conn.execute("PRAGMA synchronous=NORMAL")
+        except sqlite3.Error as exc:
+            self.close()
+            raise InputError(f"{self.path}: not a run database of nhplan ({_reason(exc)}); "
+                             f"{FIX}") from None
+        except InputError:
+            self.close()
+            raise
+
+    def _refuse(self, why: str) -> None:
+        raise InputError(f"{self.path}: not a run database of nhplan ({why}); nothing was "
+                         f"written to it; {FIX}")
+
+    def _check(self, create: bool, empty_ok: bool = False) -> None:
+        conn = self.conn
+        app = conn.execute("PRAGMA application_id").fetchone()[0]
+        version = conn.execute("PRAGMA user_version").fetchone()[0]
+        shape = _schema_of(conn)
+        if not shape["objects"] and app == 0 and version == 0:
+            if empty_ok and not create:
+                return
+            if not create:
+                self._refuse("an empty database: it holds no tables")
+            with conn:                                   # a new database, stamped at once
+                conn.execute("BEGIN IMMEDIATE")
+                for statement in SCHEMA.split(";"):
+                    if statement.strip():
+                        conn.execute(statement)
+                conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+                conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            return
+        if app not in (0, APPLICATION_ID):
+            self._refuse(f"its application id is {app}, not nhplan's")
+        if app == APPLICATION_ID and version != SCHEMA_VERSION:
+            self._refuse(f"schema version {version}; this nhplan reads version "
+                         f"{SCHEMA_VERSION}" + ("; a newer nhplan wrote it" if version >
+                                                SCHEMA_VERSION else ""))
+        if app == 0 and version != 0:
+            self._refuse(f"user_version {version} without nhplan's application id")
+        reference = _reference_schema()
+        kinds = {k for k, _, _ in shape["objects"]}
+        if kinds - {"table", "index"}:
+            self._refuse(f"it has {' and '.join(sorted(kinds - {'table', 'index'}))}s, which "
+                         f"nhplan's schema has not")
+        if shape != reference:
+            tables = set(shape["columns"])
+            missing = sorted(set(reference["columns"]) - tables)
+            if missing:
+                self._refuse(f"no {', '.join(missing)} table")
+            extra = sorted(tables - set(reference["columns"]))
+            if extra:
+                self._refuse(f"{len(extra)} table(s) nhplan's schema has not")
+            for t in reference["columns"]:
+                if shape["columns"][t] != reference["columns"][t]:
+                    self._refuse(f"the {t} table's columns differ from nhplan's")
+            self._refuse("its indexes differ from nhplan's")
+        found = conn.execute("PRAGMA quick_check(1)").fetchone()[0]
+        if found != "ok":
+            self._refuse("the file is damaged (SQLite's quick_check fails)")
+        if create and app == 0:                          # written before the stamps
+            with conn:
+                conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+                conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
 
     def close(self) -> None:
-        self.conn.close()
+        if self.conn is not None:
+            self.conn.close()
+            self.conn = None
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
         self.close()
+
+    def _query(self, query: str, args=()) -> list:
+        try:
+            return self.conn.execute(query, args).fetchall()
+        except sqlite3.Error as exc:
+            raise InputError(f"{self.path}: cannot read the run database ({_reason(exc)}); "
+                             f"{FIX}") from None
 
     def register_sweep(self, name: str, spec: dict, created: str) -> None:
         with self.conn:
@@ -115,7 +253,7 @@ class RunDatabase:
                               (name, json.dumps(spec), created))
 
     def finished_keys(self) -> set[str]:
-        return {k for (k,) in self.conn.execute("SELECT run_key FROM runs")}
+        return {k for (k,) in self._query("SELECT run_key FROM runs")}
 
     def insert(self, row: dict, control: dict | None) -> int:
         """One run and its control, in one transaction."""
@@ -130,33 +268,125 @@ class RunDatabase:
         return cur.lastrowid
 
     def runs(self, sweep: str | None = None) -> list[dict]:
-        """Every run (of one sweep), as dictionaries with the JSON columns decoded."""
+        """Every run (of one sweep), as dictionaries with the JSON columns decoded; a row
+        whose values are not what nhplan writes is refused (:class:`InputError`)."""
         query = "SELECT id, " + ", ".join(COLUMNS) + " FROM runs"
         args = ()
         if sweep is not None:
             query, args = query + " WHERE sweep = ?", (sweep,)
-        out = []
-        for values in self.conn.execute(query + " ORDER BY id", args):
-            row = dict(zip(("id",) + COLUMNS, values))
-            for c in JSON_COLUMNS:
-                row[c] = json.loads(row[c])
-            out.append(row)
-        return out
+        return [self._row(dict(zip(("id",) + COLUMNS, values)))
+                for values in self._query(query + " ORDER BY id", args)]
+
+    def _damaged(self, run, column: str, what: str):
+        raise InputError(f"{self.path}: run {run}: {column} {what}; the database is damaged "
+                         f"or was not written by nhplan; {FIX}")
+
+    def _row(self, row: dict) -> dict:
+        run = row["id"]
+        for c in TEXT_COLUMNS:
+            if not isinstance(row[c], str):
+                self._damaged(run, c, f"holds {_kind(row[c])}, not a text")
+        for c in INTEGER_COLUMNS + ("iterations",):
+            value = row[c]
+            if value is None and c == "iterations":
+                continue
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                self._damaged(run, c, f"holds {_kind(value)}, not a whole number >= 0")
+        if row["success"] not in (0, 1):
+            self._damaged(run, "success", "is neither 0 nor 1")
+        for c in REAL_COLUMNS:
+            value = row[c]
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not math.isfinite(value) or (c in NONNEGATIVE and value < 0):
+                self._damaged(run, c, f"holds {_kind(value)}, not a finite number"
+                              + (" >= 0" if c in NONNEGATIVE else ""))
+        for c, kind in JSON_COLUMNS.items():
+            row[c] = self._json(row[c], run, c, kind)
+        if row["success"] and row["energy"] is None:
+            self._damaged(run, "energy", "is missing for a verified run")
+        return row
+
+    def _json(self, text, run, column: str, kind: type):
+        if not isinstance(text, str):
+            self._damaged(run, column, f"holds {_kind(text)}, not JSON text")
+        value = parse_json(text, lambda why: self._damaged(run, column, why))
+        if not isinstance(value, kind):
+            self._damaged(run, column, f"holds JSON {_kind(value)}, not {_kind(kind())}")
+        return value
 
     def sweeps(self) -> dict[str, dict]:
-        return {name: json.loads(spec) for name, spec in
-                self.conn.execute("SELECT name, spec FROM sweeps ORDER BY created")}
+        """Sweep name -> the sweep as stored (its ``spec``: a mapping)."""
+        out = {}
+        for name, spec in self._query("SELECT name, spec FROM sweeps ORDER BY created"):
+            if not isinstance(name, str):
+                self._damaged("-", "a sweep's name", f"is {_kind(name)}, not a text")
+            out[name] = self._json(spec, f"- (sweep {name[:40]!r})", "spec", dict)
+        return out
 
     def control(self, run_id: int) -> dict | None:
         """The control JSON of a run, or None if it has no control."""
         text = self.control_text(run_id)
-        return None if text is None else json.loads(text)
+        if text is None:
+            return None
+        return self._json(text, run_id, "control", dict)
 
     def control_text(self, run_id: int) -> str | None:
         """The control of a run as stored (JSON text), or None if it has no control."""
-        found = self.conn.execute("SELECT control FROM controls WHERE run_id = ?",
-                                  (run_id,)).fetchone()
-        return None if found is None else found[0]
+        if isinstance(run_id, bool) or not isinstance(run_id, int) or \
+                not 0 <= run_id <= MAX_RUN_ID:
+            raise InputError(f"{self.path}: run ids are whole numbers from 1 to {MAX_RUN_ID}")
+        found = self._query("SELECT control FROM controls WHERE run_id = ?", (run_id,))
+        if not found:
+            return None
+        text = found[0][0]
+        if not isinstance(text, str):
+            self._damaged(run_id, "control", f"holds {_kind(text)}, not the JSON text of a "
+                                             f"control")
+        return text
+
+
+def _kind(value) -> str:
+    """What a value is, in words (never the value itself)."""
+    if value is None:
+        return "nothing (NULL)"
+    if isinstance(value, (bytes, bytearray, memoryview)):
+        return "a blob"
+    return {bool: "a boolean", int: "a whole number", float: "a number", str: "a text",
+            dict: "an object", list: "a list"}.get(type(value), type(value).__name__)
+
+
+def parse_json(text: str, refuse) -> object:
+    """JSON text as stored in a run database: NaN, Infinity and deep nesting refused
+    (``refuse(why)`` raises)."""
+    def constant(name):
+        refuse(f"holds {name}, which nhplan never writes")
+    try:
+        return json.loads(text, parse_constant=constant)
+    except InputError:
+        raise
+    except RecursionError:
+        refuse("nests too deeply to be read")
+    except ValueError as exc:
+        refuse(f"is not valid JSON ({str(exc).split(':')[0][:80]})")
+
+
+def check_database(path: str | Path, where: str = "--db") -> None:
+    """Refuse, without creating or changing anything, a path that cannot be a run database:
+    a folder, a name ending in '/', an over-long name, an existing file that is not one of
+    nhplan's run databases (checked as :class:`RunDatabase` checks it)."""
+    check_path(path, where)
+    if str(path).endswith(("/", os.sep)):
+        raise InputError(f"{where}: {str(path)[:200]} ends with '/', which names a folder; "
+                         f"give a file name such as runs.sqlite")
+    target = Path(path)
+    try:
+        exists = target.exists()
+    except OSError as exc:
+        raise InputError(f"{where}: cannot use {target}: {exc.strerror}") from None
+    if exists:
+        RunDatabase(target, create=False, where=where, empty_ok=True).close()
 
 
 def read_control(path: Path, run_id: int, where: str) -> dict:
@@ -164,17 +394,24 @@ def read_control(path: Path, run_id: int, where: str) -> dict:
 
     The control's stored JSON text is reported to the active
     :func:`~workbench.inputs.reading.record_reads` as ``ABSOLUTE_PATH#ID``: the run, not
-    the database file, which grows while a sweep writes to it.
+    the database file, which grows while a sweep writes to it.  The database is checked as
+    :class:`RunDatabase` checks it; the control must be a JSON object (no NaN).
     """
-    if not path.is_file():
+    check_path(path, where)
+    try:
+        is_file = path.is_file()
+    except OSError as exc:
+        raise InputError(f"{where}: cannot use {path}: {exc.strerror}") from None
+    if not is_file:
         raise InputError(f"{where}: no run database {path}")
-    db = RunDatabase(path, create=False)
+    db = RunDatabase(path, create=False, where=where)
     try:
         text = db.control_text(run_id)
+        if text is None:
+            raise InputError(f"{where}: run {run_id} of {path} has no control (it failed "
+                             f"before planning, or there is no such run)")
+        control = db._json(text, run_id, "control", dict)
     finally:
         db.close()
-    if text is None:
-        raise InputError(f"{where}: run {run_id} of {path} has no control (it failed "
-                         f"before planning, or there is no such run)")
     report_read(f"{os.path.abspath(path)}#{run_id}", text)
-    return json.loads(text)
+    return control

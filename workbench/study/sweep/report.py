@@ -195,6 +195,8 @@ def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> lis
             raise InputError(f"--sweep: {db_path} holds no sweep {sweep!r} (it holds: "
                              f"{', '.join(specs) or 'none'})")
         runs = {n: db.runs(n) for n in names}
+    for n in names:
+        _check_spec(db_path, n, specs[n], runs[n])
     sections = []
     with staged_folder(out, MARKER) as folder:
         for n in names:
@@ -213,6 +215,41 @@ def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> lis
         write_atomic(folder / "sweep_report.html", html_page(db_path, sections))
         files = sorted(p.relative_to(folder) for p in folder.rglob("*") if p.is_file())
     return [Path(out) / f for f in files]
+
+
+def _check_spec(db_path, name: str, spec: dict, rows: list[dict]) -> None:
+    """The stored sweep has the shape ``Sweep.to_dict`` writes, and every run holds a number
+    for each numerical axis the task map draws (a damaged or hand-made database is refused
+    in one line, before anything is written)."""
+    from ...inputs.errors import InputError, shown_key
+
+    def refuse(what: str):
+        raise InputError(f"{db_path}: sweep {shown_key(name)}: {what}; the database is damaged "
+                         f"or was not written by nhplan sweep")
+    axes, planners = spec.get("axes", []), spec.get("planners", [])
+    if not isinstance(axes, list) or not all(isinstance(a, dict) for a in axes):
+        refuse("its axes are not a list of axes")
+    for a in axes:
+        if not isinstance(a.get("path"), str) or a.get("kind") not in ("values", "linspace",
+                                                                        "uniform") \
+                or not isinstance(a.get("values", []), list):
+            refuse("an axis lacks its path, kind or values")
+        a.setdefault("values", [])
+    if not isinstance(planners, list) or not all(
+            isinstance(p, dict) and isinstance(p.get("label"), str) for p in planners):
+        refuse("its planners are not a list of labelled planners")
+    if not isinstance(spec.get("description", ""), str):
+        refuse("its description is not a text")
+    drawn = [a for a in axes if a["kind"] == "uniform" or (
+        len(a["values"]) > 1 and all(isinstance(v, (int, float)) for v in a["values"]))][:2]
+    if len(drawn) < 2:
+        return
+    for r in rows:
+        for a in drawn:
+            value = r["inputs"].get(a["path"])
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    not np.isfinite(value):
+                refuse(f"run {r['id']} holds no number for the axis {shown_key(a['path'])}")
 
 
 def _intro(spec: dict, rows: list[dict]) -> str:

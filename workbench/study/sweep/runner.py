@@ -20,10 +20,10 @@ from typing import Callable, Iterable, Iterator
 
 import numpy as np
 
-from ...inputs.errors import InputError
+from ...inputs.errors import InputError, one_line
 from ...results import versions
 from ...solve import BuildCache, solve
-from ...storage.run_database import RunDatabase
+from ...storage.run_database import RunDatabase, check_database
 from .spec import Sweep, content_hash, task_problem, task_reads
 
 _CACHE = BuildCache(16)
@@ -117,9 +117,37 @@ def serial(todo: list[dict]) -> Iterator:
         yield run_job(job)
 
 
+def _die_with_parent(parent: int) -> None:
+    """The initializer of each pool worker: the worker ends when the sweep's process does,
+    even by ``kill -9`` (which runs no clean-up in the parent).  On Linux the kernel sends
+    SIGKILL on the parent's death (``prctl(PR_SET_PDEATHSIG)``); everywhere, a daemon
+    thread checks every half second that the parent is still the one that started the
+    worker, and ends the worker at once when it is not."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+            import signal
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGKILL), 0, 0, 0)        # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:             # the parent died before the signal was armed
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(1)
+    import threading
+    threading.Thread(target=watch, name="nhplan-parent-watch", daemon=True).start()
+
+
 def local_pool(todo: list[dict], workers: int) -> Iterator:
-    """A process pool of ``workers`` (spawned: no CasADi state is forked)."""
-    with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+    """A process pool of ``workers`` (spawned: no CasADi state is forked); the workers die
+    with this process (:func:`_die_with_parent`)."""
+    with ProcessPoolExecutor(workers, mp_context=get_context("spawn"),
+                             initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
         yield from _windowed(todo, lambda job: pool.submit(run_job, job),
                              lambda futures: wait(futures, return_when=FIRST_COMPLETED)[0],
                              lambda future: future.result(), 4 * workers)
@@ -138,10 +166,12 @@ def dask_cluster(todo: list[dict], scheduler: str) -> Iterator:
         from distributed import Client, wait as dask_wait
     except ImportError:
         raise InputError("--scheduler: Dask is not installed; pip install 'nhplan[dask]'") from None
+    check_scheduler(scheduler)
     try:
         client = Client(scheduler, timeout="10s")
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"--scheduler: cannot connect to {scheduler} ({exc})") from None
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
+        raise InputError(f"--scheduler: cannot connect to {scheduler} "
+                         f"({one_line(str(exc), 200)})") from None
     try:
         workers = max(1, sum(w.get("nthreads", 1) for w in
                              client.scheduler_info()["workers"].values()))
@@ -153,6 +183,26 @@ def dask_cluster(todo: list[dict], scheduler: str) -> Iterator:
             yield from done
     finally:
         client.close()
+
+
+def check_scheduler(address: str) -> None:
+    """A Dask scheduler address nhplan can connect to: ``tcp://HOST:PORT`` (or ``HOST:PORT``,
+    which Dask reads as tcp).  Other transports (``ucx://``, ``tls://``, ``inproc://``)
+    need configuration nhplan does not pass (TLS certificates, UCX), so they are refused
+    here rather than failing inside Dask."""
+    if not isinstance(address, str) or not address.strip():
+        raise InputError("--scheduler: give the address of a Dask scheduler, tcp://HOST:PORT")
+    scheme, sep, rest = address.partition("://")
+    if sep and scheme != "tcp":
+        raise InputError(f"--scheduler: the {ascii(scheme[:20])} transport is not supported; "
+                         f"nhplan connects to Dask schedulers over tcp:// only (give "
+                         f"tcp://HOST:PORT)")
+    hostport = rest if sep else address
+    host, colon, port = hostport.rpartition(":")
+    if not colon or not host or not port.isascii() or not port.isdigit() or \
+            not 0 < int(port) < 65536 or any(c.isspace() or c in "/?#@" for c in host):
+        raise InputError("--scheduler: expected tcp://HOST:PORT with PORT a number from 1 to "
+                         "65535")
 
 
 def _windowed(todo, submit, wait_any, result, window: int) -> Iterator:
@@ -182,6 +232,9 @@ def run_sweep(sweep: Sweep, db_path: str, workers: int | None = None,
     process); ``scheduler``: the address of a Dask scheduler instead.  ``progress``: a
     progress bar on stderr (default: when stderr is a terminal).
     """
+    if scheduler is not None:
+        check_scheduler(scheduler)
+    check_database(db_path)          # a foreign or damaged file: refused before any work
     every = jobs(sweep)
     with RunDatabase(db_path) as db:
         db.register_sweep(sweep.name, sweep.to_dict(),
@@ -245,4 +298,4 @@ def summary_rows(rows: Iterable[dict]) -> list[dict]:
     return out
 
 
-__all__ = ["jobs", "run_job", "run_key", "run_sweep", "summary_rows"]
+__all__ = ["check_scheduler", "jobs", "run_job", "run_key", "run_sweep", "summary_rows"]
