@@ -44,6 +44,8 @@ def _check_out(out: str | None, flag: str = "--out") -> None:
         return
     if not out.strip():
         raise InputError(f"{flag}: give a folder name (got an empty string)")
+    from .inputs.reading import check_path
+    check_path(out, flag)                  # a name over 255 bytes: one line, not OSError
     path = Path(out)
     if path.exists() and not path.is_dir():
         raise InputError(f"{flag}: {out} exists and is not a folder; name a folder")
@@ -215,6 +217,8 @@ def _model_from_argument(text: str):
     from .models import build_model, library, load_model
     if text in library():
         return build_model(text)
+    from .inputs.reading import check_path
+    check_path(text, "models")
     path = Path(text)
     if not path.is_file():
         from .inputs.validation import did_you_mean
@@ -250,6 +254,24 @@ def _equivalences(files: list[str]):
     return out
 
 
+def _check_report_file(out: str) -> None:
+    """--out of check --paper: a file that may be written (not a folder)."""
+    from .inputs.reading import check_path
+    if not out.strip():
+        raise InputError("--out: give a file name such as verdicts.md")
+    check_path(out, "--out")
+    path = Path(out)
+    if path.is_dir() or out.endswith(("/", os.sep)):
+        raise InputError(f"--out: {out} is a folder; name the report file, e.g. "
+                         f"{Path(out) / 'verdicts.md'}")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"--out: the folder {parent} does not exist; create it or name "
+                         f"another file")
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"--out: {parent} is not writable; name a file you can write")
+
+
 def cmd_check(args) -> int:
     from .analysis.equivalence import check_equivalence
     if args.out and not args.paper:
@@ -258,6 +280,8 @@ def cmd_check(args) -> int:
         raise InputError("--paper: the paper report takes no files; check them without --paper")
     if args.paper:
         from .analysis import paper
+        if args.out:                       # before the proofs: a folder is no report file
+            _check_report_file(args.out)
         rows = paper.rows()
         text = paper.markdown(rows)
         if args.out:
@@ -317,6 +341,11 @@ def cmd_sweep(args) -> int:
     if args.workers is not None and args.scheduler:
         raise InputError("--workers: the Dask scheduler decides the workers; give one of "
                          "--workers and --scheduler")
+    from .study.sweep.runner import check_scheduler
+    from .storage.run_database import check_database
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
+    check_database(args.db)              # before the sweep's tasks are loaded
     sweep = load_sweep(args.sweep)
     counts = run_sweep(sweep, args.db, args.workers, args.scheduler,
                        progress=False if args.no_progress else None)
@@ -336,6 +365,8 @@ def cmd_sweep(args) -> int:
 
 def cmd_sweep_report(args) -> int:
     from .study.sweep import report
+    from .inputs.reading import check_path
+    check_path(args.db, "sweep-report")
     _check_out(args.out)
     files = report.write(args.db, args.out, args.sweep)
     for f in files:
