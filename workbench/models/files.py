@@ -42,13 +42,14 @@ one with the same expression as an earlier one is dropped.
 
 from __future__ import annotations
 
+import unicodedata
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
 import casadi as ca
 import numpy as np
 
-from ..inputs.errors import ModelError, ProblemError
+from ..inputs.errors import ModelError, ProblemError, shown_value
 from ..inputs.reading import read_yaml
 from ..inputs.validation import boolean, check_keys, choice, did_you_mean, number
 from .base import (ControlAffineSystem, DomainCondition, from_pfaffian, parameter_symbols,
@@ -61,6 +62,8 @@ TOP_KEYS = ("name", "description", "states", "controls", "parameters", "named", 
 DYNAMICS = ("lagrangian", "pfaffian", "affine")
 SIGNS = ("positive", "nonzero", "real")
 ROLES = ("path", "orientation")
+MAX_DIMENSION = 64
+"""The most states (and controls) of a model."""
 
 
 def load_model_file(path: str | Path, targets: Callable[[str], ControlAffineSystem]):
@@ -87,11 +90,31 @@ def _entries(value: Any, where: str, at: str, allow_angle: bool) -> list[dict]:
         unit = item.get("unit", "rad" if angle else "")
         if not isinstance(unit, str):
             raise ProblemError(f"{where}: {at}[{i}].unit: expected a text such as 'm' or 'rad'")
-        if not isinstance(item["name"], str) or not item["name"].isidentifier():
-            raise ProblemError(f"{where}: {at}[{i}].name: {str(item['name'])[:40]!r} is not a "
-                               f"valid name (letters, digits and _; not starting with a digit)")
+        check_name(item["name"], f"{where}: {at}[{i}].name")
+        if any(o["name"] == item["name"] for o in out):
+            raise ProblemError(f"{where}: {at}[{i}].name: {item['name']!r} is listed twice; "
+                               f"give each of the {at} its own name")
         out.append({"name": item["name"], "unit": unit, "angle": angle})
+    if len(out) > MAX_DIMENSION:
+        raise ProblemError(f"{where}: {at}: {len(out)} entries; nhplan takes at most "
+                           f"{MAX_DIMENSION} {at} (its Jacobians, Gram matrices and symbolic "
+                           f"derivations grow as the square and cube of the dimension)")
     return out
+
+
+def check_name(name: Any, at: str) -> str:
+    """A name of a state, control, parameter or named expression: a Python identifier that
+    Unicode normalisation (NFKC, which Python's parser applies to every name in a formula)
+    leaves as it is, so that a fullwidth 'ｘ' is refused instead of read as the state x."""
+    if not isinstance(name, str) or not name.isidentifier():
+        raise ProblemError(f"{at}: {shown_value(name)} is not a valid name (letters, digits "
+                           f"and _; not starting with a digit)")
+    if not unicodedata.is_normalized("NFKC", name):
+        raise ProblemError(f"{at}: the name {ascii(name)[:60]} is not in Unicode normal form "
+                           f"NFKC: formulas would read it as "
+                           f"{ascii(unicodedata.normalize('NFKC', name))[:60]}; write it in "
+                           f"plain letters")
+    return name
 
 
 def _parameters(value: Any, where: str) -> tuple[dict, dict, dict]:
@@ -102,6 +125,7 @@ def _parameters(value: Any, where: str) -> tuple[dict, dict, dict]:
         raise ProblemError(f"{where}: parameters: expected a mapping name -> default value")
     values, signs, units = {}, {}, {}
     for name, spec in value.items():
+        check_name(name, f"{where}: parameters")
         at = f"{where}: parameters.{name}"
         if not isinstance(spec, Mapping):
             spec = {"value": spec}
@@ -224,6 +248,7 @@ def _named(value: Any, scope: Scope, params: ca.SX, values: dict, signs: dict) -
     coefficients = {}
     numeric = ca.Function("p", [params], [params]) if params.numel() else None
     for name, spec in value.items():
+        check_name(name, f"{scope.where}: named")
         at = f"named.{name}"
         if not isinstance(spec, Mapping):
             spec = {"formula": spec}

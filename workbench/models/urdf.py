@@ -29,21 +29,24 @@ fixed joints (tool frames, rigidly attached masses).  From it this module writes
 from __future__ import annotations
 
 import io
+import math
 import re
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
-from ..inputs.errors import ProblemError
+from ..inputs.errors import ProblemError, key_name, shown_key
 from ..inputs.reading import read_text
-from ..inputs.validation import check_keys, choice, did_you_mean, number
+from ..inputs.validation import MAX_MAGNITUDE, check_keys, choice, did_you_mean, number
 from .formulas import RESERVED
 
 PLANES = {"xy": (0, 1, 2), "yz": (1, 2, 0), "zx": (2, 0, 1)}
 """Plane -> (first in-plane axis, second in-plane axis, normal), so (a, b, n) is right-handed."""
 OPTIONS = ("urdf", "base", "momentum", "plane", "end_effector")
 ZERO = 1e-12
+MAX_JOINTS = 32
+"""The most joints of a URDF nhplan reads."""
 
 
 def _quantity(value: float) -> bool:
@@ -75,6 +78,81 @@ def _planar(transform: np.ndarray, plane: tuple, what: str, where: str):
     return float(transform[a, 3]), float(transform[b, 3]), yaw
 
 
+def _named(kind: str, name) -> str:
+    return f"{kind} {name!r}" if key_name(name) is not None else f"a {kind} (its name is no plain identifier)"
+
+
+def _numbers(element, attribute: str, count: int, what: str, where: str) -> list[float]:
+    """The ``count`` finite numbers of an attribute (``xyz="0.3 0 0"``), each at most
+    MAX_MAGNITUDE in size; a NaN, a fourth component or a word is refused."""
+    text = element.get(attribute)
+    if text is None:
+        return []
+    parts = text.split()
+    if len(parts) != count:
+        raise ProblemError(f"{where}: {what} {attribute}: expected {count} number"
+                           f"{'s' if count > 1 else ''}, got {len(parts)}")
+    out = []
+    for part in parts:
+        try:
+            x = float(part)
+        except ValueError:
+            raise ProblemError(f"{where}: {what} {attribute}: a value that is not a "
+                               f"number") from None
+        if not math.isfinite(x):
+            raise ProblemError(f"{where}: {what} {attribute}: a value that is not a finite "
+                               f"number (NaN or infinity); give the robot's real value")
+        if abs(x) > MAX_MAGNITUDE:
+            raise ProblemError(f"{where}: {what} {attribute}: {x:.3g} is beyond any robot's "
+                               f"size or mass; values are limited to {MAX_MAGNITUDE:g}")
+        out.append(x)
+    return out
+
+
+def check_structure(root, where: str) -> None:
+    """The numbers and names of a URDF's XML, before any reader sees them (yourdfpy reads
+    "nan" as a number, takes four-component vectors and keeps the last of two links of one
+    name): at most :data:`MAX_JOINTS` joints, names unique, every ``xyz``/``rpy`` three
+    finite numbers, every mass and inertia finite."""
+    links, joints = root.findall("link"), root.findall("joint")
+    if len(joints) > MAX_JOINTS or len(links) > MAX_JOINTS + 1:
+        raise ProblemError(f"{where}: {len(links)} links and {len(joints)} joints; nhplan "
+                           f"reads robots of at most {MAX_JOINTS} joints (the derivation of "
+                           f"the momentum constraint and its Jacobians grow with the cube of "
+                           f"the chain's length)")
+    for kind, elements in (("link", links), ("joint", joints)):
+        seen = set()
+        for e in elements:
+            name = e.get("name")
+            if name is None:
+                raise ProblemError(f"{where}: a <{kind}> without a name")
+            if name in seen:
+                raise ProblemError(f"{where}: two {kind}s are named {name!r}; a URDF names each "
+                                   f"{kind} once" if key_name(name) is not None else
+                                   f"{where}: two {kind}s have one name; a URDF names each "
+                                   f"{kind} once")
+            seen.add(name)
+    for link in links:
+        at = f"{where}: {_named('link', link.get('name'))}"
+        for inertial in link.findall("inertial"):
+            for origin in inertial.findall("origin"):
+                _numbers(origin, "xyz", 3, "inertial origin", at)
+                _numbers(origin, "rpy", 3, "inertial origin", at)
+            for mass in inertial.findall("mass"):
+                _numbers(mass, "value", 1, "mass", at)
+            for inertia in inertial.findall("inertia"):
+                for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
+                    _numbers(inertia, key, 1, "inertia", at)
+    for joint in joints:
+        at = f"{where}: {_named('joint', joint.get('name'))}"
+        for origin in joint.findall("origin"):
+            _numbers(origin, "xyz", 3, "origin", at)
+            _numbers(origin, "rpy", 3, "origin", at)
+        for axis in joint.findall("axis"):
+            if not any(_numbers(axis, "xyz", 3, "axis", at) or [1.0]):
+                raise ProblemError(f"{at}: axis xyz: the zero vector is no axis")
+
+
 def parse(text: str, where: str):
     """The robot of a URDF text (yourdfpy), meshes not loaded, entities refused."""
     if re.search(r"<!\s*(DOCTYPE|ENTITY)", text, re.IGNORECASE):
@@ -86,8 +164,9 @@ def parse(text: str, where: str):
     except ElementTree.ParseError as exc:
         raise ProblemError(f"{where}: not a readable URDF (not well-formed XML: {exc})") from None
     if root.tag != "robot":
-        raise ProblemError(f"{where}: not a URDF (its root element is <{root.tag[:40]}>, "
+        raise ProblemError(f"{where}: not a URDF (its root element is <{shown_key(root.tag)}>, "
                            f"not <robot>)")
+    check_structure(root, where)
     try:
         import yourdfpy
     except ImportError:
@@ -141,6 +220,9 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
                                f"angle")
         children[j.parent].append(j)
         parent_of[j.child] = j
+    if len(links) != len(robot.links):
+        raise ProblemError(f"{where}.urdf ({path.name}): two links have one name; a URDF "
+                           f"names each link once")
     roots = [name for name in links if name not in parent_of]
     base = options.get("base", roots[0] if len(roots) == 1 else None)
     if len(roots) != 1:
@@ -150,6 +232,17 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
         raise ProblemError(f"{where}.base: {base!r} is not the root of the URDF's tree (its "
                            f"root is {roots[0]!r}){did_you_mean(base, links)}; the base is "
                            f"the link every other hangs from")
+    reached, stack = set(), [base]
+    while stack:
+        name = stack.pop()
+        reached.add(name)
+        stack += [j.child for j in children[name] if j.child not in reached]
+    if len(reached) != len(links):
+        lost = [n for n in links if n not in reached]
+        shown = ", ".join(repr(n) for n in lost[:5] if key_name(n) is not None)
+        raise ProblemError(f"{where}.urdf ({path.name}): {len(lost)} link(s) "
+                           f"{'(' + shown + ') ' if shown else ''}cannot be reached from the "
+                           f"base {base!r}: their joints form a cycle; a URDF is a tree")
     taken: set = set()
     names = {name: _identifier(name, set(), "") for name in links}      # for parameter names
     params, signs = {}, {}
@@ -207,10 +300,13 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
         mass_terms.append((m, gx, gy))
         total_mass.append(m)
 
-    def visit(name: str, trail: list) -> None:
+    def visit(name: str, trail: list) -> list:
+        """Link ``name`` and its joints; returns the children to visit, in order (a loop,
+        not a recursion: a chain of a thousand links would exhaust Python's stack)."""
         add_link(name)
         if not children[name]:
             drawing_paths.append(trail + [name])
+        todo = []
         for j in children[name]:
             at = f"{where}.urdf ({path.name}): joint {j.name!r}"
             origin = np.eye(4) if j.origin is None else np.asarray(j.origin, float)
@@ -235,9 +331,13 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
             pos[j.child] = (
                 _name(named, f"px_{key}", _sum(px, _mul(f"cos({a})", jx), _neg(_mul(f"sin({a})", jy)))),
                 _name(named, f"py_{key}", _sum(py, _mul(f"sin({a})", jx), _mul(f"cos({a})", jy))))
-            visit(j.child, trail + [name])
+            todo.append((j.child, trail + [name]))
+        return todo
 
-    visit(base, [])
+    pending = [(base, [])]
+    while pending:                   # depth first, children in the URDF's order
+        name, trail = pending.pop()
+        pending += reversed(visit(name, trail))
     if not actuated:
         raise ProblemError(f"{where}.urdf ({path.name}): no revolute joint; nothing to actuate")
     mt = " + ".join(total_mass)
