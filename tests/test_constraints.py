@@ -130,9 +130,28 @@ def test_a_path_length_budget(src_paper):
     assert r.verification.path_length <= budget * (1 + 1e-6)
 
 
-def test_the_lji_plans_the_constrained_task(constrained):
+SMALL_CONSTRAINED = {"states": {"theta1": [-0.5, 2.0]},
+                     "controls": {"dtheta1": [-0.6, 0.6], "dtheta2": [-0.6, 0.6]},
+                     "path": [{"name": "keep_out", "circle": {"center": [0.4, 1.0],
+                                                              "radius": 0.15}}],
+                     "tolerance": 1e-6}
+"""src_constrained's constraint kinds (a joint limit, actuator limits, the keep-out circle)
+at bounds the LJI meets on N = 40 from its initial control in seconds; the full
+src_constrained run (nine starts, N = 100) is a benchmark (``nhplan bench``)."""
+
+
+def test_the_lji_plans_the_constrained_task(src_paper):
     """The constrained homotopy: verified by the dense re-simulation, every margin >= 0 (the
-    driver would say not_verified otherwise; checked here once more)."""
+    driver would say not_verified otherwise; checked here once more), on a task whose
+    constraints every unconstrained LJI plan breaks (the joint limit, an actuator limit and
+    the keep-out circle), with a margin raised where the check points missed a violation."""
+    data = yaml.safe_load(CONSTRAINED.read_text())
+    data["constraints"] = SMALL_CONSTRAINED
+    data["planner_settings"]["lji"]["N"] = 40
+    constrained = problem_from_dict(data, base_dir=CONSTRAINED.parent)
+    free = {m["constraint"]: m["margin"]
+            for m in verify(constrained, solve(src_paper, solver="lji").control).margins}
+    assert free["theta1 <= 2"] < -0.1 and free["dtheta1 >= -0.6"] < 0 and free["keep_out"] < 0
     r = solve(constrained, solver="lji")
     assert r.success, r.message
     assert r.endpoint_error <= constrained.tolerance
@@ -153,7 +172,8 @@ def test_the_lji_on_infeasible_bounds_gives_a_failure_not_a_plan():
     assert r.status is Status.INFEASIBLE and r.status.remedy and r.control is None
     assert "out of reach" in r.message and "theta1" in r.message
     problem = _with_constraints({"controls": {"dtheta1": [-0.03, 0.03], "dtheta2": [-0.06, 0.06]}})
-    r = solve(problem, solver="lji", settings={"starts": 2, "max_iter": 10, "verbose": False})
+    r = solve(problem, solver="lji", settings={"starts": 2, "max_iter": 10, "verbose": False,
+                                               "N": 40})
     assert not r.success and r.status.remedy
     assert "no start of 3" in r.message
 

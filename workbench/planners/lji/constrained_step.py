@@ -53,6 +53,28 @@ class ConstrainedStep:
         self.basis = bernstein_matrix(d - 1) @ cs.scheme.to_monomial          # (d, d)
         self.nu = N * d * m
         self.w = np.tile(np.repeat(cs.h * cs.scheme.weights, m), N)   # W, per node value
+        # The programme's unknowns are the Bernstein coefficients z of dU (z_k = basis dU_k
+        # per control): the control bounds, rows +-u_i + c >= 0, are then simple bounds on z,
+        # which DAQP keeps out of its constraint matrix
+        self.box = self.n_control and all(np.count_nonzero(r) == 1 and abs(r).max() == 1
+                                          for r in self.Cu)
+        self._T_inv = np.linalg.inv(self.basis)              # dU_k = T_inv z_k, per control
+        block = self._T_inv.T @ np.diag(cs.h * cs.scheme.weights) @ self._T_inv   # (d, d)
+        # H = T_inv^T W T_inv: one (d, d) block per interval and control
+        k, c, p, q = np.meshgrid(np.arange(N), np.arange(m), np.arange(d), np.arange(d),
+                                 indexing="ij")
+        rows_, cols_ = ((k * d + p) * m + c).ravel(), ((k * d + q) * m + c).ravel()
+        self.H = ca.DM(ca.Sparsity.triplet(self.nu, self.nu, rows_.tolist(), cols_.tolist()),
+                       np.broadcast_to(block, k.shape).ravel()[np.lexsort((rows_, cols_))])
+        # which of z each control row bounds (+1: from below, -1: from above)
+        rows = np.zeros((N, d, self.n_control), dtype=int)
+        side = np.zeros_like(rows)
+        if self.box:
+            for r, c in enumerate(self.Cu):
+                i = int(np.flatnonzero(c)[0])
+                rows[:, :, r] = (np.arange(N)[:, None] * d + np.arange(d)[None, :]) * m + i
+                side[:, :, r] = int(np.sign(c[i]))
+        self._z_of_row, self._side_of_row = rows.ravel(), side.ravel()
 
     # -- the constraints at the check points --------------------------------------------
     @staticmethod
@@ -130,20 +152,45 @@ class ConstrainedStep:
         floor = self.margin - (1.0 - gamma) * np.maximum(0.0, self.margin - g)
         reach = np.sqrt(np.einsum("ru,u,ru->r", G, 1.0 / self.w, G)) * radius
         keep = g - floor <= reach
-        n = self.model.n
-        A = np.vstack([J.reshape(n, -1), G[keep]])
-        lba = np.concatenate([-gamma * e, floor[keep] - g[keep]])
-        uba = np.concatenate([-gamma * e, np.full(int(keep.sum()), np.inf)])
-        qp = ca.conic("step", "daqp", {"h": ca.Sparsity.dense(self.nu, self.nu),
-                                       "a": ca.Sparsity.dense(*A.shape)},
+        n, nz = self.model.n, self.nu
+        lbx, ubx = np.full(nz, -np.inf), np.full(nz, np.inf)
+        general = np.ones(len(g), dtype=bool)
+        if self.box:             # the control rows as bounds on z (the last rows of g, G)
+            control = slice(len(g) - len(self._z_of_row), len(g))
+            general[control] = False
+            bound = (floor - g)[control]
+            z, side, kept = self._z_of_row, self._side_of_row, keep[control]
+            lo, hi = kept & (side > 0), kept & (side < 0)
+            np.maximum.at(lbx, z[lo], bound[lo])
+            np.minimum.at(ubx, z[hi], -bound[hi])
+        rows = keep & general
+        A = _sparse(self._to_z(np.vstack([J.reshape(n, -1), G[rows]])))
+        lba = np.concatenate([-gamma * e, floor[rows] - g[rows]])
+        uba = np.concatenate([-gamma * e, np.full(int(rows.sum()), np.inf)])
+        qp = ca.conic("step", "daqp", {"h": self.H.sparsity(), "a": A.sparsity()},
                       {"error_on_fail": False})
-        linear = np.zeros(self.nu) if U is None else self.w * np.ravel(U)
-        sol = qp(h=np.diag(self.w), g=linear, a=A, lba=lba, uba=uba)
-        return np.array(sol["x"]).ravel(), bool(qp.stats().get("success", False)), \
-            int(keep.sum()), np.array(sol["lam_a"]).ravel()[:n]
+        linear = np.zeros(nz) if U is None else self._to_z((self.w * np.ravel(U))[None])[0]
+        sol = qp(h=self.H, g=linear, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+        z = np.array(sol["x"]).reshape(self.cs.N, -1, self.model.m)
+        dU = np.einsum("jp,kpc->kjc", self._T_inv, z).ravel()
+        return dU, bool(qp.stats().get("success", False)), int(keep.sum()), \
+            np.array(sol["lam_a"]).ravel()[:n]
+
+    def _to_z(self, A: np.ndarray) -> np.ndarray:
+        """Rows A over dU as rows over z: A T_inv, interval by interval."""
+        N, m = self.cs.N, self.model.m
+        return np.einsum("rkjc,jp->rkpc", A.reshape(len(A), N, -1, m),
+                         self._T_inv).reshape(len(A), -1)
 
     def violation(self, U, x, Z) -> float:
         """The largest shortfall of any constraint at the check points below half the
         margin (the steps aim at the margin; half of it counts as met)."""
         g = self.values(U, x, Z)
         return float(max(0.0, 0.5 * self.margin - g.min())) if g.size else 0.0
+
+
+def _sparse(A: np.ndarray) -> ca.DM:
+    """A as a sparse DM of its nonzeros (the state rows are causal: zero after their time)."""
+    cols, rows = np.nonzero(A.T)                           # column-major, as CasADi stores
+    return ca.DM(ca.Sparsity.triplet(A.shape[0], A.shape[1], rows.tolist(), cols.tolist()),
+                 A.T[cols, rows])
