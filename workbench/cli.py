@@ -204,6 +204,70 @@ def cmd_simulate(args) -> int:
     return EXIT_OK
 
 
+def cmd_track(args) -> int:
+    """The plan on a perturbed plant, open and closed loop (sampled TV-LQR), Monte-Carlo."""
+    import json
+    import numpy as np
+    from .dynamics.control_files import from_result
+    from .execution.closed_loop import Tracker, monte_carlo
+    from .execution.lqr import parameter_sensitivity
+    from .execution.perturbation import Perturbation, load_perturbation
+    from .solve import load_problem, solve
+    from .storage.writing import output_errors, staged_folder, write_atomic
+    _check_out(args.out)
+    if args.draws is not None and args.draws < 1:
+        raise InputError("--draws: a whole number >= 1")
+    problem = load_problem(args.problem)
+    model = problem.model
+    perturbation = load_perturbation(args.perturb, model) if args.perturb else Perturbation()
+    if args.plan:
+        control = from_result(args.plan, model.m, problem.T, Path("."), "--plan")
+        source = args.plan
+    else:
+        result = solve(problem)
+        if not result.success:
+            print(f"nhplan track {args.problem}: {result.solver} gave no verified plan "
+                  f"({result.status}: {result.message})")
+            return EXIT_FAILED
+        control, source = result.control, f"a verified {result.solver} plan"
+    n, m = model.n, model.m
+    tracker = Tracker(problem, control, args.rate, args.q * np.eye(n), args.r * np.eye(m),
+                      args.qf * np.eye(n))
+    draws = args.draws or perturbation.draws
+    print(f"nhplan track {args.problem}: {source}, {draws} draws of "
+          f"{args.perturb or 'no perturbation'}, TV-LQR at {args.rate:g} Hz (Q = {args.q:g} I, "
+          f"R = {args.r:g} I, Q_f = {args.qf:g} I)")
+    study = monte_carlo(tracker, perturbation, draws)
+    print(f"  {'':<7}{'median':>11}{'p95':>11}{'max':>11}{'within tol':>12}{'added energy':>14}")
+    for mode in ("open", "closed"):
+        row = study["table"][mode]
+        print(f"  {mode:<7}{row['median']:>11.3e}{row['p95']:>11.3e}{row['max']:>11.3e}"
+              f"{100 * row['within_tolerance']:>11.0f}%{row['added_energy']:>14.3e}")
+    ratio = study["table"]["open"]["p95"] / max(study["table"]["closed"]["p95"], 1e-300)
+    print(f"  closed loop lowers the p95 end error {ratio:.1f} times")
+    sensitivity = parameter_sensitivity(problem, control)
+    ranked = sorted(sensitivity.items(), key=lambda kv: -np.linalg.norm(kv[1]) *
+                    abs(model.parameter_values[kv[0]]))
+    print("  sensitivity |dq(T)/dp| * |p| (the end point's change for a 100 % change of p): " +
+          ", ".join(f"{k} {np.linalg.norm(v) * abs(model.parameter_values[k]):.3g}"
+                    for k, v in ranked[:6]))
+    if args.out:
+        from .report import tracking
+        from .report.plots import save_figures
+        data = {"problem": str(args.problem), "plan": source, "draws": draws,
+                "rate": args.rate, "weights": {"Q": args.q, "R": args.r, "Q_f": args.qf},
+                "table": study["table"], "p95_ratio": ratio,
+                "sensitivity": {k: v.tolist() for k, v in sensitivity.items()},
+                "end_errors": {mode: [r.error for r in study[mode]] for mode in ("open", "closed")}}
+        with output_errors(), staged_folder(args.out, "track.json") as folder:
+            save_figures({"funnel": tracking.funnel(tracker, study),
+                          "end_errors": tracking.end_errors(study, problem.tolerance)},
+                         folder / "figures", ("png", "svg"))
+            write_atomic(folder / "track.json", json.dumps(data, indent=2) + "\n")
+        print(f"  wrote {args.out} (track.json, figures/funnel.png, figures/end_errors.png)")
+    return EXIT_OK
+
+
 def cmd_settings(args) -> int:
     from .planners import planner_class
     cls = planner_class(args.planner)
@@ -264,6 +328,9 @@ def _check_report_file(out: str) -> None:
     if path.is_dir() or out.endswith(("/", os.sep)):
         raise InputError(f"--out: {out} is a folder; name the report file, e.g. "
                          f"{Path(out) / 'verdicts.md'}")
+    if path.exists() and not path.is_file():     # /dev/null would be replaced by a file
+        raise InputError(f"--out: {out} is not a regular file (a device or pipe); name a "
+                         f"file such as verdicts.md")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise InputError(f"--out: the folder {parent} does not exist; create it or name "
@@ -338,6 +405,9 @@ def cmd_sweep(args) -> int:
     from .storage.run_database import RunDatabase
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers: expected a whole number >= 1")
+    if args.workers is not None and args.workers > 4 * (os.cpu_count() or 1):
+        raise InputError(f"--workers: at most {4 * (os.cpu_count() or 1)} (4 per core); more "
+                         f"processes than cores only compete for them")
     if args.workers is not None and args.scheduler:
         raise InputError("--workers: the Dask scheduler decides the workers; give one of "
                          "--workers and --scheduler")
@@ -406,10 +476,20 @@ def cmd_bench_fuzz(args) -> int:
     return EXIT_OK if not found["defects"] else EXIT_FAILED
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors as one line (``nhplan: error: ...``, exit 2), as every other
+    error of bad input; ``--help`` still prints the usage."""
+
+    def error(self, message):
+        print(f"nhplan: error: {one_line(message, 400)} (see: {self.prog} --help)",
+              file=sys.stderr)
+        sys.exit(EXIT_INPUT)
+
+
 def parser() -> argparse.ArgumentParser:
     from .planners import PLANNERS
-    ap = argparse.ArgumentParser(prog="nhplan", description="Motion planning for non-holonomic "
-                                 "robotic systems (Tchon & Ratajczak), built on CasADi.")
+    ap = _Parser(prog="nhplan", description="Motion planning for non-holonomic "
+                 "robotic systems (Tchon & Ratajczak), built on CasADi.")
     ap.add_argument("--version", action="version", version=f"nhplan {_version()}")
     sub = ap.add_subparsers(dest="command", required=True)
     planners = ", ".join(sorted(PLANNERS))
@@ -443,6 +523,20 @@ def parser() -> argparse.ArgumentParser:
                    "initial control)")
     p.add_argument("--out", help="write trajectories.csv into this folder")
     p.set_defaults(run=cmd_simulate)
+    p = sub.add_parser("track", help="a plan on a perturbed plant, open and closed loop "
+                       "(sampled TV-LQR), Monte-Carlo; sensitivities")
+    p.add_argument("problem")
+    p.add_argument("--plan", help="a result file or runs.sqlite#ID (default: plan now with the "
+                   "problem's planner)")
+    p.add_argument("--perturb", help="a perturbation file (masses, initial state, noise, "
+                   "saturation, delay); default: none")
+    p.add_argument("--draws", type=int, help="Monte-Carlo runs (default: the file's draws)")
+    p.add_argument("--rate", type=float, default=10.0, help="controller sample rate [Hz]")
+    p.add_argument("--q", type=float, default=1.0, help="state weight Q = q I per sample")
+    p.add_argument("--r", type=float, default=1e-4, help="control weight R = r I")
+    p.add_argument("--qf", type=float, default=1e6, help="terminal weight Q_f = qf I")
+    p.add_argument("--out", help="write track.json and the funnel and error figures here")
+    p.set_defaults(run=cmd_track)
     p = sub.add_parser("settings", help="print a planner's settings template")
     p.add_argument("planner", help=planners)
     p.set_defaults(run=cmd_settings)

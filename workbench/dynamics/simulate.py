@@ -83,3 +83,13 @@ def state_at(rhs: ca.Function, control: Control, segment: int, t_a: float, x_a, 
     F = _segment_integrator(rhs, control, 1, tol)
     p = np.concatenate([[t_a, t - t_a], control.params[segment]])
     return np.array(F(x0=np.asarray(x_a, float), p=p)["xf"]).ravel()
+
+
+def advance(rhs: ca.Function, control: Control, segment: int, x, tol: float = DEFAULT_TOLERANCE
+            ) -> np.ndarray:
+    """x at the end of control segment ``segment`` from x at its start (the integration of
+    :func:`simulate`, one segment at a time, for loops that act between segments)."""
+    F = _segment_integrator(rhs, control, 1, tol)
+    bp = control.breakpoints
+    p = np.concatenate([[bp[segment], bp[segment + 1] - bp[segment]], control.params[segment]])
+    return np.array(F(x0=np.asarray(x, float), p=p)["xf"]).ravel()

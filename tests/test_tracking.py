@@ -1,0 +1,119 @@
+"""Executing plans (issue 21): the sampled TV-LQR closed loop against an independent
+closed-loop simulation by scipy, robustness on the paper's task, singular plans refused in
+terms of (12), seeded draws, sensitivities against finite differences."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from workbench import InputError, ProblemError, load_problem, solve
+from workbench.cli import main
+from workbench.dynamics import controls
+from workbench.execution.closed_loop import Tracker, monte_carlo
+from workbench.execution.lqr import parameter_sensitivity
+from workbench.execution.perturbation import load_perturbation, perturbation_from_dict
+from workbench.verification.verify import verify
+
+from conftest import ROOT
+
+MASSES = ROOT / "problems" / "perturbations" / "masses_5pct.yaml"
+WEIGHTS = dict(Q=np.eye(3), R=1e-4 * np.eye(2), Qf=1e6 * np.eye(3))
+
+
+@pytest.fixture(scope="module")
+def paper():
+    problem = load_problem(ROOT / "problems" / "src_paper.yaml")
+    plan = solve(problem, "ipopt")
+    assert plan.success
+    return problem, plan.control, Tracker(problem, plan.control, 10.0, **WEIGHTS)
+
+
+def test_the_closed_loop_equals_an_independent_scipy_simulation(paper):
+    """One draw (masses, initial offset, noise, saturation, a delay) by nhplan's CVODES loop
+    and by scipy's DOP853 with the same gains and the same draws: the same end state."""
+    problem, control, tracker = paper
+    spec = {"seed": 4, "parameters": {"m1": {"uniform": 0.05, "relative": True}},
+            "initial_state": {"normal": 1e-3}, "control_noise": {"normal": 1e-3},
+            "saturation": {"dtheta1": 0.3, "dtheta2": 0.3}, "delay": 0.03}
+    pert = perturbation_from_dict(spec, problem.model)
+    ours = tracker.run(pert, 2, closed=True)
+    draw = pert.draw(2, problem.model)
+    plant = problem.model.with_parameters(draw.parameters).dynamics
+    x = problem.q0 + draw.initial_offset
+    v_prev = np.zeros(2)
+    for k, t0 in enumerate(tracker.times):
+        t1 = t0 + tracker.period
+        v = -tracker.K[k] @ (x - tracker.q_nominal[k]) + draw.rng.normal(0, 1e-3, 2)
+        for a, b, corr in ((t0, t0 + 0.03, v_prev), (t0 + 0.03, t1, v)):
+            def rate(t, q, corr=corr):
+                u = np.clip(control(t) + corr, -0.3, 0.3)
+                return np.array(plant(q, u)).ravel()
+            x = solve_ivp(rate, (a, b), x, method="DOP853", rtol=1e-11, atol=1e-13,
+                          max_step=0.01).y[:, -1]
+        v_prev = v
+    np.testing.assert_allclose(ours.end, x, atol=1e-6)   # the clipped command's kinks bound both
+
+
+def test_tv_lqr_holds_the_paper_plan_against_mass_errors(paper):
+    """+-5 % on the masses: open loop misses the goal by up to 1.3e-2, the sampled TV-LQR
+    lowers the p95 end error more than tenfold (20 times measured on 100 draws; see README)."""
+    problem, control, tracker = paper
+    study = monte_carlo(tracker, load_perturbation(MASSES, problem.model), draws=30)
+    table = study["table"]
+    assert table["open"]["p95"] > 5e-3
+    assert table["closed"]["p95"] * 10 < table["open"]["p95"]
+    assert table["closed"]["median"] * 20 < table["open"]["median"]
+
+
+def test_a_singular_plan_is_refused_in_terms_of_12():
+    """The SRC's singular control (the feedback image of v = 0: theta1' = -p/Ib, theta2' = 0)
+    has a Gramian (12) of rank 2 < 3: no feedback can hold the robot on it."""
+    problem = load_problem(ROOT / "problems" / "src_paper.yaml")
+    p, Ib = problem.model.parameter_values["p"], problem.model.parameter_values["Ib"]
+    singular = controls.fourier(problem.T, [-p / Ib, 0.0])
+    with pytest.raises(InputError, match=r"singular control: its controllability Gramian \(12\) "
+                                         r"has rank 2 < 3"):
+        Tracker(problem, singular, 10.0)
+
+
+def test_draws_are_seeded_and_independent_of_order(paper):
+    problem, control, tracker = paper
+    pert = load_perturbation(MASSES, problem.model)
+    a = monte_carlo(tracker, pert, draws=3)["closed"]
+    b = tracker.run(pert, 2, closed=True)
+    assert a[2].end.tobytes() == b.end.tobytes()
+    assert pert.draw(5, problem.model).parameters == pert.draw(5, problem.model).parameters
+
+
+def test_sensitivities_match_finite_differences(paper):
+    problem, control, _ = paper
+    found = parameter_sensitivity(problem, control)
+    for name in ("m2", "p", "l1"):
+        value = problem.model.parameter_values[name]
+        h = 1e-5 * max(1.0, abs(value))
+        ends = []
+        for sign in (1, -1):
+            pb = load_problem(ROOT / "problems" / "src_paper.yaml")
+            object.__setattr__(pb, "model", pb.model.with_parameters({name: value + sign * h}))
+            ends.append(verify(pb, control).endpoint)
+        np.testing.assert_allclose(found[name], (ends[0] - ends[1]) / (2 * h), rtol=1e-5,
+                                   atol=1e-8)
+
+
+def test_bad_perturbation_files_name_the_key(tmp_path):
+    problem = load_problem(ROOT / "problems" / "src_paper.yaml")
+    with pytest.raises(ProblemError, match=r"^perturbation.parameters.m3: .*\(known: M, m1, m2"):
+        perturbation_from_dict({"parameters": {"m3": {"normal": 0.1}}}, problem.model)
+    with pytest.raises(ProblemError, match=r"^perturbation.saturation.dtheta: "):
+        perturbation_from_dict({"saturation": {"dtheta": 0.1}}, problem.model)
+
+
+def test_track_on_the_command_line(tmp_path, capsys):
+    out = tmp_path / "track"
+    assert main(["track", str(ROOT / "problems" / "src_paper.yaml"), "--perturb", str(MASSES),
+                 "--draws", "4", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "closed loop lowers the p95 end error" in printed and "sensitivity" in printed
+    assert (out / "track.json").is_file() and (out / "figures" / "funnel.png").is_file()
