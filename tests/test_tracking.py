@@ -117,3 +117,14 @@ def test_track_on_the_command_line(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "closed loop lowers the p95 end error" in printed and "sensitivity" in printed
     assert (out / "track.json").is_file() and (out / "figures" / "funnel.png").is_file()
+
+
+def test_the_receding_horizon_replans_and_reaches_the_goal_on_the_nominal_plant(paper):
+    """Every 50 samples the LJI re-plans from the measured state; on the nominal plant with a
+    start 1e-3 off, the closed loop ends near the goal and every re-plan is verified."""
+    problem, control, _ = paper
+    tracker = Tracker(problem, control, 10.0, **WEIGHTS, replan_every=50, replanner="lji")
+    pert = perturbation_from_dict({"seed": 3, "initial_state": {"normal": 1e-3}}, problem.model)
+    run = tracker.run(pert, 0, closed=True)
+    assert tracker.replans == 3 and tracker.replan_failures == 0
+    assert run.error < 1e-5 < tracker.run(pert, 0, closed=False).error

@@ -231,8 +231,12 @@ def cmd_track(args) -> int:
             return EXIT_FAILED
         control, source = result.control, f"a verified {result.solver} plan"
     n, m = model.n, model.m
+    if args.replan is not None:
+        from .planners import planner_class
+        planner_class(args.replan)                      # an unknown name fails here
     tracker = Tracker(problem, control, args.rate, args.q * np.eye(n), args.r * np.eye(m),
-                      args.qf * np.eye(n))
+                      args.qf * np.eye(n), replan_every=args.replan_every if args.replan else 0,
+                      replanner=args.replan)
     draws = args.draws or perturbation.draws
     print(f"nhplan track {args.problem}: {source}, {draws} draws of "
           f"{args.perturb or 'no perturbation'}, TV-LQR at {args.rate:g} Hz (Q = {args.q:g} I, "
@@ -244,7 +248,9 @@ def cmd_track(args) -> int:
         print(f"  {mode:<7}{row['median']:>11.3e}{row['p95']:>11.3e}{row['max']:>11.3e}"
               f"{100 * row['within_tolerance']:>11.0f}%{row['added_energy']:>14.3e}")
     ratio = study["table"]["open"]["p95"] / max(study["table"]["closed"]["p95"], 1e-300)
-    print(f"  closed loop lowers the p95 end error {ratio:.1f} times")
+    print(f"  closed loop lowers the p95 end error {ratio:.1f} times" + (
+        f"; {tracker.replans} re-plans with {args.replan}, {tracker.replan_failures} without a "
+        f"verified plan (the current one kept)" if args.replan else ""))
     sensitivity = parameter_sensitivity(problem, control)
     ranked = sorted(sensitivity.items(), key=lambda kv: -np.linalg.norm(kv[1]) *
                     abs(model.parameter_values[kv[0]]))
@@ -535,6 +541,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--q", type=float, default=1.0, help="state weight Q = q I per sample")
     p.add_argument("--r", type=float, default=1e-4, help="control weight R = r I")
     p.add_argument("--qf", type=float, default=1e6, help="terminal weight Q_f = qf I")
+    p.add_argument("--replan", help="receding horizon: re-plan with this planner from the "
+                   "measured state (default: none)")
+    p.add_argument("--replan-every", type=int, default=20, help="samples between re-plans")
     p.add_argument("--out", help="write track.json and the funnel and error figures here")
     p.set_defaults(run=cmd_track)
     p = sub.add_parser("settings", help="print a planner's settings template")

@@ -56,20 +56,42 @@ class Run:
     q: np.ndarray
 
 
+@dataclass
+class _Plan:
+    """The plan the controller follows from ``start`` on: its control (local time), the
+    gains and nominal states of the samples from ``first`` on."""
+    control: Control
+    start: float
+    first: int
+    K: np.ndarray
+    q_nominal: np.ndarray
+
+
 class Tracker:
-    """The plan, its gains and the plant's integrator, shared by every draw."""
+    """The plan, its gains and the plant's integrator, shared by every draw.
+
+    With ``replan_every`` = k > 0 and a ``replanner`` (a planner name), the closed loop also
+    re-plans every k samples from the measured state to the goal on the nominal model (the
+    rest of the current plan as its initial control), and follows the new plan with its own
+    gains: a receding horizon that corrects what the linearisation cannot.
+    """
 
     def __init__(self, problem, control: Control, rate: float, Q=None, R=None, Qf=None,
-                 tol: float = 1e-10):
+                 tol: float = 1e-10, replan_every: int = 0, replanner: str | None = None):
         if not rate > 0:
             raise InputError("--rate: give the controller's sample rate in Hz, > 0")
+        if replan_every < 0 or (replan_every and not replanner):
+            raise InputError("--replan-every: a whole number >= 0, with --replan PLANNER")
         self.problem, self.tol = problem, tol
+        self.weights = (Q, R, Qf)
         count = max(1, int(round(problem.T * rate)))
         self.times = np.linspace(0.0, problem.T, count + 1)[:-1]
         self.period = problem.T / count
         self.K, self.q_nominal, self.P0 = tracking_gains(problem, control, self.times, Q, R, Qf,
                                                          tol)
         self.control = control
+        self.replan_every, self.replanner = replan_every, replanner
+        self.replans = self.replan_failures = 0
 
     def run(self, perturbation: Perturbation, k: int | None, closed: bool) -> Run:
         """Draw k of the perturbation (None: the nominal plant), open or closed loop."""
@@ -86,31 +108,63 @@ class Tracker:
         params = np.array([values[n] for n in model.parameter_values])
         limit = np.array([perturbation.saturation.get(n, BIG) for n in model.control_names])
         d = perturbation.delay
-        acts = np.r_[self.times, self.times + d] if d > 0 else self.times
-        fine = refine(self.control, np.r_[acts, pb.T])
-        F = _plant_segment(model, fine.function, self.tol)
+        count = len(self.times)
+        step = self.replan_every if (closed and self.replan_every) else count
+        plan = _Plan(self.control, 0.0, 0, self.K, self.q_nominal)
         x = np.concatenate([pb.q0 + offset, [0.0]])
         v_now = v_next = np.zeros(model.m)
-        sample, states = 0, []
-        for j in range(fine.segments):
-            t0, t1 = fine.breakpoints[j], fine.breakpoints[j + 1]
-            if sample < len(self.times) and abs(t0 - self.times[sample]) < 1e-12:
-                states.append(x[:model.n].copy())
-                v_next = np.zeros(model.m)
-                if closed:
-                    v_next = -self.K[sample] @ (x[:model.n] - self.q_nominal[sample])
-                if rng is not None and perturbation.control_noise is not None:
-                    v_next = v_next + perturbation.control_noise.draw(rng, size=model.m)
-                if d == 0:
+        states = []
+        for a in range(0, count, step):
+            b = min(a + step, count)
+            t_end = pb.T if b == count else self.times[b]
+            local = self.times[a:b] - plan.start
+            acts = np.r_[local, local + d] if d > 0 else local
+            fine = refine(plan.control, np.r_[acts, t_end - plan.start])
+            F = _plant_segment(model, fine.function, self.tol)
+            sample = a
+            for j in range(fine.segments):
+                t0, t1 = fine.breakpoints[j], fine.breakpoints[j + 1]
+                if t0 < local[0] - 1e-12 or t1 > t_end - plan.start + 1e-12:
+                    continue
+                if sample < b and abs(t0 - local[sample - a]) < 1e-12:
+                    states.append(x[:model.n].copy())
+                    v_next = np.zeros(model.m)
+                    if closed:
+                        i = sample - plan.first
+                        v_next = -plan.K[i] @ (x[:model.n] - plan.q_nominal[i])
+                    if rng is not None and perturbation.control_noise is not None:
+                        v_next = v_next + perturbation.control_noise.draw(rng, size=model.m)
+                    if d == 0:
+                        v_now = v_next
+                    sample += 1
+                elif d > 0 and sample > a and abs(t0 - (local[sample - a - 1] + d)) < 1e-12:
                     v_now = v_next
-                sample += 1
-            elif d > 0 and sample > 0 and abs(t0 - (self.times[sample - 1] + d)) < 1e-12:
-                v_now = v_next
-            p = np.concatenate([[t0, t1 - t0], fine.params[j], v_now, limit, params])
-            x = np.array(F(x0=x, p=p)["xf"]).ravel()
+                p = np.concatenate([[t0, t1 - t0], fine.params[j], v_now, limit, params])
+                x = np.array(F(x0=x, p=p)["xf"]).ravel()
+            if b < count and step < count:
+                plan = self._replan(x[:model.n], b, plan) or plan
         end = x[:model.n]
         return Run(end, float(model.goal_error(end, pb.qd)), float(x[-1]), self.times,
                    np.array(states))
+
+    def _replan(self, x: np.ndarray, b: int, plan: _Plan) -> _Plan | None:
+        """A plan from the measured state x at sample b to the goal, on the nominal model;
+        None (keep the current plan) where the planner gives no verified plan."""
+        from dataclasses import replace
+        from ..dynamics import controls
+        from ..solve import solve
+        pb, t_b = self.problem, self.times[b]
+        rest = self.times[b:] - t_b
+        mid = self.times[b:] + 0.5 * self.period - plan.start
+        warm = controls.piecewise_constant(np.r_[rest, pb.T - t_b], plan.control(mid))
+        sub = replace(pb, q0=np.asarray(x, float), T=pb.T - t_b, initial_control=warm)
+        self.replans += 1
+        result = solve(sub, self.replanner, yardstick=False)
+        if not result.success:
+            self.replan_failures += 1
+            return None
+        K, q_nominal, _ = tracking_gains(sub, result.control, rest, *self.weights, self.tol)
+        return _Plan(result.control, t_b, b, K, q_nominal)
 
 
 def monte_carlo(tracker: Tracker, perturbation: Perturbation, draws: int | None = None) -> dict:
