@@ -69,3 +69,50 @@ def test_a_coarse_plan_is_not_verified(src_paper):
     assert "re-simulation" in r.message
 
 
+
+
+@pytest.mark.parametrize("settings", [{"N": 40, "M": 1}, {"N": 40, "M": 2, "degree": 2}])
+def test_fatrop_finds_ipopts_minimum_on_the_double_integrator(settings):
+    """The same NLP handed to fatrop stage by stage: the discrete minimum energy, also with
+    polynomial controls (more unknowns per stage)."""
+    pb = problem_for(double_integrator(), [0, 0], [1, 0], 1.0, [0.1], settings=settings)
+    a = solve(pb)
+    b = solve(pb, settings={**settings, "solver": "fatrop"})
+    assert a.success and b.success, b.message
+    assert b.energy == pytest.approx(a.energy, rel=1e-8)
+    if settings.get("degree", 0) == 0:
+        assert b.energy == pytest.approx(discrete_minimum_energy(40), rel=1e-9)
+
+
+def test_fatrop_meets_the_constraints_like_ipopt(src_paper):
+    """A joint limit, actuator limits and a keep-out circle (rows at nodes and sub-steps,
+    Bernstein rows) sorted into fatrop's stages: the same minimum as IPOPT's, verified."""
+    import yaml
+    from conftest import ROOT
+    from workbench import problem_from_dict
+    data = yaml.safe_load((ROOT / "problems" / "src_paper.yaml").read_text())
+    data["constraints"] = {"states": {"theta1": [-0.5, 2.0]},
+                           "controls": {"dtheta1": [-0.6, 0.6], "dtheta2": [-0.6, 0.6]},
+                           "path": [{"name": "keep_out",
+                                     "circle": {"center": [0.4, 1.0], "radius": 0.15}}]}
+    pb = problem_from_dict(data, base_dir=ROOT / "problems")
+    settings = {"N": 100, "retry_from": []}
+    a = solve(pb, solver="ipopt", settings=settings)
+    b = solve(pb, solver="ipopt", settings={**settings, "solver": "fatrop"})
+    assert a.success and b.success, (a.message, b.message)
+    assert min(m["margin"] for m in b.verification.margins) >= -pb.constraints.tolerance
+    assert a.extra["constraint_margin"] == b.extra["constraint_margin"] == 1e-4
+    assert b.energy == pytest.approx(a.energy, rel=1e-6)
+    assert b.message.startswith("fatrop from")
+
+
+def test_fatrop_refuses_a_path_length_budget(src_paper):
+    import yaml
+    from conftest import ROOT
+    from workbench import problem_from_dict
+    from workbench.inputs.errors import ProblemError
+    data = yaml.safe_load((ROOT / "problems" / "src_paper.yaml").read_text())
+    data["constraints"] = {"path_length": 3.0}
+    pb = problem_from_dict(data, base_dir=ROOT / "problems")
+    with pytest.raises(ProblemError, match="solver: fatrop takes the NLP stage by stage"):
+        solve(pb, solver="ipopt", settings={"solver": "fatrop"})

@@ -23,6 +23,13 @@ imposed: the driver's verification searches the whole motion
 (:mod:`workbench.verification.margins`).  Where it still finds a violation, the NLP is
 solved again from its own solution with the margin ten times larger, up to 1e-2.
 
+Back ends (``solver``): IPOPT, or fatrop, the structure-exploiting interior-point method
+for optimal control that ships with CasADi.  For fatrop the same NLP is handed over stage by
+stage (x_0, u_0, x_1, u_1, ..., x_N; each interval's continuity x_{k+1} - F(x_k, u_k) = 0
+followed by the constraints on x_k and u_k), the order its structure detection needs;
+fatrop has no wall-clock limit (``time_limit`` applies to IPOPT only) and no path-length
+budget (an integral couples every stage).
+
 Retry strategy (``retry_from``): if IPOPT fails from its initial guess, it is restarted
 once from the verified plan of the first planner in ``retry_from`` that applies and
 succeeds.
@@ -45,6 +52,10 @@ from .base import PlanOutcome, Planner, register, settings_key
 DEFAULT_IPOPT_OPTIONS = {"print_level": 0, "sb": "yes", "tol": 1e-10, "constr_viol_tol": 1e-12}
 """IPOPT's own defaults otherwise (max_iter 3000): tighter tolerances, as the plan is
 verified to 1e-8 by re-simulation, and quiet."""
+
+
+DEFAULT_FATROP_OPTIONS = {"print_level": 0, "tol": 1e-10}
+"""fatrop's own defaults otherwise: the tolerance of IPOPT's, quiet."""
 
 
 IPOPT_STATUS = {
@@ -128,6 +139,17 @@ def _flush_c_stdout() -> None:
         pass
 
 
+def _fatrop_options(value, where):
+    """fatrop options (passed to casadi.nlpsol's ``fatrop`` dictionary; fatrop reports an
+    unknown one when it solves); file options are refused as for IPOPT."""
+    options = scalar_mapping(value, where)
+    for key in options:
+        if "file" in str(key).lower():
+            raise ProblemError(f"{where}.{key}: file options are refused (a problem file may "
+                               f"not make nhplan read or write other files)")
+    return options
+
+
 def _guess(value, where):
     if not isinstance(value, dict) or len(value) != 1 or next(iter(value)) not in ("planner",
                                                                                    "result"):
@@ -153,6 +175,11 @@ SCHEMA = Schema(
     Field("M", int_between(1, 1000), 4, "RK4 steps per interval"),
     Field("expand", boolean, False, "expand the NLP to SX before solving: faster iterations, "
           "much slower build (0.6 s at N = 100); false keeps CasADi's mapped MX graph"),
+    Field("solver", choice(["ipopt", "fatrop"]), "ipopt", "the NLP solver: ipopt, or fatrop "
+          "(structure-exploiting, stage by stage; faster per iteration where the NLP is "
+          "expanded, see nhplan bench; no path-length budget, no time_limit)"),
+    Field("fatrop", _fatrop_options, {}, "fatrop options passed to casadi.nlpsol "
+          f"(defaults: {DEFAULT_FATROP_OPTIONS})"),
     Field("ipopt", _ipopt_options, {}, "IPOPT options passed to casadi.nlpsol (checked by "
           "IPOPT at load; its file options are refused) "
           f"(defaults: {DEFAULT_IPOPT_OPTIONS})"),
@@ -214,6 +241,13 @@ def cvodes_interval(model, degree: int) -> ca.Function:
                        ["xf", "sub"])
 
 
+def _scatter(values: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """The vector with values[j] at positions[j]."""
+    out = np.empty_like(values)
+    out[positions] = values
+    return out
+
+
 @register("ipopt")
 class IpoptPlanner(Planner):
     """Direct multiple shooting, minimum control energy, IPOPT."""
@@ -241,6 +275,9 @@ class IpoptPlanner(Planner):
         if guess and "result" in guess:
             from_result(guess["result"], model.m, problem.T, problem.base_dir,
                         f"{where}.initial_guess.result")
+        if settings["solver"] == "fatrop" and problem.constraints.path_length is not None:
+            raise ProblemError(f"{where}.solver: fatrop takes the NLP stage by stage, and a "
+                               f"path-length budget couples every stage; use solver: ipopt")
 
     @classmethod
     def build_key(cls, problem, settings):
@@ -263,14 +300,23 @@ class IpoptPlanner(Planner):
             self._substeps = 1
         self.step = step
         nc = m * (d + 1)
-        X = ca.MX.sym("X", n, N + 1)
-        U = ca.MX.sym("U", nc, N)
+        self.fatrop = s["solver"] == "fatrop"
+        if self.fatrop:          # the unknowns stage by stage: x_0, u_0, x_1, u_1, ..., x_N
+            stage = np.arange(N + 1)[:, None] * (n + nc)
+            self._order = np.concatenate([(stage + np.arange(n)).ravel(),
+                                          (stage[:-1] + n + np.arange(nc)).ravel()])
+            z = ca.MX.sym("z", n * (N + 1) + nc * N)
+            X = ca.reshape(z[self._order[:n * (N + 1)].tolist()], n, N + 1)
+            U = ca.reshape(z[self._order[n * (N + 1):].tolist()], nc, N)
+        else:
+            X = ca.MX.sym("X", n, N + 1)
+            U = ca.MX.sym("U", nc, N)
         ends, sub = step.map(N)(X[:, :-1], U, h)
         gaps = ends - X[:, 1:]
         hilbert = np.array([[1.0 / (i + j + 1) for j in range(d + 1)] for i in range(d + 1)])
         weight = h * np.kron(hilbert, np.eye(m))          # coefficient order: (power, control)
         energy = ca.sum2(ca.sum1(U * ca.mtimes(ca.DM(weight), U)))
-        w = ca.vertcat(ca.vec(X), ca.vec(U))
+        w = z if self.fatrop else ca.vertcat(ca.vec(X), ca.vec(U))
         g, self.lbg, self.ubg = self._constraints(X, U, sub, gaps)
         nlp = {"x": w, "f": energy, "g": g}
         if model.quaternion is not None:     # the goal up to the quaternion's sign
@@ -279,11 +325,27 @@ class IpoptPlanner(Planner):
             nlp.update(g=ca.vertcat(g, end), p=goal)
             self.lbg = np.concatenate([self.lbg, np.zeros(end.numel())])
             self.ubg = np.concatenate([self.ubg, np.zeros(end.numel())])
+            self._row_stage = np.concatenate([self._row_stage, np.full(end.numel(), N)])
+        expand = s["expand"] and s["integrator"] == "rk4"
+        if self.fatrop:
+            # rows stage by stage, each interval's continuity first (a stable sort keeps the
+            # order within a stage); fatrop wants them as x_{k+1} - F(x_k, u_k)
+            gap = np.arange(self.lbg.size) < gaps.numel()
+            self._rows = np.lexsort((~gap, self._row_stage))
+            sign = np.where(gap, -1.0, 1.0)[self._rows]
+            nlp["g"] = nlp["g"][self._rows.tolist()] * ca.DM(sign)
+            self._sign = sign
+            self.solver = ca.nlpsol("ms", "fatrop", nlp, {
+                "fatrop": {**DEFAULT_FATROP_OPTIONS, **s["fatrop"]},
+                "structure_detection": "auto",
+                "equality": (self.lbg == self.ubg)[self._rows].tolist(),
+                "print_time": False, "show_eval_warnings": False, "expand": expand})
+            return
         opts = dict(DEFAULT_IPOPT_OPTIONS, max_wall_time=s["time_limit"])
         opts.update(s["ipopt"])
         self.solver = ca.nlpsol("ms", "ipopt", nlp, {
             "ipopt": opts, "print_time": False, "show_eval_warnings": False,
-            "expand": s["expand"] and s["integrator"] == "rk4"})
+            "expand": expand})
 
     def _constraints(self, X, U, sub, gaps):
         """The NLP's constraint rows: continuity (= 0), then the problem's constraints
@@ -293,13 +355,16 @@ class IpoptPlanner(Planner):
         s, model, pb = self.settings, self.problem.model, self.problem
         cons, N, d, m = pb.constraints, s["N"], s["degree"], model.m
         rows, lower = [ca.vec(gaps)], [np.zeros(gaps.numel())]
+        stages = [np.repeat(np.arange(N), model.n)]      # the stage (interval) of each row
         x, u = ca.SX.sym("x", model.n), ca.SX.sym("u", m)
-        points = ca.horzcat(X[:, 1:-1], sub[:, [k for k in range(sub.shape[1])
-                                                  if (k + 1) % self._substeps]])
+        inner = [k for k in range(sub.shape[1]) if (k + 1) % self._substeps]
+        points = ca.horzcat(X[:, 1:-1], sub[:, inner])
         gq = cons.state_g(model, x)
         if gq.numel():
             rows.append(ca.vec(ca.Function("gq", [x], [gq]).map(points.shape[1])(points)))
             lower.append(np.zeros(rows[-1].numel()))
+            point_stage = np.concatenate([np.arange(1, N), np.array(inner, int) // self._substeps])
+            stages.append(np.repeat(point_stage, gq.numel()))
         self._state_rows = slice(0, 0)
         if gq.numel():
             self._state_rows = slice(gaps.numel(), gaps.numel() + rows[-1].numel())
@@ -310,9 +375,12 @@ class IpoptPlanner(Planner):
                 basis = np.kron(row, np.eye(m))
                 rows.append(ca.vec(gu.map(N)(ca.mtimes(ca.DM(basis), C))))
                 lower.append(np.zeros(rows[-1].numel()))
+                stages.append(np.repeat(np.arange(N), rows[-1].numel() // N))
         if cons.path_length is not None:
             rows.append(cons.path_length - self._path_length(X, U, sub))
             lower.append(np.zeros(1))
+            stages.append(np.array([N]))             # fatrop refuses it (check_settings)
+        self._row_stage = np.concatenate(stages)
         lbg = np.concatenate(lower)
         ubg = np.concatenate([np.zeros(gaps.numel()), np.full(lbg.size - gaps.numel(), np.inf)])
         return ca.vertcat(*rows), lbg, ubg
@@ -435,15 +503,21 @@ class IpoptPlanner(Planner):
     def _solve_from(self, control, origin: str) -> PlanOutcome:
         s, pb, model = self.settings, self.problem, self.problem.model
         N, d, n, m = s["N"], s["degree"], model.n, model.m
+        back = "fatrop" if self.fatrop else "IPOPT"
         self.log(f"ipopt: {N} intervals ({s['integrator']}), {self.lbx.size} unknowns, "
-                 f"{self.lbg.size} constraints; IPOPT iterating from {origin}")
+                 f"{self.lbg.size} constraints; {back} iterating from {origin}")
         lbg = self.lbg.copy()
         lbg[self._state_rows] = self.margin
         extra = {} if pb.model.quaternion is None else {"p": pb.qd}
-        sol = self.solver(x0=self.initial_guess(control), lbx=self.lbx, ubx=self.ubx,
-                          lbg=lbg, ubg=self.ubg, **extra)
+        x0, lbx, ubx, ubg = self.initial_guess(control), self.lbx, self.ubx, self.ubg
+        if self.fatrop:              # stage by stage (the gap rows' bounds are zero)
+            x0, lbx, ubx = (_scatter(v, self._order) for v in (x0, lbx, ubx))
+            lbg, ubg = lbg[self._rows], ubg[self._rows]
+        sol = self.solver(x0=x0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **extra)
         stats = self.solver.stats()
         w = np.array(sol["x"]).ravel()
+        if self.fatrop:
+            w = w[self._order]
         coeffs = w[n * (N + 1):].reshape(m * (d + 1), N, order="F")
         control = controls.piecewise_polynomial(self.grid, coeffs.T.reshape(N, d + 1, m))
         x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, pb.T / N)[0])[:, -1]
@@ -452,9 +526,29 @@ class IpoptPlanner(Planner):
                    for k, (o, i) in enumerate(zip(its.get("obj", []), its.get("inf_pr", [])))]
         ret = stats.get("return_status", "unknown")
         status = IPOPT_STATUS.get(ret, Status.SOLVER_ERROR)
-        message = f"IPOPT from {origin}: {ret}" + ("" if status.success else
-                                                  f" - {status.remedy}")
+        if self.fatrop:
+            g = np.array(sol["g"]).ravel()
+            violation = float(max(np.max(lbg - g, initial=0.0), np.max(g - ubg, initial=0.0)))
+            status, ret = self._fatrop_status(stats, violation)
+        message = f"{back} from {origin}: {ret}" + ("" if status.success else
+                                                   f" - {status.remedy}")
         self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations from {origin}, "
                  f"energy {float(sol['f']):.6e}")
         return PlanOutcome(status, message, control, int(stats.get("iter_count", 0)), history,
                            float(model.goal_error(x_end, pb.qd)), {"initial_guess": origin})
+
+    def _fatrop_status(self, stats: dict, violation: float):
+        """fatrop's outcome as a status and a word: its return flag 0 is success; at its
+        iteration limit, max_iterations; a stop with every constraint met to 1e-6 (fatrop
+        gives up when the dual infeasibility stalls above tol, near 1e-7 on constrained
+        tasks, its iterate a hair inside the margin's back-off) counts as IPOPT's
+        Solved_To_Acceptable_Level: the verification decides; any other stop a solver
+        error."""
+        if stats.get("success"):
+            return Status.SOLVED, "Solve_Succeeded"
+        limit = {**DEFAULT_FATROP_OPTIONS, **self.settings["fatrop"]}.get("max_iter", 1000)
+        if int(stats.get("iter_count", 0)) >= int(limit):
+            return Status.MAX_ITERATIONS, "Maximum_Iterations_Exceeded"
+        if violation <= 1e-6 and int(stats.get("iter_count", 0)) > 0:
+            return Status.SOLVED, "Solved_To_Acceptable_Level"
+        return Status.SOLVER_ERROR, f"fatrop return flag {stats.get('return_status')}"
