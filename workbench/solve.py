@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from collections import OrderedDict
+from dataclasses import replace
 from typing import Callable
 
 import numpy as np
@@ -144,7 +145,11 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
         return PlanResult(Status.INFEASIBLE, unreachable, problem, name, checked, None, None,
                           0, {}, [], None, {})
     verifier = _Verifier(problem)
-    hooks = (log, lambda other: solve(problem, solver=other, cache=cache), verifier)
+    def consult(other, initial_control=None):
+        task = problem if initial_control is None else replace(problem,
+                                                               initial_control=initial_control)
+        return solve(task, solver=other, cache=cache, yardstick=False)
+    hooks = (log, consult, verifier)
     times = {}
     t0 = time.perf_counter()
     try:

@@ -241,3 +241,14 @@ def refine(control: Control, times) -> Control:
     bp = np.union1d(control.breakpoints, np.clip(np.asarray(times, float), 0.0, control.T))
     mid = 0.5 * (bp[:-1] + bp[1:])
     return Control(bp, control.params[control.segment_of(mid)], control.function, control.kind)
+
+
+def random_fourier(rng: np.random.Generator, T: float, scale: float, limits) -> Control:
+    """A seeded random control: a constant and two harmonics per input, amplitudes uniform in
+    [-scale, scale], shrunk so that |u_j| <= limits[j] everywhere (inf: no limit)."""
+    m = len(limits)
+    a0 = rng.uniform(-scale, scale, m)
+    cos, sin = (rng.uniform(-scale, scale, (m, 2)) for _ in range(2))
+    total = np.abs(a0) + np.abs(cos).sum(1) + np.abs(sin).sum(1)
+    shrink = np.minimum(1.0, np.asarray(limits, float) / np.maximum(total, 1e-300))[:, None]
+    return fourier(T, a0 * shrink[:, 0], cos * shrink, sin * shrink)

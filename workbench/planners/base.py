@@ -107,12 +107,14 @@ class Planner:
         verification = self._verify(control) if self._verify is not None else None
         return float("inf") if verification is None else verification.endpoint_error
 
-    def consult(self, planner: str):
-        """Another planner's verified result on the same problem (a warm start); given by
-        the driver, so that planners never import it."""
+    def consult(self, planner: str, initial_control: Control | None = None):
+        """Another planner's verified result on the same problem (a warm start), from the
+        problem's initial control or from ``initial_control``; given by the driver, so that
+        planners never import it."""
         if self._consult is None:
             raise RuntimeError("this planner was built without a driver to consult")
-        return self._consult(planner)
+        return self._consult(planner) if initial_control is None else \
+            self._consult(planner, initial_control)
 
     def consult_applies(self, planner: str) -> str | None:
         """Why another planner does not apply to this problem (None: it does)."""
