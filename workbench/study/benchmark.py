@@ -1,4 +1,5 @@
-"""``nhplan bench``: build and solve times of every planner on one problem.
+"""``nhplan bench``: build and solve times of every planner on one problem, then the speed
+ratios of issue 22 measured in the same run (:func:`ratios`).
 
 Each figure is the median over ``repeat`` fresh runs (a new planner, new CasADi
 functions, every time).  Machines are shared and noisy: compare figures within one
@@ -7,8 +8,16 @@ run, not across runs.
 
 from __future__ import annotations
 
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
 
 from ..planners import PLANNERS
 from ..solve import solve
@@ -39,6 +48,8 @@ def run(problem_path: str, repeat: int = 5, solvers: str | None = None) -> list[
               f"{err} ({r.status})")
     if "lji" in names:
         scaling(problem, repeat)
+    if solvers is None:
+        ratios(Path(problem_path).parent, repeat)
     return rows
 
 
@@ -56,3 +67,125 @@ def scaling(problem, repeat: int, grid=(100, 200, 400, 800)) -> None:
         base = base or t
         print(f"    N = {N:<5} {1e3 * t:8.2f} ms/iteration   x{t / base:5.2f}   "
               f"iterations {r.iterations}, verified error {r.endpoint_error:.2e}")
+
+
+def _median_solve(problem, name, settings, repeat):
+    runs = [solve(problem, solver=name, settings=settings, yardstick=False)
+            for _ in range(max(1, repeat))]
+    return statistics.median(r.times["solve"] for r in runs), runs[-1]
+
+
+def ratios(folder: Path, repeat: int = 3) -> dict:
+    """The ratios of issue 22, each from runs in this one call (medians of ``repeat``; the
+    constrained LJI, a minute or more, once): fatrop/ipopt solve time on src_paper and
+    src_constrained, lji_energy/ipopt on src_paper, the constrained LJI/ipopt on
+    src_constrained, ipopt/plain Opti script per iteration on src_constrained, and the CPU
+    of ``nhplan solve src_paper.yaml`` over that of ``python -c 'import casadi'``."""
+    paper, constrained = folder / "src_paper.yaml", folder / "src_constrained.yaml"
+    if not (paper.exists() and constrained.exists()):
+        print(f"  ratios: need src_paper.yaml and src_constrained.yaml in {folder}; skipped")
+        return {}
+    out = {}
+    print(f"  ratios (medians of {repeat}; solve times, verification excluded):")
+    pb, pc = load_problem(paper), load_problem(constrained)
+    for label, problem in (("src_paper", pb), ("src_constrained", pc)):
+        base = dict(problem.settings.get("ipopt", {}))
+        for expand in (False, True):
+            t_i, r_i = _median_solve(problem, "ipopt", {**base, "expand": expand}, repeat)
+            t_f, r_f = _median_solve(problem, "ipopt", {**base, "expand": expand,
+                                                        "solver": "fatrop"}, repeat)
+            key = f"fatrop/ipopt {label}" + (" expanded" if expand else "")
+            out[key] = t_f / t_i
+            print(f"    {key:<38} {out[key]:6.2f}   ({t_f:.3f} s, {r_f.iterations} it, "
+                  f"energy {r_f.energy:.9g} / {t_i:.3f} s, {r_i.iterations} it, energy "
+                  f"{r_i.energy:.9g})")
+    t_i, _ = _median_solve(pb, "ipopt", None, repeat)
+    t_e, r_e = _median_solve(pb, "lji_energy", None, repeat)
+    out["lji_energy/ipopt src_paper"] = t_e / t_i
+    print(f"    {'lji_energy/ipopt src_paper':<38} {t_e / t_i:6.2f}   ({t_e:.3f} s, "
+          f"{r_e.iterations} it / {t_i:.3f} s)")
+    t_ci, r_ci = _median_solve(pc, "ipopt", None, repeat)
+    t_cl, r_cl = _median_solve(pc, "lji", None, 1)
+    out["constrained lji/ipopt src_constrained"] = t_cl / t_ci
+    print(f"    {'constrained lji/ipopt src_constrained':<38} {t_cl / t_ci:6.2f}   ({t_cl:.1f} s, "
+          f"{r_cl.status.value}, start {r_cl.extra.get('start')} / {t_ci:.2f} s; one LJI run)")
+    per_it = t_ci / max(1, r_ci.iterations)
+    plain = [plain_opti(pc) for _ in range(max(1, repeat))]
+    t_p = statistics.median(t / max(1, k) for t, k, _ in plain)
+    out["ipopt/plain Opti per iteration"] = per_it / t_p
+    print(f"    {'ipopt/plain Opti per iteration':<38} {per_it / t_p:6.2f}   "
+          f"({1e3 * per_it:.2f} ms x {r_ci.iterations} it / {1e3 * t_p:.2f} ms x "
+          f"{plain[-1][1]} it, energy {plain[-1][2]:.9g})")
+    out["startup/import casadi"] = startup(paper, repeat)
+    print("    compiled/plain                         not built (no compiled functions yet)")
+    return out
+
+
+def startup(problem: Path, repeat: int = 3) -> float:
+    """CPU (user + system) of ``nhplan solve PROBLEM`` over ``python -c 'import casadi'``,
+    medians of fresh interpreters; bytecode cached in a temporary folder (as after an
+    install), whatever PYTHONDONTWRITEBYTECODE says."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        base = [sys.executable, "-X", f"pycache_prefix={cache}"]
+
+        def cpu(args):
+            before = os.times()
+            subprocess.run(base + args, env=env, stdout=subprocess.DEVNULL,
+                           stderr=subprocess.DEVNULL, check=False)
+            after = os.times()
+            return (after.children_user - before.children_user
+                    + after.children_system - before.children_system)
+
+        solve_cmd = ["-m", "workbench", "solve", str(problem)]
+        cpu(solve_cmd)                                       # fills the bytecode cache
+        bare = statistics.median(cpu(["-c", "import casadi"]) for _ in range(max(3, repeat)))
+        full = statistics.median(cpu(solve_cmd) for _ in range(max(3, repeat)))
+    print(f"    {'startup/import casadi':<38} {full / bare:6.2f}   (nhplan solve "
+          f"{problem.name}: {full:.2f} s CPU / import casadi {bare:.2f} s)")
+    return full / bare
+
+
+def plain_opti(problem, N: int = 100, M: int = 4, margin: float = 1e-4):
+    """The issue's yardstick: a plain Opti script of ipopt's transcription (piecewise-constant
+    controls, M RK4 sub-steps, the constraints at the nodes and sub-steps with the margin),
+    from the straight line; returns (solve seconds, iterations, energy)."""
+    model, cons = problem.model, problem.constraints
+    n, m, h = model.n, model.m, problem.T / N
+    opti = ca.Opti()
+    X, U = opti.variable(n, N + 1), opti.variable(m, N)
+    x, u = ca.SX.sym("x", n), ca.SX.sym("u", m)
+    gx, gc = cons.state_g(model, x), cons.control_g(model, u)
+    gq, gu = ca.Function("gq", [x], [gx]), ca.Function("gu", [u], [gc])
+    f = model.dynamics
+    opti.minimize(h * ca.sumsqr(U))
+    opti.subject_to(X[:, 0] == problem.q0)
+    opti.subject_to(X[:, -1] == problem.qd)
+    dt = h / M
+    for k in range(N):
+        xk, uk = X[:, k], U[:, k]
+        for s in range(M):
+            k1 = f(xk, uk)
+            k2 = f(xk + dt / 2 * k1, uk)
+            k3 = f(xk + dt / 2 * k2, uk)
+            k4 = f(xk + dt * k3, uk)
+            xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            if s < M - 1 and gx.numel():
+                opti.subject_to(gq(xk) >= margin)
+        opti.subject_to(X[:, k + 1] == xk)
+        if 0 < k and gx.numel():
+            opti.subject_to(gq(X[:, k]) >= margin)
+        if gc.numel():
+            opti.subject_to(gu(uk) >= 0)
+    opti.set_initial(X, np.linspace(problem.q0, problem.qd, N + 1).T)
+    opti.set_initial(U, np.asarray(problem.initial_control(h * (np.arange(N) + 0.5))).reshape(N, m).T)
+    opti.solver("ipopt", {"print_time": False, "expand": True}, {"print_level": 0, "sb": "yes", "tol": 1e-10,
+                                                  "constr_viol_tol": 1e-12})
+    t0 = time.perf_counter()
+    try:
+        sol = opti.solve()
+        energy = float(sol.value(opti.f))
+    except RuntimeError:
+        energy = float("nan")
+    seconds = time.perf_counter() - t0
+    return seconds, int(opti.stats().get("iter_count", 0)), energy
