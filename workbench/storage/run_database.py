@@ -158,18 +158,26 @@ class RunDatabase:
         try:
             if create:
                 self.conn = sqlite3.connect(str(self.path), timeout=30)
-            else:                          # reading: the file is not changed
+            elif os.access(self.path, os.W_OK) and os.access(self.path.parent, os.W_OK):
+                # reading: the file is not changed (query_only), and closing removes the
+                # -wal and -shm files SQLite makes beside a WAL database (mode=ro leaves them)
+                self.conn = sqlite3.connect(str(self.path), timeout=30)
+                self.conn.execute("PRAGMA query_only = ON")
+            else:                          # a file or folder we may not write: read-only
                 self.conn = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro",
                                             uri=True, timeout=30)
             self._check(create, empty_ok)
             if create:
                 self.conn.execute("PRAGMA journal_mode=WAL")
                 self.conn.execute("PRAGMA synchronous=NORMAL")
-        except sqlite3.Error as exc:
+        except InputError:
+            self.close()
+            raise
+        except (sqlite3.Error, ValueError) as exc:      # ValueError: text that is not UTF-8
             self.close()
             raise InputError(f"{self.path}: not a run database of nhplan ({_reason(exc)}); "
                              f"{FIX}") from None
-        except InputError:
+        except BaseException:
             self.close()
             raise
 
@@ -242,7 +250,7 @@ class RunDatabase:
     def _query(self, query: str, args=()) -> list:
         try:
             return self.conn.execute(query, args).fetchall()
-        except sqlite3.Error as exc:
+        except (sqlite3.Error, ValueError) as exc:      # ValueError: text that is not UTF-8
             raise InputError(f"{self.path}: cannot read the run database ({_reason(exc)}); "
                              f"{FIX}") from None
 
@@ -375,7 +383,8 @@ def parse_json(text: str, refuse) -> object:
 def check_database(path: str | Path, where: str = "--db") -> None:
     """Refuse, without creating or changing anything, a path that cannot be a run database:
     a folder, a name ending in '/', an over-long name, an existing file that is not one of
-    nhplan's run databases (checked as :class:`RunDatabase` checks it)."""
+    nhplan's run databases (checked as :class:`RunDatabase` checks it, and every run and
+    sweep in it read back as :meth:`RunDatabase.runs` checks them)."""
     check_path(path, where)
     if str(path).endswith(("/", os.sep)):
         raise InputError(f"{where}: {str(path)[:200]} ends with '/', which names a folder; "
@@ -386,7 +395,10 @@ def check_database(path: str | Path, where: str = "--db") -> None:
     except OSError as exc:
         raise InputError(f"{where}: cannot use {target}: {exc.strerror}") from None
     if exists:
-        RunDatabase(target, create=False, where=where, empty_ok=True).close()
+        with RunDatabase(target, create=False, where=where, empty_ok=True) as db:
+            if db.conn.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]:
+                db.sweeps()              # every stored value readable: a damaged row is
+                db.runs()                # refused before a sweep appends to the database
 
 
 def read_control(path: Path, run_id: int, where: str) -> dict:
