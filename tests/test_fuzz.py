@@ -1,12 +1,18 @@
-"""The fuzz suite in CI: a few hundred seeded mutants of nhplan's own input files, each run
-as `nhplan ...` would run it, and some as real processes (the 10,000-case run is
-`nhplan bench-fuzz`).  Every case must end in one clear line (exit 2), a verified plan
-(exit 0), a planner failure with a status (exit 1) or a verdict, within the time limit,
-without writing outside --out."""
+"""The fuzz suite in CI: a few hundred seeded mutants of nhplan's own input files (problems,
+settings, model files, equivalences, result files, run databases, URDF, sweep files) and
+hostile command lines, each run as `nhplan ...` would run it, and some as real processes
+(the 10,000-case run is `nhplan bench-fuzz`).  Every case must end in one clear line
+(exit 2), a verified plan (exit 0), a planner failure with a status (exit 1) or a verdict,
+within the time limit, without writing outside --out, and a sweep refused leaves its run
+database as it was."""
+
+import sqlite3
 
 from conftest import ROOT
 from workbench.cli import main
 from workbench.study import fuzzing
+
+NEW_KINDS = {"database": 4, "urdf": 2, "sweep": 1, "cli": 2}
 
 
 def test_a_seeded_fuzz_run_finds_no_defect():
@@ -46,3 +52,50 @@ def test_the_judge_catches_each_kind_of_defect(tmp_path):
     assert judge(0).is_defect                            # exit 0 but no result.json
     (tmp_path / "stray.txt").write_text("x")
     assert "wrote outside --out" in judge(2, "nhplan: error: x", before={}).defect
+
+
+def test_run_databases_urdf_sweep_files_and_arguments_find_no_defect():
+    """Issue 26: run databases of every shape (another schema, triggers, zeroed and truncated
+    pages, flipped bytes, control JSON that is NULL, a blob, invalid, 10,000 deep or NaN,
+    ids like #², # 1, #, #10^30) as warm starts, for sweep-report and appended to by sweep;
+    URDF that is no tree or has NaN, 4-component or huge numbers, or 1100 links; sweep files;
+    --db, --out, --scheduler, --workers, --control and names that cannot work."""
+    corpus = fuzzing.Corpus.load(ROOT)
+    outcomes = fuzzing.run(corpus, cases=100, seed=2626, jobs=2, cli_cases=2, time_limit=300,
+                           main=main, kinds=NEW_KINDS)
+    found = fuzzing.summary(outcomes)
+    assert not found["defects"], "\n".join(f"{o.case.describe()}: {o.defect}"
+                                           for o in found["defects"])
+    kinds = {o.case.kind for o in outcomes}
+    assert kinds == set(NEW_KINDS)
+    uses = {o.case.argv[0] for o in outcomes if o.case.kind == "database"}
+    assert {"solve", "sweep-report", "sweep"} <= uses
+    assert found["counts"].get("clean_error", 0) > 60
+
+
+def test_the_database_and_urdf_mutators_are_reproducible():
+    corpus = fuzzing.Corpus.load(ROOT)
+    for kind in ("database", "urdf", "sweep", "cli"):
+        a = fuzzing.make_case(corpus, 9, 3, {kind: 1})
+        b = fuzzing.make_case(corpus, 9, 3, {kind: 1})
+        assert a.files == b.files and a.argv == b.argv and a.kind == kind
+
+
+def test_the_judge_catches_a_refused_sweep_that_changed_its_database(tmp_path):
+    corpus = fuzzing.Corpus.load(ROOT)
+    case = fuzzing.make_case(corpus, 0, 1, {"sweep": 1})
+    (tmp_path / "out").mkdir()
+    db = tmp_path / "out" / "runs.sqlite"
+    case.files["out/runs.sqlite"] = corpus.database
+    db.write_bytes(corpus.database + b"x")             # changed by a sweep that was refused
+    before = fuzzing._snapshot(tmp_path)
+    found = fuzzing._judge(case, 2, "", "nhplan: error: x", 1.0, tmp_path, before)
+    assert "changed its database" in found.defect
+    db.write_bytes(corpus.database)
+    conn = sqlite3.connect(db)
+    conn.execute("PRAGMA foreign_keys = OFF")
+    conn.execute("INSERT INTO controls VALUES (99, '{}')")      # a control without its run
+    conn.commit()
+    conn.close()
+    found = fuzzing._judge(case, 0, "", "", 1.0, tmp_path, fuzzing._snapshot(tmp_path))
+    assert "without their run" in found.defect

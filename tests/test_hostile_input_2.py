@@ -92,6 +92,13 @@ def _not_utf8(path):                     # a byte flip inside the stored control
     conn.close()
 
 
+def _schema_not_utf8(path):             # a flipped byte in the schema's own text
+    data = bytearray(path.read_bytes())
+    at = data.index(b"runs_by_task")
+    data[at + 2] = 0xF5
+    path.write_bytes(data)
+
+
 SHAPES = {
     "a missing column": (["DROP TABLE controls",
                           "CREATE TABLE controls (run_id INTEGER PRIMARY KEY, other TEXT)"],
@@ -114,6 +121,7 @@ SHAPES = {
     "a zeroed page": ([], _zero_page, "damaged"),
     "a truncated file": ([], _truncate, "damaged"),
     "text that is not UTF-8": ([], _not_utf8, "not UTF-8"),
+    "a schema that is not UTF-8": ([], _schema_not_utf8, "not UTF-8"),
 }
 
 
@@ -128,6 +136,7 @@ def test_warm_starts_from_run_databases_of_every_shape(tmp_path, shape):
         load_problem(tmp_path / "p.yaml")
     text = _one_line(info, "runs.sqlite")
     assert phrase.lower() in text.lower() and "secret" not in text
+    assert not list(tmp_path.glob("runs.sqlite-*"))      # no -wal or -shm left beside it
 
 
 @pytest.mark.parametrize("run_id", ["²", " 1", "", "1" + "0" * 30, "-1", "0", "1.0"])

@@ -25,6 +25,7 @@ import json
 import os
 import random
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -91,6 +92,9 @@ class Corpus:
     models: list = field(default_factory=list)
     equivalences: list = field(default_factory=list)
     result: bytes = b""
+    database: bytes = b""           # a run database of one run (its control) and one sweep
+    urdf: bytes = b""
+    sweep: bytes = b""
 
     @classmethod
     def load(cls, root: str | Path) -> "Corpus":
@@ -105,6 +109,9 @@ class Corpus:
         corpus = cls(root, problems, configs, sorted(LIBRARY.glob("*.yaml")),
                      sorted((LIBRARY.parent / "equivalences").glob("*.yaml")))
         corpus.result = _a_result(root)
+        corpus.database = _a_database(corpus.result)
+        corpus.urdf = (root / "configs" / "robots" / "three_link.urdf").read_bytes()
+        corpus.sweep = SWEEP.encode()
         return corpus
 
 
@@ -115,6 +122,209 @@ def _a_result(root: Path) -> bytes:
     from ..solve import solve
     result = solve(load_problem(root / "problems" / "src_paper.yaml"), "sinusoid")
     return json.dumps(result_dict(result), indent=1).encode()
+
+
+SWEEP = """name: tiny
+description: two draws of the chained form's goal, two horizons
+problem: ../problems/library/chained_3.yaml
+seed: 3
+samples: 2
+axes:
+  goal.x1: {uniform: [0.5, 1.0]}
+  horizon: {values: [5, 10]}
+planners: [sinusoid, {name: sinusoid, label: again, settings: {refinements: 2}}]
+"""
+"""The sweep file of sweep cases: eight closed-form runs of a few milliseconds each."""
+
+
+def _a_database(result: bytes) -> bytes:
+    """A run database as ``nhplan sweep`` writes it: one sweep, two runs, one control (that of
+    the result file, a warm start for the paper's task)."""
+    from ..storage.run_database import COLUMNS, RunDatabase
+    control = json.loads(result)["control"]
+    with tempfile.TemporaryDirectory(prefix="nhplan-fuzz-db-") as folder:
+        path = Path(folder) / "runs.sqlite"
+        with RunDatabase(path) as db:
+            db.register_sweep("tiny", {"name": "tiny", "description": "", "file": "tiny.yaml",
+                                       "seed": 3, "samples": 2, "repeat": 1,
+                                       "axes": [{"path": "goal.x1", "kind": "uniform",
+                                                 "values": [], "low": 0.5, "high": 1.0},
+                                                {"path": "horizon", "kind": "values",
+                                                 "values": [5.0, 10.0], "low": 0, "high": 0}],
+                                       "planners": [{"label": "sinusoid", "name": "sinusoid",
+                                                     "settings": {}}]}, "2026-01-01T00:00:00")
+            for i, energy in enumerate((0.9, None)):
+                row = {c: None for c in COLUMNS}
+                row.update(run_key=f"k{i}", sweep="tiny", task=i, repeat=0, planner="sinusoid",
+                           solver="sinusoid", settings={}, inputs={"goal.x1": 0.6 + i / 10,
+                                                                   "horizon": 5.0},
+                           problem_hash="h", problem={}, status="solved" if i == 0 else
+                           "infeasible", success=1 - i, message="", energy=energy,
+                           endpoint_error=1e-12 if i == 0 else None, solve_time=0.01,
+                           warnings=[], versions={}, worker="w:1",
+                           finished="2026-01-01T00:00:01")
+                db.insert(row, control if i == 0 else None)
+            db.conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+        return path.read_bytes()
+
+
+DATABASE_SQL = [
+    "DROP TABLE controls", "DROP TABLE sweeps", "ALTER TABLE runs DROP COLUMN energy",
+    "ALTER TABLE runs ADD COLUMN secret TEXT", "CREATE TABLE other (x)", "CREATE VIEW v AS SELECT 1",
+    "CREATE INDEX extra ON runs (energy)",
+    "CREATE TRIGGER t BEFORE INSERT ON runs BEGIN SELECT RAISE(FAIL, 'no'); END",
+    "CREATE TRIGGER t AFTER INSERT ON runs BEGIN DELETE FROM sweeps; END",
+    "UPDATE controls SET control = x'00ff'", "UPDATE controls SET control = '{bad'",
+    "UPDATE controls SET control = '" + "[" * 10000 + "]" * 10000 + "'",
+    "UPDATE controls SET control = 'null'", "UPDATE controls SET control = '5'",
+    "UPDATE controls SET control = '[]'", "UPDATE controls SET control = CAST(x'7bff22' AS TEXT)",
+    "UPDATE controls SET control = replace(control, '0.0, ', 'NaN, ')",
+    "UPDATE controls SET control = replace(control, '0.0, ', '1e999, ')",
+    "UPDATE controls SET control = replace(control, 'breakpoints', 'x')",
+    "UPDATE controls SET control = replace(control, ']', '], \"extra\": 1e400', 1)",
+    "UPDATE runs SET energy = 'lots'", "UPDATE runs SET energy = 9e999",
+    "UPDATE runs SET energy = -1", "UPDATE runs SET inputs = '[1]'",
+    "UPDATE runs SET inputs = '{}'", "UPDATE runs SET success = 7",
+    "UPDATE runs SET status = x'00'", "UPDATE runs SET warnings = 'null'",
+    "UPDATE runs SET task = 'two'", "UPDATE runs SET solve_time = -5",
+    "UPDATE runs SET settings = '" + "{\"a\":" * 5000 + "1" + "}" * 5000 + "'",
+    "UPDATE sweeps SET spec = '{\"axes\": 5}'",
+    "UPDATE sweeps SET spec = '{\"planners\": [{\"label\": 3}]}'",
+    "UPDATE sweeps SET spec = '[]'", "UPDATE sweeps SET name = x'01'",
+    "PRAGMA user_version = 7", "PRAGMA application_id = 42", "PRAGMA user_version = 0",
+    "DELETE FROM controls", "DELETE FROM runs", "DELETE FROM sweeps",
+    "UPDATE runs SET id = 9223372036854775807 WHERE id = 1",
+]
+"""Changes of a run database: another schema, a trigger, damaged values of every column."""
+RUN_IDS = ["1", "1", "2", "3", "²", " 1", "1 ", "", "10^30", "1" + "0" * 30, "0", "-1", "1.0",
+           "\u0661", "9223372036854775807", "9223372036854775808", "0x1", "#1"]
+"""What follows ``runs.sqlite#`` in a warm start (only 1 has a control)."""
+
+
+def mutate_database(rng: random.Random, data: bytes):
+    """One or two changes of a run database's file: SQL on it (:data:`DATABASE_SQL`) or its
+    bytes (a page zeroed, the file truncated, bytes flipped, the header overwritten)."""
+    import sqlite3
+    done = []
+    for _ in range(rng.randint(1, 2)):
+        op = rng.choice(["sql"] * 6 + ["zero", "truncate", "flip", "header"])
+        if op == "sql":
+            statement = rng.choice(DATABASE_SQL)
+            with tempfile.TemporaryDirectory(prefix="nhplan-fuzz-db-") as folder:
+                path = Path(folder) / "runs.sqlite"
+                path.write_bytes(data)
+                conn = sqlite3.connect(path)
+                try:
+                    conn.execute("PRAGMA journal_mode=DELETE")
+                    conn.executescript(statement)
+                    conn.commit()
+                    conn.execute("PRAGMA journal_mode=WAL")
+                    conn.close()
+                    data = path.read_bytes()
+                    done.append(f"sql {statement[:60]}")
+                except (sqlite3.Error, ValueError) as exc:       # a damaged file: as it is
+                    conn.close()
+                    done.append(f"sql {statement[:40]} (refused by SQLite: {str(exc)[:40]})")
+        elif op == "zero" and len(data) > 4096:
+            page = rng.randrange(len(data) // 4096)
+            data = data[:page * 4096] + bytes(4096) + data[(page + 1) * 4096:]
+            done.append(f"page {page + 1} zeroed")
+        elif op == "truncate" and data:
+            data = data[:rng.randrange(len(data))]
+            done.append("truncated")
+        elif op == "flip" and data:
+            buf = bytearray(data)
+            for _ in range(rng.randint(1, 40)):
+                buf[rng.randrange(len(buf))] = rng.randrange(256)
+            data = bytes(buf)
+            done.append("bytes flipped")
+        else:
+            data = b"SQLite format 2\x00" + data[16:] if rng.random() < 0.5 else \
+                bytes(100) + data[100:]
+            done.append("header overwritten")
+    return data, done
+
+
+URDF_VALUES = ["nan", "inf", "-inf", "1e308", "1e400", "1 2 3 4", "", "abc", "1e-320", "-1", "0",
+               "0.5 0", "NaN NaN NaN", "0 0 0", "1e9 0 0", "\u0661 0 0", "0x1 0 0"]
+"""Hostile values of a URDF's numeric attributes (xyz, rpy, mass, inertia)."""
+
+
+def _urdf_chain(n: int) -> bytes:
+    link = ('<link name="l{i}"><inertial><origin xyz="0.25 0 0" rpy="0 0 0"/><mass value="3"/>'
+            '<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.06"/></inertial></link>')
+    joint = ('<joint name="j{i}" type="revolute"><parent link="l{p}"/><child link="l{i}"/>'
+             '<origin xyz="0.5 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/></joint>')
+    body = "".join(link.format(i=i) + (joint.format(i=i, p=i - 1) if i else "")
+                   for i in range(n + 1))
+    return f'<?xml version="1.0"?><robot name="chain">{body}</robot>'.encode()
+
+
+def mutate_urdf(rng: random.Random, data: bytes):
+    """One or two structural changes of a URDF (a duplicate link, a cycle, a bad number, an
+    element removed, a dangling joint, another joint type, a chain of many links) or, at
+    times, of its text."""
+    import xml.etree.ElementTree as ElementTree
+    done = []
+    for _ in range(rng.randint(1, 2)):
+        try:
+            root = ElementTree.fromstring(data)
+        except ElementTree.ParseError:
+            root = None
+        op = rng.choice(["duplicate", "cycle", "number", "number", "number", "delete",
+                         "dangling", "type", "chain", "name", "text"])
+        if root is None or op == "text":
+            data, what = textual(rng, data)
+            done.append(what)
+            continue
+        links, joints = root.findall("link"), root.findall("joint")
+        if op == "duplicate" and links:
+            copy = ElementTree.fromstring(ElementTree.tostring(rng.choice(links)))
+            root.append(copy)
+            done.append(f"link {copy.get('name')!r} twice")
+        elif op == "cycle":
+            for name in ("ca", "cb"):
+                root.append(ElementTree.fromstring(
+                    f'<link name="{name}"><inertial><mass value="1"/><inertia ixx="1" ixy="0" '
+                    f'ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'))
+            for name, a, b in (("jab", "ca", "cb"), ("jba", "cb", "ca")):
+                root.append(ElementTree.fromstring(
+                    f'<joint name="{name}" type="revolute"><parent link="{a}"/><child '
+                    f'link="{b}"/><axis xyz="0 0 1"/></joint>'))
+            done.append("an unreachable cycle")
+        elif op == "number":
+            elements = [e for e in root.iter() if set(e.attrib) & {"xyz", "rpy", "value", "ixx",
+                                                                  "izz", "iyy"}]
+            if elements:
+                e = rng.choice(elements)
+                key = rng.choice(sorted(set(e.attrib) & {"xyz", "rpy", "value", "ixx", "izz",
+                                                         "iyy"}))
+                e.set(key, rng.choice(URDF_VALUES))
+                done.append(f"<{e.tag}> {key} = {e.get(key)!r}")
+        elif op == "delete":
+            parents = [(p, c) for p in root.iter() for c in p]
+            p, c = rng.choice(parents)
+            p.remove(c)
+            done.append(f"<{c.tag}> removed")
+        elif op == "dangling" and joints:
+            j = rng.choice(joints)
+            j.find(rng.choice(["parent", "child"])).set("link", rng.choice(["nowhere", ""]))
+            done.append(f"joint {j.get('name')!r} dangling")
+        elif op == "type" and joints:
+            j = rng.choice(joints)
+            j.set("type", rng.choice(["prismatic", "floating", "planar", "spherical", ""]))
+            done.append(f"joint {j.get('name')!r} of type {j.get('type')!r}")
+        elif op == "chain":
+            n = rng.choice([5, 33, 1100])
+            data = _urdf_chain(n)
+            done.append(f"a chain of {n} links")
+            continue
+        elif op == "name" and links:
+            e = rng.choice(links + joints)
+            e.set("name", rng.choice(["ｌｉｎｋ", "a\u200bb", "x" * 300, "", "base link"]))
+            done.append(f"a {e.tag} renamed")
+        data = ElementTree.tostring(root)
+    return data, done
 
 
 # -- mutations -------------------------------------------------------------------------
@@ -136,17 +346,17 @@ def _get(data, path):
     return data
 
 
-def structured(rng: random.Random, data):
+def structured(rng: random.Random, data, hostile=HOSTILE):
     """One change of a parsed document; returns (data, description)."""
     paths = [p for p in _paths(data) if p]
     if not paths or not isinstance(data, (dict, list)):
-        return rng.choice(HOSTILE), "the whole document replaced"
+        return rng.choice(hostile), "the whole document replaced"
     path = rng.choice(paths)
     parent, key = _get(data, path[:-1]), path[-1]
     where = ".".join(map(str, path))
     op = rng.choice(("value", "value", "value", "delete", "add", "wrap", "type"))
     if op == "value":
-        value = rng.choice(HOSTILE)
+        value = rng.choice(hostile)
         parent[key] = value
         return data, f"{where} = {str(value)[:40]!r}"
     if op == "delete":
@@ -155,7 +365,7 @@ def structured(rng: random.Random, data):
     if op == "add" and isinstance(parent, dict):
         name = rng.choice(["extra", "N", "tol", "tolerance", "\x1b[2Jkey", "ke\u200by", "Model",
                            "solver", "x" * 300, "parameters"])
-        parent[name] = rng.choice(HOSTILE)
+        parent[name] = rng.choice(hostile)
         return data, f"{where[:60]}: key {name[:20]!r} added"
     if op == "wrap":
         parent[key] = [parent[key]] if rng.random() < 0.5 else {"value": parent[key]}
@@ -194,7 +404,7 @@ def textual(rng: random.Random, text: bytes):
     return text.replace(b"  ", b"\t", 1), "a tab for indentation"
 
 
-def mutate(rng: random.Random, original: bytes, json_file: bool = False):
+def mutate(rng: random.Random, original: bytes, json_file: bool = False, hostile=HOSTILE):
     """One to three mutations of a file's bytes; returns (bytes, descriptions)."""
     done, data = [], original
     for _ in range(rng.randint(1, 3)):
@@ -205,7 +415,7 @@ def mutate(rng: random.Random, original: bytes, json_file: bool = False):
             except Exception:                     # noqa: BLE001 - already broken: mutate text
                 doc = None
             if doc is not None:
-                doc, what = structured(rng, doc)
+                doc, what = structured(rng, doc, hostile)
                 try:
                     data = (json.dumps(doc) if json_file else
                             yaml.safe_dump(doc, allow_unicode=True, sort_keys=False)).encode()
@@ -218,12 +428,21 @@ def mutate(rng: random.Random, original: bytes, json_file: bool = False):
     return data, done
 
 
-def make_case(corpus: Corpus, seed: int, index: int) -> Case:
-    """The case ``index`` of the run seeded ``seed`` (reproducible from the two)."""
+KINDS = {"problem": 44, "settings": 9, "model": 8, "equivalence": 5, "result": 7,
+         "database": 12, "urdf": 7, "sweep": 4, "cli": 4}
+"""The kinds of case and their weights: which input is mutated."""
+SWEEP_HOSTILE = [v for v in HOSTILE if v != 20001] + [3]
+"""Hostile values for sweep files: 20001 samples would be a valid sweep of 80,000 runs."""
+SWEEP_ARGS = ["--workers", "1", "--no-progress"]
+
+
+def make_case(corpus: Corpus, seed: int, index: int, kinds: dict | None = None) -> Case:
+    """The case ``index`` of the run seeded ``seed`` (reproducible from the two and
+    ``kinds``, the weights of the kinds of case: default :data:`KINDS`)."""
     rng = random.Random(f"{seed}:{index}")
     files = dict(corpus.configs)
-    kind = rng.choices(["problem", "settings", "model", "equivalence", "result"],
-                       [60, 12, 10, 8, 10])[0]
+    weights = KINDS if kinds is None else kinds
+    kind = rng.choices(list(weights), list(weights.values()))[0]
     out = ["--out", "out"]
     if kind == "problem":
         path = rng.choice(corpus.problems)
@@ -252,6 +471,51 @@ def make_case(corpus: Corpus, seed: int, index: int) -> Case:
         target = f"equivalences/{path.name}"
         files[target], mutations = mutate(rng, path.read_bytes())
         argv = ["check", target]
+    elif kind == "database":
+        use = rng.choice(["warm", "warm", "report", "sweep"])
+        target = "out/runs.sqlite" if use == "sweep" else "db/runs.sqlite"
+        files[target], mutations = mutate_database(rng, corpus.database)
+        if use == "warm":
+            run_id = rng.choice(RUN_IDS)
+            mutations.append(f"warm start from #{run_id[:12]!r}")
+            warm = yaml.safe_load((corpus.root / "problems/src_paper.yaml").read_text())
+            warm["initial_control"] = {"result": f"../db/runs.sqlite#{run_id}"}
+            files["problems/warm.yaml"] = yaml.safe_dump(warm).encode()
+            argv = ["solve", "problems/warm.yaml", *out, "--quiet", "--solver",
+                    rng.choice(["lji", "ipopt"])]
+        elif use == "report":
+            argv = ["sweep-report", target, "--out", "out/report"]
+        else:
+            files["sweeps/tiny.yaml"] = corpus.sweep
+            files["problems/library/chained_3.yaml"] = (
+                corpus.root / "problems/library/chained_3.yaml").read_bytes()
+            files["out/.keep"] = b""
+            argv = ["sweep", "sweeps/tiny.yaml", "--db", target, *SWEEP_ARGS]
+    elif kind == "urdf":
+        target = "configs/robots/r.urdf"
+        files[target], mutations = mutate_urdf(rng, corpus.urdf)
+        task = yaml.safe_load((corpus.root / "problems/urdf_three_link.yaml").read_text())
+        task["model"]["urdf"] = "../configs/robots/r.urdf"
+        files["problems/u.yaml"] = yaml.safe_dump(task).encode()
+        argv = (["singular", "problems/u.yaml"] if rng.random() < 0.7 else
+                ["solve", "problems/u.yaml", *out, "--quiet", "--solver", "ipopt"])
+    elif kind == "sweep":
+        target = "sweeps/tiny.yaml"
+        files[target], mutations = mutate(rng, corpus.sweep, hostile=SWEEP_HOSTILE)
+        files["problems/library/chained_3.yaml"] = (
+            corpus.root / "problems/library/chained_3.yaml").read_bytes()
+        files["out/.keep"] = b""
+        argv = ["sweep", target, "--db", "out/runs.sqlite", *SWEEP_ARGS]
+    elif kind == "cli":
+        target = "(arguments)"
+        files["sweeps/tiny.yaml"] = corpus.sweep
+        files["problems/library/chained_3.yaml"] = (
+            corpus.root / "problems/library/chained_3.yaml").read_bytes()
+        files["db/runs.sqlite"] = files["out/good.sqlite"] = corpus.database
+        files["db/foreign.sqlite"] = b"SQLite format 3\x00" + bytes(84) + b"not nhplan's"
+        files["out/.keep"] = b""
+        argv = _hostile_arguments(rng)
+        mutations = [" ".join(a[:30] for a in argv)[:120]]
     else:
         target = "results/r.json"
         files[target], mutations = mutate(rng, corpus.result, json_file=True)
@@ -261,6 +525,51 @@ def make_case(corpus: Corpus, seed: int, index: int) -> Case:
         argv = ["solve", "problems/warm.yaml", *out, "--quiet", "--solver",
                 rng.choice(["lji", "ipopt"])]
     return Case(index, kind, target, mutations, files, argv)
+
+
+LONG = "n" * 300
+DB_ARGS = ["out/r.sqlite/", f"out/{LONG}", f"out/{LONG}/r.sqlite", "/dev/null", "out", "db",
+           "/proc/nhplan.sqlite", "db/foreign.sqlite", "out/good.sqlite", "", "out/\x1b[2J",
+           "problems/library/chained_3.yaml"]
+OUT_ARGS = ["out/" + LONG, "/proc/nhplan-out", "problems/library/chained_3.yaml", "",
+            f"out/{LONG}/x", "/dev/null"]
+REPORT_ARGS = ["out", "out/", "db", "out/" + LONG, "/proc/nhplan-out/v.md", "", "/dev/null",
+               "/dev", f"out/{LONG}/v.md", "nowhere/v.md"]
+"""--out of check --paper: never a file the case has (overwriting it is what --out asks)."""
+SCHEDULERS = ["ucx://127.0.0.1:8786", "tls://127.0.0.1:8786", "inproc://x", "tcp://",
+              "tcp://127.0.0.1:99999", "ws://127.0.0.1:1", "", "\x1b[31m", "tcp://:1",
+              "tcp://127.0.0.1:notaport", "127.0.0.1"]
+CONTROLS = ["db/runs.sqlite#1", "db/runs.sqlite#²", "db/runs.sqlite#", "#1",
+            "db/runs.sqlite#" + "9" * 30, "db/foreign.sqlite#1", f"db/{LONG}#1",
+            "db/runs.sqlite/#1", "/etc/shadow", "/dev/zero"]
+
+
+def _hostile_arguments(rng: random.Random) -> list[str]:
+    """A command line with hostile arguments: run databases that are folders, over-long
+    names, devices or foreign files; transports other than tcp://; worker counts; output
+    folders that cannot be; warm starts by odd ids; names of models and planners."""
+    task, sweep = "problems/library/chained_3.yaml", "sweeps/tiny.yaml"
+    choice = rng.randrange(9)
+    if choice == 0:
+        return ["sweep", sweep, "--db", rng.choice(DB_ARGS), *SWEEP_ARGS]
+    if choice == 1:
+        return ["sweep", sweep, "--db", "out/r.sqlite", "--scheduler", rng.choice(SCHEDULERS)]
+    if choice == 2:
+        return ["sweep", sweep, "--db", "out/r.sqlite", "--no-progress", "--workers",
+                rng.choice(["0", "-1", "100000", "abc", "1e3", "", "2" * 40])]
+    if choice == 3:
+        return ["sweep-report", rng.choice(DB_ARGS), "--out", rng.choice(["out/rep"] + OUT_ARGS)]
+    if choice == 4:
+        return ["check", "--paper", "--out", rng.choice(REPORT_ARGS)]
+    if choice == 5:
+        return ["solve", task, "--out", rng.choice(OUT_ARGS), "--quiet", "--solver", "sinusoid"]
+    if choice == 6:
+        return ["models", rng.choice([LONG, "\x1b[2J", "ｕnicycle", "", "/dev/zero",
+                                      "/etc/shadow", "db/runs.sqlite", f"{LONG}/x", "unicycle"])]
+    if choice == 7:
+        return ["singular", task, "--control", rng.choice(CONTROLS)]
+    return [rng.choice(["settings", "solve", "sweep-report", "compare"]),
+            rng.choice([LONG, "\x1b[31m", "", "ｌｊｉ", "-", "--", "db/runs.sqlite"])]
 
 
 def _task_for(corpus: Corpus, model_path: Path, target: str) -> bytes:
@@ -293,7 +602,10 @@ def _snapshot(folder: Path) -> dict:
             info = p.lstat()
         except OSError:
             continue
-        out[str(rel)] = (info.st_size, info.st_mtime_ns)
+        # a folder by its existence only: reading a WAL database makes and removes its -wal
+        # and -shm files beside it (the folder's time changes, nothing is left)
+        out[str(rel)] = "folder" if stat.S_ISDIR(info.st_mode) else (info.st_size,
+                                                                     info.st_mtime_ns)
     return out
 
 
@@ -397,6 +709,11 @@ def _judge(case, rc, stdout, stderr, seconds, folder, before) -> Outcome:
         return outcome("defect", f"exit {rc}: {stderr.strip()[-300:]}")
     if "Traceback" in stderr:
         return outcome("defect", "a traceback on stderr")
+    if rc == 2 and case.argv[0] == "sweep" and "--db" in case.argv:
+        db = case.argv[case.argv.index("--db") + 1]
+        if db in case.files and (folder / db).is_file() and \
+                (folder / db).read_bytes() != case.files[db]:
+            return outcome("defect", f"a refused sweep changed its database {db}")
     if rc == 2:
         lines = stderr.strip().splitlines()
         if len(lines) != 1 or not lines[0].startswith("nhplan: error: "):
@@ -405,9 +722,16 @@ def _judge(case, rc, stdout, stderr, seconds, folder, before) -> Outcome:
             return outcome("defect", f"an error line of {len(lines[0])} characters or with "
                                      f"control characters: {lines[0][:120]!r}")
         return outcome("clean_error")
+    if case.argv[0] == "sweep" and "--db" in case.argv:
+        db = case.argv[case.argv.index("--db") + 1]
+        if db in case.files and (folder / db).is_file():
+            torn = _torn(folder / db, case.files[db], rc)
+            if torn:
+                return outcome("defect", torn)
     if case.argv[0] != "solve":
         return outcome("accepted" if rc == 0 else "refuted")
-    result = folder / "out" / "result.json"
+    out = case.argv[case.argv.index("--out") + 1] if "--out" in case.argv else "out"
+    result = folder / out / "result.json"
     if not result.is_file():
         return outcome("defect", f"exit {rc} without out/result.json")
     data = json.loads(result.read_text())
@@ -421,16 +745,55 @@ def _judge(case, rc, stdout, stderr, seconds, folder, before) -> Outcome:
     return outcome("planner_failure")
 
 
+def _torn(path: Path, before: bytes, rc) -> str:
+    """A run database after a sweep that wrote to it: whole (integrity_check ok, every
+    control belonging to a run), or the defect found."""
+    import sqlite3
+    if rc != 0:
+        return ""
+    try:
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        try:
+            if conn.execute("PRAGMA integrity_check").fetchone()[0] != "ok":
+                return f"the sweep left {path.name} damaged"
+            orphans = conn.execute("SELECT count(*) FROM controls WHERE run_id NOT IN "
+                                   "(SELECT id FROM runs)").fetchone()[0]
+            if orphans and orphans != _orphans(before):
+                return f"the sweep left {orphans} controls without their run"
+        finally:
+            conn.close()
+    except sqlite3.Error as exc:
+        return f"the sweep's database cannot be read afterwards ({str(exc)[:80]})"
+    return ""
+
+
+def _orphans(data: bytes) -> int:
+    import sqlite3
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "r.sqlite"
+        path.write_bytes(data)
+        try:
+            conn = sqlite3.connect(path)
+            try:
+                return conn.execute("SELECT count(*) FROM controls WHERE run_id NOT IN "
+                                    "(SELECT id FROM runs)").fetchone()[0]
+            finally:
+                conn.close()
+        except sqlite3.Error:
+            return -1
+
+
 def run(corpus: Corpus, cases: int, seed: int = 0, jobs: int = 2, cli_cases: int = 0,
-        time_limit: float = 60.0, progress=None, *, main) -> list[Outcome]:
+        time_limit: float = 60.0, progress=None, *, main, kinds: dict | None = None,
+        first: int = 0) -> list[Outcome]:
     """``cases`` in-process cases and ``cli_cases`` real processes, ``jobs`` at a time (one
     thread: children are forked from a process that runs nothing else meanwhile).
 
     ``main`` is the command line's entry point (argv -> exit code), run in the forked child
     of each in-process case; the command line passes its own, so that this module does not
     import the layer above it."""
-    todo = [(make_case(corpus, seed, i), False) for i in range(cases)]
-    todo += [(make_case(corpus, seed, cases + i), True) for i in range(cli_cases)]
+    todo = [(make_case(corpus, seed, first + i, kinds), False) for i in range(cases)]
+    todo += [(make_case(corpus, seed, first + cases + i, kinds), True) for i in range(cli_cases)]
     todo.reverse()
     running, outcomes = [], []
     while todo or running:
