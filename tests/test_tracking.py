@@ -104,10 +104,14 @@ def test_sensitivities_match_finite_differences(paper):
 
 def test_bad_perturbation_files_name_the_key(tmp_path):
     problem = load_problem(ROOT / "problems" / "src_paper.yaml")
-    with pytest.raises(ProblemError, match=r"^perturbation.parameters.m3: .*\(known: M, m1, m2"):
+    with pytest.raises(ProblemError, match=r"^perturbation.parameters.m3: unknown key; did you"):
         perturbation_from_dict({"parameters": {"m3": {"normal": 0.1}}}, problem.model)
-    with pytest.raises(ProblemError, match=r"^perturbation.saturation.dtheta: "):
+    with pytest.raises(ProblemError, match=r"^perturbation.saturation.dtheta: unknown key"):
         perturbation_from_dict({"saturation": {"dtheta": 0.1}}, problem.model)
+    for bad in ({"parameters": 5}, {"saturation": [1]}, {"initial_state": 3},
+                {"control_noise": {"normal": -1}}, {"draws": 0}, {"delay": "soon"}):
+        with pytest.raises(ProblemError, match=r"^perturbation\.[a-z_]+"):
+            perturbation_from_dict(bad, problem.model)
 
 
 def test_track_on_the_command_line(tmp_path, capsys):

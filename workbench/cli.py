@@ -215,8 +215,8 @@ def cmd_track(args) -> int:
     from .solve import load_problem, solve
     from .storage.writing import output_errors, staged_folder, write_atomic
     _check_out(args.out)
-    if args.draws is not None and args.draws < 1:
-        raise InputError("--draws: a whole number >= 1")
+    if args.draws is not None and not 1 <= args.draws <= 100000:
+        raise InputError("--draws: a whole number from 1 to 100000")
     problem = load_problem(args.problem)
     model = problem.model
     perturbation = load_perturbation(args.perturb, model) if args.perturb else Perturbation()

@@ -78,8 +78,9 @@ class Tracker:
 
     def __init__(self, problem, control: Control, rate: float, Q=None, R=None, Qf=None,
                  tol: float = 1e-10, replan_every: int = 0, replanner: str | None = None):
-        if not rate > 0:
-            raise InputError("--rate: give the controller's sample rate in Hz, > 0")
+        if not (rate > 0 and problem.T * rate <= 100000):
+            raise InputError(f"--rate: give the controller's sample rate in Hz, > 0 and at "
+                             f"most {100000 / problem.T:g} (100 000 samples over the horizon)")
         if replan_every < 0 or (replan_every and not replanner):
             raise InputError("--replan-every: a whole number >= 0, with --replan PLANNER")
         self.problem, self.tol = problem, tol

@@ -27,8 +27,7 @@ import numpy as np
 
 from ..inputs.errors import ProblemError
 from ..inputs.reading import read_yaml
-from ..inputs.validation import (boolean, check_keys, did_you_mean, int_between,
-                                 nonnegative_number)
+from ..inputs.validation import boolean, check_keys, int_between, nonnegative_number
 
 KEYS = ("seed", "draws", "parameters", "initial_state", "control_noise", "saturation",
         "delay")
@@ -94,13 +93,9 @@ def perturbation_from_dict(data: Any, model, where: str = "perturbation") -> Per
     check_keys(data, KEYS, where)
     seed = int_between(0, 2 ** 32 - 1)(data.get("seed", 0), f"{where}.seed")
     draws = int_between(1, 100000)(data.get("draws", 100), f"{where}.draws")
-    params = {}
-    for name, spec in (data.get("parameters") or {}).items():
-        if name not in model.parameter_values:
-            raise ProblemError(f"{where}.parameters.{name}: model {model.name} has no such "
-                               f"parameter (known: {', '.join(model.parameter_values)})"
-                               f"{did_you_mean(name, model.parameter_values)}")
-        params[name] = _spread(spec, f"{where}.parameters.{name}")
+    given = check_keys(data.get("parameters") or {}, model.parameter_values,
+                       f"{where}.parameters")
+    params = {name: _spread(spec, f"{where}.parameters.{name}") for name, spec in given.items()}
     state = data.get("initial_state") or {}
     if isinstance(state, Mapping) and set(state) <= {"normal", "uniform", "relative"}:
         one = _spread(state, f"{where}.initial_state") if state else None
@@ -110,13 +105,10 @@ def perturbation_from_dict(data: Any, model, where: str = "perturbation") -> Per
         initial = {n: _spread(s, f"{where}.initial_state.{n}") for n, s in state.items()}
     noise = data.get("control_noise")
     noise = None if noise is None else _spread(noise, f"{where}.control_noise")
-    saturation = {}
-    for name, limit in (data.get("saturation") or {}).items():
-        if name not in model.control_names:
-            raise ProblemError(f"{where}.saturation.{name}: no such control (known: "
-                               f"{', '.join(model.control_names)})"
-                               f"{did_you_mean(name, model.control_names)}")
-        saturation[name] = nonnegative_number(limit, f"{where}.saturation.{name}")
+    limits = check_keys(data.get("saturation") or {}, model.control_names,
+                        f"{where}.saturation")
+    saturation = {name: nonnegative_number(limit, f"{where}.saturation.{name}")
+                  for name, limit in limits.items()}
     delay = nonnegative_number(data.get("delay", 0.0), f"{where}.delay")
     return Perturbation(seed, draws, params, initial, noise, saturation, delay)
 
