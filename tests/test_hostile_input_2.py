@@ -339,6 +339,8 @@ CYCLE = (LINK.format(name="a", com="0", mass="1", izz="0.1")
     (_chain(axis="0 0 1 0"), "expected 3 numbers, got 4"),
     (_chain(xyz="1e308 0 0"), "limited to"),
     (_chain(n=1100), "at most 32 joints"),
+    (_chain().replace('<inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.06"/>', "", 1),
+     "no <inertia>"),
 ])
 def test_urdf_that_is_no_tree_or_has_bad_numbers(tmp_path, urdf, phrase):
     (tmp_path / "r.urdf").write_text(urdf)

@@ -275,6 +275,9 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
                                    f"moves needs one (a massless tool frame may be attached by "
                                    f"a fixed joint)")
             return
+        if inertial.inertia is None or np.shape(inertial.inertia) != (3, 3):
+            raise ProblemError(f"{at}: its <inertial> has no <inertia> (ixx ... izz); every "
+                               f"body with a mass needs one")
         mass = float(inertial.mass)
         if not mass > 0:
             raise ProblemError(f"{at}: mass {mass:g}; masses must be positive")
