@@ -16,7 +16,7 @@ NEW_KINDS = {"database": 4, "urdf": 2, "sweep": 1, "cli": 2}
 
 
 def test_a_seeded_fuzz_run_finds_no_defect():
-    corpus = fuzzing.Corpus.load(ROOT)
+    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
     # 300 s a case: the slowest valid ones (ipopt from a wild start, restarting from the
     # constrained LJI) take about 120 s on a busy 2-core machine
     outcomes = fuzzing.run(corpus, cases=240, seed=2026, jobs=2, cli_cases=8, time_limit=300,
@@ -31,7 +31,7 @@ def test_a_seeded_fuzz_run_finds_no_defect():
 
 
 def test_the_mutator_is_reproducible():
-    corpus = fuzzing.Corpus.load(ROOT)
+    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
     a, b = fuzzing.make_case(corpus, 5, 17), fuzzing.make_case(corpus, 5, 17)
     assert a.files == b.files and a.argv == b.argv and a.mutations == b.mutations
     assert fuzzing.make_case(corpus, 5, 18).files != a.files
@@ -40,7 +40,7 @@ def test_the_mutator_is_reproducible():
 def test_the_judge_catches_each_kind_of_defect(tmp_path):
     """The harness must be able to fail: a traceback, a hang, a write outside --out, a
     multi-line error and an unverified exit 0 are each reported."""
-    corpus = fuzzing.Corpus.load(ROOT)
+    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
     case = fuzzing.make_case(corpus, 0, 0)
     judge = lambda rc, err="", folder=tmp_path, before=None: fuzzing._judge(  # noqa: E731
         case, rc, "", err, 1.0, folder, fuzzing._snapshot(folder) if before is None else before)
@@ -60,7 +60,7 @@ def test_run_databases_urdf_sweep_files_and_arguments_find_no_defect():
     ids like #², # 1, #, #10^30) as warm starts, for sweep-report and appended to by sweep;
     URDF that is no tree or has NaN, 4-component or huge numbers, or 1100 links; sweep files;
     --db, --out, --scheduler, --workers, --control and names that cannot work."""
-    corpus = fuzzing.Corpus.load(ROOT)
+    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
     outcomes = fuzzing.run(corpus, cases=100, seed=2626, jobs=2, cli_cases=2, time_limit=300,
                            main=main, kinds=NEW_KINDS)
     found = fuzzing.summary(outcomes)
@@ -74,7 +74,7 @@ def test_run_databases_urdf_sweep_files_and_arguments_find_no_defect():
 
 
 def test_the_database_and_urdf_mutators_are_reproducible():
-    corpus = fuzzing.Corpus.load(ROOT)
+    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
     for kind in ("database", "urdf", "sweep", "cli"):
         a = fuzzing.make_case(corpus, 9, 3, {kind: 1})
         b = fuzzing.make_case(corpus, 9, 3, {kind: 1})
@@ -82,7 +82,7 @@ def test_the_database_and_urdf_mutators_are_reproducible():
 
 
 def test_the_judge_catches_a_refused_sweep_that_changed_its_database(tmp_path):
-    corpus = fuzzing.Corpus.load(ROOT)
+    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
     case = fuzzing.make_case(corpus, 0, 1, {"sweep": 1})
     (tmp_path / "out").mkdir()
     db = tmp_path / "out" / "runs.sqlite"

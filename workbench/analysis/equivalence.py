@@ -202,10 +202,7 @@ def load_equivalence(path: str | Path) -> Equivalence:
     kind, text = next(iter(dom.items()))
     dexpr = _formula(text, names, f"{where}.domain.{kind}")
     box = {}
-    for k, b in (data.get("box") or {}).items():
-        if k not in source.state_names:
-            raise ProblemError(f"{where}.box.{k}: unknown state (states: "
-                               f"{', '.join(source.state_names)})")
+    for k, b in check_keys(data.get("box") or {}, source.state_names, f"{where}.box").items():
         box[k] = vector(b, 2, f"{where}.box.{k}", "[lo, hi]")
     expect = choice(VERDICTS)(data["expect"], f"{where}.expect") if "expect" in data else None
     fb = Feedback(str(data.get("name", path.stem)), source, target, phi, alpha, beta, None)

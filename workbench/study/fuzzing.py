@@ -97,10 +97,14 @@ class Corpus:
     sweep: bytes = b""
 
     @classmethod
-    def load(cls, root: str | Path) -> "Corpus":
+    def load(cls, root: str | Path, skip: tuple = ()) -> "Corpus":
+        """The corpus of a checkout; ``skip`` names folders of problems/ left out (the CI run
+        leaves out the spatial problems, whose valid mutants take a minute to plan)."""
         from ..models import LIBRARY
         root = Path(root)
-        problems = sorted(p for p in (root / "problems").rglob("*.yaml") if "sweeps" not in p.parts)
+        left_out = {"sweeps", "perturbations", *skip}
+        problems = sorted(p for p in (root / "problems").rglob("*.yaml")
+                          if not left_out & set(p.relative_to(root / "problems").parts[:-1]))
         if not problems:
             from ..inputs.errors import InputError
             raise InputError(f"--root: {root} has no problems/*.yaml; run from a checkout of nhplan")

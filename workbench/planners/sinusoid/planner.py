@@ -227,9 +227,11 @@ class SinusoidPlanner(Planner):
         if free is not None:
             g, name, when = self._worst_constraint(free[0], fixed)
             self.log("sinusoid: no admissible sinusoid meets the constraints")
+            how = (f"violates {name} by {-g:.3g}" if np.isfinite(g) else
+                   f"makes {name} not a number (it cannot be evaluated there)")
             return PlanOutcome(Status.INFEASIBLE, f"every sinusoid that stays in the chart "
                                f"violates a constraint: the least-energy one (harmonic "
-                               f"{free[1]}) violates {name} by {-g:.3g} at t = {when:.3g}. "
+                               f"{free[1]}) {how} at t = {when:.3g}. "
                                f"What may help: loosen {name}, or plan with ipopt", None)
         if best is None:
             return self._refuse(f"every sinusoid tried (harmonics 1 to {s['harmonics']}, "
