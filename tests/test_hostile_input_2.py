@@ -498,3 +498,25 @@ def test_a_path_formula_that_overflows_is_named_not_a_number():
                             "constraints": {"path": [{"formula": "x*1e308*1e308"}]}})
     v = verify(pb, controls.fourier(10.0, [0.1, 0.05]))
     assert "not a number" in describe_violation(worst_violation(violations(pb, v)))
+
+
+def test_the_sinusoid_names_a_path_formula_that_overflows():
+    pb = problem_from_dict({"model": "unicycle", "horizon": 10, "start": [0, 0, 0],
+                            "goal": [1, 0.5, 0],
+                            "constraints": {"path": [{"formula": "x*1e308*1e308"}]}})
+    from workbench import solve
+    r = solve(pb, "sinusoid")
+    assert not r.success and "not a number" in r.message and "by inf" not in r.message
+
+
+@pytest.mark.parametrize("box", [5, [1, 2], {"zz": [0, 1]}, {"theta1": "wide"}])
+def test_a_malformed_box_in_an_equivalence_file_is_one_line(tmp_path, capsys, box):
+    import yaml
+    data = yaml.safe_load((ROOT / "workbench" / "library" / "equivalences" /
+                           "23_to_pfaff_darboux.yaml").read_text())
+    data["box"] = box
+    path = tmp_path / "equivalence.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("nhplan: error: ") and ".box" in err[0]
