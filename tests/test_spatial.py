@@ -191,7 +191,7 @@ def test_q_and_minus_q_are_the_same_goal():
 BAD = {
     "prismatic": ("<joint name='j' type='prismatic'><parent link='b'/><child link='c'/>"
                   "<axis xyz='1 0 0'/><limit lower='0' upper='1' effort='1' velocity='1'/></joint>",
-                  "prismatic joint is refused"),
+                  "a prismatic joint cannot be represented; the spatial"),
     "two roots": ("<link name='d'><inertial><mass value='1'/><inertia ixx='1' ixy='0' ixz='0' "
                   "iyy='1' iyz='0' izz='1'/></inertial></link>"
                   "<joint name='j' type='revolute'><parent link='b'/><child link='c'/><axis "

@@ -194,44 +194,43 @@ def load_urdf_model(path: str | Path, options: Mapping[str, Any] | None = None,
                            default_name=Path(path).stem, source=str(path), targets=build_model)
 
 
-def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "model") -> dict:
-    """The model file (as a mapping) of the free-floating planar robot in a URDF."""
-    check_keys(options, OPTIONS, where, required=("urdf",))
-    path = Path(path)
-    robot = parse(read_text(path, f"{where}.urdf"), f"{where}.urdf ({path.name})")
-    plane_name = choice(list(PLANES))(options.get("plane", "xy"), f"{where}.plane")
-    plane = PLANES[plane_name]
-    momentum = number(options.get("momentum", 0.0), f"{where}.momentum")
+def tree(robot, base, where: str, at: str, kind: str):
+    """The URDF's links as one tree hanging from the free-floating base: (links by name,
+    the joints below each link, the joint above each link, the base), with what a
+    free-floating ``kind`` ("planar", "spatial") model cannot take refused: joints between
+    undefined links, a link with two parents, joints other than revolute, continuous and
+    fixed, mimic joints, duplicate link names, several roots, a ``base`` that is not the
+    root, links the base does not reach (a cycle)."""
     links = {link.name: link for link in robot.links}
     children: dict[str, list] = {name: [] for name in links}
     parent_of = {}
     for j in robot.joints:
-        at = f"{where}.urdf ({path.name}): joint {j.name!r}"
+        joint_at = f"{at}: joint {j.name!r}"
         if j.parent not in links or j.child not in links:
-            raise ProblemError(f"{at}: links {j.parent!r} -> {j.child!r} are not both defined")
+            raise ProblemError(f"{joint_at}: links {j.parent!r} -> {j.child!r} are not both "
+                               f"defined")
         if j.child in parent_of:
-            raise ProblemError(f"{at}: link {j.child!r} has two parents; a URDF is a tree")
+            raise ProblemError(f"{joint_at}: link {j.child!r} has two parents; a URDF is a tree")
         if j.type not in ("revolute", "continuous", "fixed"):
-            raise ProblemError(f"{at}: a {j.type} joint cannot be represented; the planar "
+            raise ProblemError(f"{joint_at}: a {j.type} joint cannot be represented; the {kind} "
                                f"free-floating model takes revolute, continuous and fixed "
                                f"joints (the base itself floats)")
         if j.mimic is not None:
-            raise ProblemError(f"{at}: mimic joints are not supported; give the joint its own "
-                               f"angle")
+            raise ProblemError(f"{joint_at}: mimic joints are not supported; give the joint its "
+                               f"own angle")
         children[j.parent].append(j)
         parent_of[j.child] = j
     if len(links) != len(robot.links):
-        raise ProblemError(f"{where}.urdf ({path.name}): two links have one name; a URDF "
-                           f"names each link once")
+        raise ProblemError(f"{at}: two links have one name; a URDF names each link once")
     roots = [name for name in links if name not in parent_of]
-    base = options.get("base", roots[0] if len(roots) == 1 else None)
     if len(roots) != 1:
-        raise ProblemError(f"{where}.urdf ({path.name}): the links form {len(roots)} trees (roots "
-                           f"{', '.join(roots)}); join them into one")
+        raise ProblemError(f"{at}: the links form {len(roots)} trees (roots "
+                           f"{', '.join(roots) or 'none: a cycle'}); join them into one")
+    base = roots[0] if base is None else base
     if base != roots[0]:
         raise ProblemError(f"{where}.base: {base!r} is not the root of the URDF's tree (its "
-                           f"root is {roots[0]!r}){did_you_mean(base, links)}; the base is "
-                           f"the link every other hangs from")
+                           f"root is {roots[0]!r}){did_you_mean(str(base), links)}; the base "
+                           f"is the link every other hangs from")
     reached, stack = set(), [base]
     while stack:
         name = stack.pop()
@@ -240,9 +239,22 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
     if len(reached) != len(links):
         lost = [n for n in links if n not in reached]
         shown = ", ".join(repr(n) for n in lost[:5] if key_name(n) is not None)
-        raise ProblemError(f"{where}.urdf ({path.name}): {len(lost)} link(s) "
-                           f"{'(' + shown + ') ' if shown else ''}cannot be reached from the "
-                           f"base {base!r}: their joints form a cycle; a URDF is a tree")
+        raise ProblemError(f"{at}: {len(lost)} link(s) {'(' + shown + ') ' if shown else ''}"
+                           f"cannot be reached from the base {base!r}: their joints form a "
+                           f"cycle; a URDF is a tree")
+    return links, children, parent_of, base
+
+
+def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "model") -> dict:
+    """The model file (as a mapping) of the free-floating planar robot in a URDF."""
+    check_keys(options, OPTIONS, where, required=("urdf",))
+    path = Path(path)
+    robot = parse(read_text(path, f"{where}.urdf"), f"{where}.urdf ({path.name})")
+    plane_name = choice(list(PLANES))(options.get("plane", "xy"), f"{where}.plane")
+    plane = PLANES[plane_name]
+    momentum = number(options.get("momentum", 0.0), f"{where}.momentum")
+    links, children, parent_of, base = tree(robot, options.get("base"), where,
+                                            f"{where}.urdf ({path.name})", "planar")
     taken: set = set()
     names = {name: _identifier(name, set(), "") for name in links}      # for parameter names
     params, signs = {}, {}

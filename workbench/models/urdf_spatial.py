@@ -30,7 +30,7 @@ from ..inputs.errors import ProblemError
 from ..inputs.reading import read_text
 from ..inputs.validation import check_keys, did_you_mean, vector
 from .free_floating import Body, Joint, free_floating_system
-from .urdf import parse
+from .urdf import parse, tree
 
 SPATIAL_OPTIONS = ("urdf", "spatial", "base", "end_effector", "momentum")
 
@@ -90,36 +90,7 @@ def load_spatial_urdf(path: str | Path, options: Mapping[str, Any], where: str =
     path = Path(path)
     at0 = f"{where}.urdf ({path.name})"
     robot = parse(read_text(path, f"{where}.urdf"), at0)
-    names = [link.name for link in robot.links]
-    if len(set(names)) != len(names):
-        twice = sorted({n for n in names if names.count(n) > 1})
-        raise ProblemError(f"{at0}: link {twice[0]!r} is defined twice; link names are unique")
-    links = {link.name: link for link in robot.links}
-    children: dict[str, list] = {n: [] for n in links}
-    parent_of: dict[str, Any] = {}
-    for j in robot.joints:
-        at = f"{at0}: joint {j.name!r}"
-        if j.parent not in links or j.child not in links:
-            raise ProblemError(f"{at}: links {j.parent!r} -> {j.child!r} are not both defined")
-        if j.child in parent_of:
-            raise ProblemError(f"{at}: link {j.child!r} has two parents; a URDF is a tree")
-        if j.type not in ("revolute", "continuous", "fixed"):
-            raise ProblemError(f"{at}: a {j.type} joint is refused; the spatial free-floating "
-                               f"model takes revolute, continuous and fixed joints (the base "
-                               f"itself floats)")
-        if j.mimic is not None:
-            raise ProblemError(f"{at}: mimic joints are refused; give the joint its own angle")
-        children[j.parent].append(j)
-        parent_of[j.child] = j
-    roots = [n for n in links if n not in parent_of]
-    if len(roots) != 1:
-        raise ProblemError(f"{at0}: the links form {len(roots)} trees (roots "
-                           f"{', '.join(roots) or 'none: a cycle'}); join them into one")
-    root = roots[0]
-    base = options.get("base", root)
-    if base != root:
-        raise ProblemError(f"{where}.base: {base!r} is not the root of the URDF's tree (its "
-                           f"root is {root!r}){did_you_mean(str(base), links)}")
+    links, children, _, root = tree(robot, options.get("base"), where, at0, "spatial")
     bodies = {n: _body(links[n], f"{at0}: link {n!r}") for n in links}
     host = {root: (root, np.eye(4))}         # link -> (the body it is part of, its pose there)
     joints, order, seen = [], [root], {root}
