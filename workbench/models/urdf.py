@@ -245,6 +245,19 @@ def tree(robot, base, where: str, at: str, kind: str):
     return links, children, parent_of, base
 
 
+def end_effector(named, leaves: list, links, where: str) -> str:
+    """The link at the tip: the one named (``end_effector``), or the tree's only leaf."""
+    if named is None:
+        if len(leaves) != 1:
+            raise ProblemError(f"{where}.end_effector: the tree has {len(leaves)} leaves "
+                               f"({', '.join(leaves)}); name the link at the tip")
+        return leaves[0]
+    if named not in links:
+        raise ProblemError(f"{where}.end_effector: no link {named!r} in the URDF"
+                           f"{did_you_mean(str(named), links)}")
+    return named
+
+
 def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "model") -> dict:
     """The model file (as a mapping) of the free-floating planar robot in a URDF."""
     check_keys(options, OPTIONS, where, required=("urdf",))
@@ -363,16 +376,8 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
         named[f"T_{i}"] = term
     energy = " + ".join(f"T_{i}" for i in range(len(energy_terms))) + \
         " - mt*((rate(gx_c) - dphi*gy_c)^2 + (rate(gy_c) + dphi*gx_c)^2)/2"
-    tip = options.get("end_effector")
-    leaves = [trail[-1] for trail in drawing_paths]
-    if tip is None:
-        if len(leaves) != 1:
-            raise ProblemError(f"{where}.end_effector: the tree has {len(leaves)} leaves "
-                               f"({', '.join(leaves)}); name the link at the tip")
-        tip = leaves[0]
-    if tip not in links:
-        raise ProblemError(f"{where}.end_effector: no link {tip!r} in the URDF"
-                           f"{did_you_mean(tip, links)}")
+    tip = end_effector(options.get("end_effector"), [trail[-1] for trail in drawing_paths],
+                       links, where)
     params["p"], signs["p"] = momentum, ("nonzero" if momentum != 0 else "real")
     parameters = {k: {"value": v, "sign": signs[k]} for k, v in params.items()}
     tx, ty = pos[tip]

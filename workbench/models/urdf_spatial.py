@@ -28,9 +28,9 @@ import numpy as np
 
 from ..inputs.errors import ProblemError
 from ..inputs.reading import read_text
-from ..inputs.validation import check_keys, did_you_mean, vector
+from ..inputs.validation import check_keys, vector
 from .free_floating import Body, Joint, free_floating_system
-from .urdf import parse, tree
+from .urdf import end_effector, parse, tree
 
 SPATIAL_OPTIONS = ("urdf", "spatial", "base", "end_effector", "momentum")
 
@@ -125,16 +125,8 @@ def load_spatial_urdf(path: str | Path, options: Mapping[str, Any], where: str =
     names_used = [j.name for j in joints]
     if len(set(names_used)) != len(names_used) or set(names_used) & {"qw", "qx", "qy", "qz"}:
         raise ProblemError(f"{at0}: joint names must be unique and not qw, qx, qy, qz")
-    leaves = [n for n in links if not children[n]]
-    tip = options.get("end_effector")
-    if tip is None:
-        if len(leaves) != 1:
-            raise ProblemError(f"{where}.end_effector: the tree has {len(leaves)} leaves "
-                               f"({', '.join(leaves)}); name the link at the tip")
-        tip = leaves[0]
-    if tip not in links:
-        raise ProblemError(f"{where}.end_effector: no link {tip!r} in the URDF"
-                           f"{did_you_mean(str(tip), links)}")
+    tip = end_effector(options.get("end_effector"), [n for n in links if not children[n]],
+                       links, where)
     frames = {n: host[n] for n in links if host[n][0] != n}
     total = sum(bodies[n].mass for n in order)
     if not total > 0:
