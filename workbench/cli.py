@@ -29,6 +29,15 @@ def _print_summary(result) -> None:
         rows.append(("control energy", f"{m['control_energy']:.6e}  (int_0^T |u|^2 dt)"))
         end = ", ".join(f"{x:.6f}" for x in m["verified_endpoint"])
         rows.append(("reached q(T)", f"({end})"))
+    if result.yardstick is not None:
+        rows.append(("yardstick", f"{result.yardstick['energy']:.6e}  (a quick "
+                                  f"{result.yardstick['planner']} plan on a coarse grid: the "
+                                  f"energy a motion nearly to the goal needs)"))
+    for attempt in result.extra.get("portfolio", []):
+        energy = "-" if attempt["energy"] is None else f"{attempt['energy']:.6g}"
+        start = "-" if attempt["start"] is None else attempt["start"]
+        rows.append(("attempt", f"{attempt['planner']} from start {start}: "
+                                f"{attempt['status']}, energy {energy}"))
     from .planners import planner_class
     rows.append(("iterations", str(result.iterations) if planner_class(result.solver).iterative
                  else "– (closed form)"))
