@@ -25,17 +25,20 @@ UNICYCLE_KEEP_OUT = {
 
 
 def oracle_minimum(problem, control, g, samples=20000):
-    """min over t of g(q(t), u(t)) along the control, by scipy alone: (value, time)."""
+    """min over t of g(q(t), u(t)) along the control, by scipy alone: (value, time).  ``g``
+    takes states of shape (n, K) and controls of shape (K, m) and returns K values."""
     f = problem.model.dynamics
     sol = solve_ivp(lambda t, q: np.array(f(q, control(t))).ravel(), (0.0, problem.T),
                     problem.q0, method="DOP853", rtol=1e-11, atol=1e-12, dense_output=True,
                     max_step=problem.T / 400)
     t = np.linspace(0.0, problem.T, samples)
-    values = np.array([g(sol.sol(s), control(s)) for s in t])
+    values = g(sol.sol(t), control(t))
     k = int(np.argmin(values))
     lo, hi = t[max(k - 1, 0)], t[min(k + 1, samples - 1)]
-    best = minimize_scalar(lambda s: g(sol.sol(s), control(s)), bounds=(lo, hi),
-                           method="bounded", options={"xatol": 1e-10})
+
+    def at(s):
+        return float(g(sol.sol(np.array([s])), control(np.array([s])))[0])
+    best = minimize_scalar(at, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
     return min((values[k], t[k]), (best.fun, best.x))
 
 
@@ -81,9 +84,10 @@ def test_a_violation_between_rk4_sub_steps_is_found():
     cx, cy, rad, _ = problem.constraints.path[0].circle
 
     def g(q, u):
-        out = xy(q=q)
-        return (float(out["x_e"]) - cx) ** 2 + (float(out["y_e"]) - cy) ** 2 - rad ** 2
-    value, when = oracle_minimum(problem, r.control, g, samples=8000)
+        out = xy.map(q.shape[1])(q=q)
+        x, y = np.array(out["x_e"]).ravel(), np.array(out["y_e"]).ravel()
+        return (x - cx) ** 2 + (y - cy) ** 2 - rad ** 2
+    value, when = oracle_minimum(problem, r.control, g)
     assert value < -1e-5
     assert found["margin"] == pytest.approx(value, rel=1e-4)
     assert found["time"] == pytest.approx(when, abs=1e-3)

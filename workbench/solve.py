@@ -120,7 +120,8 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
         Reuse planners built for an earlier problem with the same build key.
     yardstick : bool
         Measure a verified plan against a quick estimate of the minimum energy
-        (:func:`energy_yardstick`); False skips it.
+        (:func:`energy_yardstick`); False skips it.  A planner that declares the yardstick
+        (it minimises the energy itself) is not measured against a coarse run of itself.
 
     Bad input raises :class:`~workbench.inputs.errors.InputError` before any work; every other
     outcome, a planner that does not apply included, is a result with a status.
@@ -208,7 +209,7 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
                         outcome.planner_endpoint_error, outcome.extra)
     if status.success:                   # the quality checks count as verification time
         t0 = time.perf_counter()
-        if yardstick:
+        if yardstick and cls.yardstick_settings is None:   # not against a coarse run of itself
             result.yardstick = energy_yardstick(problem, cache)
         result.warnings = plan_warnings(result)
         times["verify"] += time.perf_counter() - t0
