@@ -66,7 +66,7 @@ def _inverse3(H: ca.SX) -> ca.SX:
 
 
 def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints: list[Joint],
-                         end_effector: tuple[str, np.ndarray], frames: dict[str, tuple] = None,
+                         end_effector: tuple[str, np.ndarray], frames: dict | None = None,
                          description: str = "", source: str = "python",
                          base_size: float = 0.5) -> ControlAffineSystem:
     """The associated system of a free-floating tree (see the module docstring).
@@ -187,11 +187,11 @@ def _drawing(Ra, pbar, pos, joint_at, joints, tip, ee_link, size) -> dict:
     corners = [ca.DM([sx * h, 0, sz * h]) for sx, sz in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
     drawing = {"base": (ca.horzcat(*[world(c)[[0, 2]] for c in corners]), True)}
     children = {j.parent for j in joints}
+    parents = {j.child: j.parent for j in joints}
     for j in joints:
         if j.child in children and j.child != ee_link:
             continue                                  # an inner link: drawn by its leaf's chain
         chain, link = [], j.child
-        parents = {jj.child: jj.parent for jj in joints}
         while link in joint_at:
             chain.append(joint_at[link])
             link = parents[link]
