@@ -190,6 +190,8 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
         if len(controls) != len(actuated):
             raise ProblemError(f"{where}: controls: expected {len(actuated)} names, one per "
                                f"actuated coordinate, got {len(controls)}")
+        actuated = _matched_by_name([c["name"] for c in controls], actuated, state_names,
+                                    where, form)
         _check_solvable(A, actuated, q, params, values, state_names, where, form)
         model = from_pfaffian(name, q, A, b, actuated, [c["name"] for c in controls],
                               state_names, params, values)
@@ -384,6 +386,27 @@ def _pfaffian(spec: Any, scope: Scope, state_names: list[str]):
         if "b" in spec else ca.SX.zeros(len(rows), 1)
     actuated = _state_list(spec["actuated"], state_names, "pfaffian.actuated", where)
     return A, b, actuated
+
+
+def _matched_by_name(controls: list, actuated: list, state_names: list, where: str,
+                     form: str) -> list:
+    """The actuated coordinates in the order of the controls: a control named as the rate
+    of an actuated coordinate (``dphi`` for ``phi``) drives that coordinate, whatever the
+    order of ``actuated``; other names are matched by position, and a name that is the rate
+    of a coordinate it would not drive is refused."""
+    rate_of = {f"d{state_names[i]}": i for i in actuated}
+    if set(controls) == set(rate_of):
+        return [rate_of[c] for c in controls]
+    for k, c in enumerate(controls):
+        named = {f"d{n}": i for i, n in enumerate(state_names)}.get(c)
+        if named is not None and named != actuated[k]:
+            raise ProblemError(f"{where}: controls: {c!r} is named as the rate of "
+                               f"{state_names[named]}, but by position it drives "
+                               f"{state_names[actuated[k]]} ({form}.actuated lists "
+                               f"{', '.join(state_names[i] for i in actuated)}); name the "
+                               f"controls d<coordinate> for every actuated coordinate, or in "
+                               f"the order of actuated")
+    return actuated
 
 
 def _check_solvable(A, actuated, q, params, values, state_names, where, form) -> None:
