@@ -17,7 +17,6 @@ import numpy as np
 
 from .inputs.errors import InputError, ProblemError
 from .inputs.validation import did_you_mean
-from .models.base import domain_margin
 from .planners import PLANNERS, planner_class
 from .problem import Problem
 from .problem.constraints import out_of_reach
@@ -194,8 +193,7 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
             message = (f"the re-simulated motion violates {len(broken)} constraint(s): "
                        f"{describe_violation(worst_violation(broken))} (tolerance "
                        f"{problem.constraints.tolerance:g})")
-        near = domain_margin(problem.model, verification.q) if verification is not None \
-            else None
+        near = None if verification is None else verification.domain
         if near is not None and near.crossing is not None:   # the motion leaves the model
             left = (f"the re-simulated motion leaves the model's domain: "
                     f"{near.crossing_condition} fails by t = "

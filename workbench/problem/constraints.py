@@ -207,49 +207,40 @@ def _path(spec: Any, model, where: str, index: int) -> PathConstraint:
         if not ca.depends_on(expr, model.q):
             raise ProblemError(f"{where}.formula: {text!r} does not depend on the state")
         return PathConstraint(name, expr, f"{text} >= 0")
-    if "sphere" in spec:
-        return _sphere(spec, model, where, name)
-    circle = check_keys(spec["circle"], ("center", "radius"), f"{where}.circle",
-                        required=("center", "radius"))
-    cx, cy = vector(circle["center"], 2, f"{where}.circle.center", "[x, y]")
-    r = positive_number(circle["radius"], f"{where}.circle.radius")
-    of = spec.get("of", model.roles.get("path"))
-    if of is None:
-        raise ProblemError(f"{where}.of: model {model.name} declares no path point; name "
-                           f"the two states or outputs the circle keeps out, e.g. of: [x, y]")
-    if not isinstance(of, (list, tuple)) or len(of) != 2:
-        raise ProblemError(f"{where}.of: expected two names of states or outputs")
-    symbols = _symbols(model)
-    for n in of:
-        if n not in symbols or n in model.parameter_values:
-            raise ProblemError(f"{where}.of: {n!r} is neither a state nor an output")
-    x, y = symbols[of[0]], symbols[of[1]]
-    expr = (x - cx) ** 2 + (y - cy) ** 2 - r ** 2
-    return PathConstraint(name, expr, f"({of[0]}, {of[1]}) outside the circle of radius {r:g} "
-                          f"around ({cx:g}, {cy:g})", (cx, cy, r, tuple(of)))
+    return _keep_out(spec, model, where, name, "sphere" if "sphere" in spec else "circle")
 
 
-def _sphere(spec, model, where: str, name: str) -> PathConstraint:
-    """A keep-out sphere around (c_x, c_y, c_z) of radius r for a point in space: by default
-    the model's ``point`` role (a spatial robot's end effector)."""
-    sphere = check_keys(spec["sphere"], ("center", "radius"), f"{where}.sphere",
-                        required=("center", "radius"))
-    centre = vector(sphere["center"], 3, f"{where}.sphere.center", "[x, y, z]")
-    r = positive_number(sphere["radius"], f"{where}.sphere.radius")
-    of = spec.get("of", model.roles.get("point"))
+KEEP_OUTS = {   # kind -> (dimension, the role of its default point, what the role is, example)
+    "circle": (2, "path", "path point", "[x, y]"),
+    "sphere": (3, "point", "point in space", "[x_e, y_e, z_e]"),
+}
+
+
+def _keep_out(spec, model, where: str, name: str, kind: str) -> PathConstraint:
+    """A keep-out circle (a planar point, by default the model's ``path`` role) or sphere (a
+    point in space, by default its ``point`` role, a spatial robot's end effector) around a
+    centre c of radius r: g = |p - c|^2 - r^2 >= 0."""
+    dim, role, what, example = KEEP_OUTS[kind]
+    words = {2: "two", 3: "three"}[dim]
+    shape = check_keys(spec[kind], ("center", "radius"), f"{where}.{kind}",
+                       required=("center", "radius"))
+    centre = vector(shape["center"], dim, f"{where}.{kind}.center",
+                    "[x, y]" if dim == 2 else "[x, y, z]")
+    r = positive_number(shape["radius"], f"{where}.{kind}.radius")
+    of = spec.get("of", model.roles.get(role))
     if of is None:
-        raise ProblemError(f"{where}.of: model {model.name} declares no point in space; name "
-                           f"the three states or outputs the sphere keeps out, e.g. of: "
-                           f"[x_e, y_e, z_e]")
-    if not isinstance(of, (list, tuple)) or len(of) != 3:
-        raise ProblemError(f"{where}.of: expected three names of states or outputs")
+        raise ProblemError(f"{where}.of: model {model.name} declares no {what}; name the "
+                           f"{words} states or outputs the {kind} keeps out, e.g. of: {example}")
+    if not isinstance(of, (list, tuple)) or len(of) != dim:
+        raise ProblemError(f"{where}.of: expected {words} names of states or outputs")
     symbols = _symbols(model)
     for n in of:
         if n not in symbols or n in model.parameter_values:
             raise ProblemError(f"{where}.of: {n!r} is neither a state nor an output")
     expr = sum((symbols[n] - c) ** 2 for n, c in zip(of, centre)) - r ** 2
-    return PathConstraint(name, expr, f"({', '.join(of)}) outside the sphere of radius {r:g} "
-                          f"around ({', '.join(f'{c:g}' for c in centre)})")
+    text = (f"({', '.join(of)}) outside the {kind} of radius {r:g} around "
+            f"({', '.join(f'{c:g}' for c in centre)})")
+    return PathConstraint(name, expr, text, (*centre, r, tuple(of)) if dim == 2 else None)
 
 
 __all__ = ["Constraints", "PathConstraint", "from_dict", "out_of_reach"]

@@ -22,7 +22,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..dynamics.jacobian import tangent_gramian
-from ..models.base import domain_margin
 
 ENERGY_RATIO = 10.0          # against another planner's verified plan, or the yardstick
 GRAM_CONDITION = 1e6
@@ -48,8 +47,8 @@ def plan_warnings(result) -> list[str]:
         at = np.mean((np.abs(v.u[:, j] - lo) < 1e-6 * scale) | (np.abs(v.u[:, j] - hi) < 1e-6 * scale))
         if at > 0.25:
             out.append(f"{name} is at its bound for {100 * at:.0f}% of the horizon")
-    near = domain_margin(model, v.q)
-    if near.crossing is None and near.margin < DOMAIN_WARNING:
+    near = v.domain
+    if near is not None and near.crossing is None and near.margin < DOMAIN_WARNING:
         out.append(f"the motion comes within {near.margin:.1e} (relative) of where the model "
                    f"is not defined (it needs {near.condition}) at t = {v.t[near.index]:.3g}: "
                    f"the energy may have no minimum there; bound the state away from it")

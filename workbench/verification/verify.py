@@ -15,6 +15,7 @@ import casadi as ca
 import numpy as np
 
 from ..models import ControlAffineSystem
+from ..models.base import DomainMargin, domain_margin
 from ..dynamics.controls import Control
 from ..dynamics.jacobian import lyapunov_rate
 from ..dynamics.simulate import simulate
@@ -51,6 +52,9 @@ class Verification:
     gramian : ndarray, shape (n, n)
         The Gram matrix (12) of the plan, W' = A W + W A^T + B B^T integrated with the
         state (see :mod:`workbench.dynamics.jacobian`).
+    domain : DomainMargin or None
+        How close the motion comes to where the model is not defined, and where it
+        crosses it (:func:`workbench.models.base.domain_margin`).
     """
     t: np.ndarray
     q: np.ndarray
@@ -61,6 +65,7 @@ class Verification:
     path_length: float | None
     margins: list = field(default_factory=list)
     gramian: np.ndarray | None = None
+    domain: DomainMargin | None = None
 
     @property
     def endpoint(self) -> np.ndarray:
@@ -90,7 +95,7 @@ def verify(problem: "Problem", control: Control, samples: int | None = None) -> 
         found.append({"constraint": f"path length <= {cons.path_length:g}",
                       "margin": cons.path_length - length, "time": float(t[-1])})
     return Verification(t, q, u, err, control.energy(), float(x[-1, n]), length, found,
-                        0.5 * (W + W.T))
+                        0.5 * (W + W.T), domain_margin(model, q))
 
 
 def violations(problem: "Problem", verification: Verification) -> list[dict]:
