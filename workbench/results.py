@@ -17,11 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from .dynamics.controls import Control
 from .dynamics.simulate import DEFAULT_TOLERANCE
 from .planners.status import Status
+from .storage.run_database import import_pandas
 from .storage.writing import remove_stale_temporaries, write_atomic
 from .verification.verify import Verification
 
@@ -66,6 +68,37 @@ class PlanResult:
         """The verified motion as named arrays (None if there is no re-simulation)."""
         return None if self.verification is None else Trajectory.of(self)
 
+    def keys(self) -> list[str]:
+        """The names ``result[name]`` takes: those of :attr:`trajectory` ('t', the states,
+        controls and outputs), none if the plan was not re-simulated."""
+        return [] if self.verification is None else self.trajectory.keys()
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """``result["theta1"]`` is ``result.trajectory["theta1"]``."""
+        return self._trajectory("result[...]")[name]
+
+    def __contains__(self, name) -> bool:
+        return name in self.keys()
+
+    def __iter__(self):
+        return iter(self.keys())
+
+    def to_dataframe(self):
+        """The verified trajectory as a pandas DataFrame (:meth:`Trajectory.to_dataframe`)."""
+        return self._trajectory("to_dataframe").to_dataframe()
+
+    def save(self, folder: str | Path) -> list[Path]:
+        """Write result.json and trajectories.csv into ``folder`` (created if absent), each
+        whole or not at all; :func:`load_result` reads the folder back.  Returns the files."""
+        return save(self, folder)       # the module's save (a method is no enclosing scope)
+
+    def _trajectory(self, what: str) -> "Trajectory":
+        if self.verification is None:
+            from .inputs.errors import InputError
+            raise InputError(f"{what}: the result has no trajectory (status "
+                             f"{self.status.value}: the planner returned no control)")
+        return self.trajectory
+
     @property
     def endpoint_error(self) -> float | None:
         return None if self.verification is None else self.verification.endpoint_error
@@ -75,6 +108,9 @@ class PlanResult:
         return None if self.verification is None else self.verification.energy
 
     def metrics(self) -> dict:
+        """The verified measures of the plan by name (None where there is no re-simulation):
+        end-point errors, energies, path length, constraint margins, the energy yardstick
+        and the problem's tolerance; as stored under ``metrics`` in result.json."""
         v = self.verification
         return {
             "verified_endpoint_error": None if v is None else v.endpoint_error,
@@ -102,9 +138,10 @@ def versions() -> dict:
             "numpy": np.__version__, "matplotlib": matplotlib.__version__, "pyyaml": yaml.__version__}
 
 
-@dataclass(frozen=True)
-class Trajectory:
-    """The re-simulated motion by name: ``traj["theta2"]``, ``traj.t``, ``traj.outputs``.
+@dataclass(frozen=True, repr=False)
+class Trajectory(Mapping):
+    """The re-simulated motion by name: ``traj["theta2"]``, ``traj.t``, ``traj.outputs``;
+    a read-only mapping name -> array (``keys()``, ``in``, ``items()``, ``dict(traj)``).
 
     Attributes
     ----------
@@ -127,12 +164,43 @@ class Trajectory:
         return cls(v.t, {n: v.q[:, i] for i, n in enumerate(model.state_names)},
                    {n: v.u[:, i] for i, n in enumerate(model.control_names)}, outputs)
 
+    def keys(self) -> list[str]:
+        """Every name it holds: 't', then the states, controls and outputs (the columns of
+        trajectories.csv and of :meth:`to_dataframe`)."""
+        return ["t", *self.states, *self.controls, *self.outputs]
+
     def __getitem__(self, name: str) -> np.ndarray:
+        if name == "t":
+            return self.t
         for table in (self.states, self.controls, self.outputs):
             if name in table:
                 return table[name]
         known = [*self.states, *self.controls, *self.outputs]
         raise KeyError(f"{name!r} is no state, control or output (known: {', '.join(known)})")
+
+    def __iter__(self):
+        return iter(self.keys())
+
+    def __len__(self) -> int:
+        return len(self.keys())
+
+    def __repr__(self) -> str:
+        t = self.t
+        return (f"Trajectory({len(t)} samples, t in [{t[0]:g}, {t[-1]:g}] s, states: "
+                f"{_names(self.states)}; controls: {_names(self.controls)}; outputs: "
+                f"{_names(self.outputs)})")
+
+    def to_dataframe(self):
+        """A pandas DataFrame with one column per name of :meth:`keys`, one row per sample
+        (pandas is optional: ``pip install 'nhplan[notebook]'``)."""
+        return import_pandas().DataFrame({name: self[name] for name in self})
+
+
+def _names(names, most: int = 6) -> str:
+    """Names for a one-line repr: the first ``most`` and how many more."""
+    names = [n[:24] for n in names]
+    shown = ", ".join(names[:most]) or "none"
+    return shown + (f", ... ({len(names) - most} more)" if len(names) > most else "")
 
 
 def jsonable(value):
@@ -182,19 +250,11 @@ def result_dict(result: PlanResult) -> dict:
 
 def trajectories_csv(result: PlanResult) -> str:
     """The verified trajectory: t, states, controls and model outputs, one row per time."""
-    v = result.verification
-    model = result.problem.model
-    outputs = model.output_function
-    names = list(model.outputs)
-    cols = [v.t[:, None], v.q, v.u]
-    if names:
-        out = outputs.map(len(v.t))(v.q.T)
-        out = [out] if len(names) == 1 else list(out)
-        cols.append(np.column_stack([np.array(o).ravel() for o in out]))
-    table = np.hstack(cols)
+    trajectory = Trajectory.of(result)
+    table = np.column_stack([trajectory[name] for name in trajectory])
     buf = io.StringIO()
     writer = csv.writer(buf)
-    writer.writerow(["t", *model.state_names, *model.control_names, *names])
+    writer.writerow(trajectory.keys())
     for row in table:
         writer.writerow([repr(float(x)) for x in row])
     return buf.getvalue()
@@ -218,19 +278,49 @@ def save(result: PlanResult, out_dir: str | Path, companions: list[Path] = ()) -
     return written + [out / "result.json"]
 
 
-def load_result(path: str | Path) -> PlanResult:
-    """A result file written by ``save`` read back as a :class:`PlanResult`.
+def load_result(path: str | Path, base_dir: str | Path | None = None) -> PlanResult:
+    """A plan read back as a :class:`PlanResult`, from wherever nhplan keeps one:
 
-    The problem is rebuilt from the echo in the file (relative paths resolved against the
-    problem's folder recorded at save time) and the stored control is re-simulated, so the
-    trajectory and every metric are recomputed, not trusted from the file.
+    * a result.json written by :func:`save` (``nhplan solve --out``), or the folder
+      holding it;
+    * ``runs.sqlite#ID``: run ID of a sweep's run database (as ``initial_control:
+      {result: runs.sqlite#ID}`` names it); the task's relative paths (model files) are
+      resolved against ``base_dir``, by default the database's folder.
+
+    The problem is rebuilt (from the echo in the file, relative paths resolved against the
+    problem's folder recorded at save time; or from the run's task) and the stored control
+    is re-simulated, so the trajectory and every metric are recomputed, not trusted.
+    Anything else is refused with one line naming ``path`` (:class:`InputError`).
     """
-    from .dynamics.control_files import from_dict_checked
+    from .inputs.errors import InputError
+    from .inputs.reading import check_path
+    from .storage.run_database import split_run_reference
+    check_path(path, "path")
+    text = str(path)
+    reference = None if Path(text).exists() else split_run_reference(text, "path")
+    if reference:
+        database = Path(reference[0])
+        if not database.is_file():
+            raise InputError(f"path: no run database {reference[0][:200]} (name the file "
+                             f"that 'nhplan sweep --db' wrote, then #ID)")
+        return _load_run(database, reference[1], Path(base_dir or database.parent))
+    target = Path(text)
+    if not target.exists():
+        raise InputError(f"path: no file or folder {text[:200]} (give a result.json, the "
+                         f"folder holding it, or runs.sqlite#ID)")
+    if target.is_dir():
+        if not (target / "result.json").is_file():
+            raise InputError(f"path: the folder {text[:200]} holds no result.json (give the "
+                             f"folder that 'nhplan solve --out' or result.save wrote)")
+        target = target / "result.json"
+    return _load_file(target)
+
+
+def _load_file(path: Path) -> PlanResult:
+    """A result.json read back (:func:`load_result`)."""
     from .inputs.errors import ProblemError
     from .problem.task import problem_from_dict
-    from .verification.verify import verify
     from .inputs.reading import read_json
-    path = Path(path)
     data = read_json(path)
     try:
         info = data["problem"]
@@ -239,13 +329,50 @@ def load_result(path: str | Path) -> PlanResult:
         status = Status(data["status"])
     except (ValueError, KeyError, TypeError) as exc:
         raise ProblemError(f"{path}: not a result file of nhplan ({exc})") from None
-    control = None if data.get("control") is None else from_dict_checked(
-        data["control"], problem.model.m, problem.T, str(path))
-    verification = None if control is None else verify(problem, control)
     stats = data.get("stats", {})
-    return PlanResult(status, data.get("message", ""), problem, data.get("solver", ""),
-                      data.get("settings", {}), control, verification,
-                      int(stats.get("iterations", 0)), dict(stats.get("times", {})),
-                      list(data.get("history", [])),
-                      data.get("metrics", {}).get("planner_endpoint_error"),
-                      dict(data.get("extra", {})), list(data.get("warnings", [])))
+    return _result(problem, data.get("control"), str(path), status=status,
+                   message=data.get("message", ""), solver=data.get("solver", ""),
+                   settings=data.get("settings", {}),
+                   iterations=int(stats.get("iterations", 0)),
+                   times=dict(stats.get("times", {})), history=list(data.get("history", [])),
+                   planner_endpoint_error=data.get("metrics", {}).get("planner_endpoint_error"),
+                   extra=dict(data.get("extra", {})), warnings=list(data.get("warnings", [])))
+
+
+def _load_run(path: Path, run_id: int, base_dir: Path) -> PlanResult:
+    """Run ``run_id`` of the run database at ``path`` read back (:func:`load_result`)."""
+    from .inputs.errors import InputError, one_line
+    from .problem.task import problem_from_dict
+    from .storage.run_database import RunDatabase
+    with RunDatabase(path, create=False, where="path") as db:
+        row = db.run(run_id)
+        if row is None:
+            count, low, high = db.run_ids()
+            raise InputError(f"path: {path} has no run {run_id} (" + (
+                f"its {count} runs have ids {low} to {high}" if count else "it holds no runs")
+                + "; open_runs(path).to_dataframe() lists them)")
+        control = db.control(run_id)
+    if control is None:
+        raise InputError(f"path: run {run_id} of {path} stored no plan (status "
+                         f"{row['status']}: {one_line(row['message'], 160)})")
+    problem = problem_from_dict(row["problem"], base_dir=base_dir, default_name="task")
+    times = {k: row[f"{k}_time"] for k in ("build", "solve", "verify")
+             if row[f"{k}_time"] is not None}
+    extra = {"run": {"database": str(path), "id": run_id, "sweep": row["sweep"],
+                     "task": row["task"], "repeat": row["repeat"], "planner": row["planner"],
+                     "inputs": row["inputs"]}}
+    return _result(problem, control, f"path: {path}#{run_id}", status=Status(row["status"]),
+                   message=row["message"], solver=row["solver"], settings=row["settings"],
+                   iterations=row["iterations"] or 0, times=times, history=[],
+                   planner_endpoint_error=None, extra=extra, warnings=row["warnings"])
+
+
+def _result(problem, control: dict | None, where: str, **fields) -> PlanResult:
+    """A stored plan (``fields``: the rest of :class:`PlanResult`'s) with its control
+    checked against the problem and re-simulated."""
+    from .dynamics.control_files import from_dict_checked
+    from .verification.verify import verify
+    control = None if control is None else from_dict_checked(control, problem.model.m,
+                                                             problem.T, where)
+    verification = None if control is None else verify(problem, control)
+    return PlanResult(problem=problem, control=control, verification=verification, **fields)

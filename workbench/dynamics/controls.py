@@ -38,6 +38,10 @@ class Control:
     function: ca.Function
     kind: str
 
+    def __repr__(self) -> str:
+        return (f"Control(kind={self.kind!r}, m={self.m}, segments={self.segments}, "
+                f"T={self.T:g})")
+
     @property
     def T(self) -> float:
         return float(self.breakpoints[-1])

@@ -26,7 +26,7 @@ import re
 import sqlite3
 from pathlib import Path
 
-from ..inputs.errors import InputError
+from ..inputs.errors import InputError, ProblemError
 from ..inputs.reading import check_path, report_read
 
 SCHEMA = """
@@ -89,6 +89,10 @@ SCHEMA_VERSION = 1
 for one written before the stamps if its tables, columns, indexes are exactly nhplan's
 (and then stamped when a sweep writes to it)."""
 MAX_RUN_ID = 2 ** 63 - 1
+TABLE_COLUMNS = ("id", "sweep", "task", "repeat", "planner", "solver", "status", "success",
+                 "endpoint_error", "energy", "state_energy", "path_length", "min_margin",
+                 "iterations", "build_time", "solve_time", "verify_time", "message")
+"""The columns of :meth:`RunDatabase.to_dataframe` before the sweep's axes."""
 FIX = "name a run database written by 'nhplan sweep', or a new file"
 
 
@@ -275,15 +279,50 @@ class RunDatabase:
                                   (cur.lastrowid, json.dumps(control)))
         return cur.lastrowid
 
+    def __repr__(self) -> str:
+        if self.conn is None:
+            return f"RunDatabase({str(self.path)[:200]!r}, closed)"
+        counts = self._query("SELECT status, count(*) FROM runs GROUP BY status "
+                             "ORDER BY count(*) DESC, status")
+        total = sum(n for _, n in counts)
+        statuses = ", ".join(f"{n} {status}" for status, n in counts)
+        if len(statuses) > 120:
+            statuses = statuses[:115].rsplit(", ", 1)[0] + ", ..."
+        return (f"RunDatabase({str(self.path)[:120]!r}, {total} runs"
+                + (f": {statuses})" if counts else ")"))
+
     def runs(self, sweep: str | None = None) -> list[dict]:
         """Every run (of one sweep), as dictionaries with the JSON columns decoded; a row
         whose values are not what nhplan writes is refused (:class:`InputError`)."""
-        query = "SELECT id, " + ", ".join(COLUMNS) + " FROM runs"
-        args = ()
-        if sweep is not None:
-            query, args = query + " WHERE sweep = ?", (sweep,)
+        if sweep is None:
+            return self._select("", ())
+        return self._select("WHERE sweep = ?", (sweep,))
+
+    def run(self, run_id: int) -> dict | None:
+        """Run ``run_id`` as :meth:`runs` gives it, or None if there is no such run."""
+        found = self._select("WHERE id = ?", (self._check_id(run_id),))
+        return found[0] if found else None
+
+    def run_ids(self) -> tuple[int, int, int]:
+        """How many runs the database holds, its smallest and its largest run id."""
+        return tuple(self._query("SELECT count(*), min(id), max(id) FROM runs")[0])
+
+    def _select(self, condition: str, args: tuple) -> list[dict]:
+        query = f"SELECT id, {', '.join(COLUMNS)} FROM runs {condition} ORDER BY id"
         return [self._row(dict(zip(("id",) + COLUMNS, values)))
-                for values in self._query(query + " ORDER BY id", args)]
+                for values in self._query(query, args)]
+
+    def to_dataframe(self, sweep: str | None = None):
+        """The runs (of one sweep) as a pandas DataFrame indexed by run id, one row per run:
+        :data:`TABLE_COLUMNS` then one column per sweep axis (its path, e.g.
+        ``goal.theta1``) holding the task's value.  ``df.loc[17]`` is the run that
+        ``load_result("runs.sqlite#17")`` loads."""
+        pandas = import_pandas()
+        rows = [{**{c: row[c] for c in TABLE_COLUMNS},
+                 **{k: v for k, v in row["inputs"].items() if k not in TABLE_COLUMNS}}
+                for row in self.runs(sweep)]
+        frame = pandas.DataFrame(rows) if rows else pandas.DataFrame(columns=TABLE_COLUMNS)
+        return frame.set_index("id")
 
     def _damaged(self, run, column: str, what: str):
         raise InputError(f"{self.path}: run {run}: {column} {what}; the database is damaged "
@@ -342,10 +381,8 @@ class RunDatabase:
 
     def control_text(self, run_id: int) -> str | None:
         """The control of a run as stored (JSON text), or None if it has no control."""
-        if isinstance(run_id, bool) or not isinstance(run_id, int) or \
-                not 0 <= run_id <= MAX_RUN_ID:
-            raise InputError(f"{self.path}: run ids are whole numbers from 1 to {MAX_RUN_ID}")
-        found = self._query("SELECT control FROM controls WHERE run_id = ?", (run_id,))
+        found = self._query("SELECT control FROM controls WHERE run_id = ?",
+                            (self._check_id(run_id),))
         if not found:
             return None
         text = found[0][0]
@@ -353,6 +390,43 @@ class RunDatabase:
             self._damaged(run_id, "control", f"holds {_kind(text)}, not the JSON text of a "
                                              f"control")
         return text
+
+    def _check_id(self, run_id) -> int:
+        if isinstance(run_id, bool) or not isinstance(run_id, int) or \
+                not 0 <= run_id <= MAX_RUN_ID:
+            raise InputError(f"{self.path}: run ids are whole numbers from 1 to {MAX_RUN_ID}")
+        return run_id
+
+
+def open_runs(path: str | Path) -> RunDatabase:
+    """An existing run database opened for reading (never created, so a mistyped name is
+    refused): ``open_runs("runs.sqlite").to_dataframe()``; close it, or use ``with``."""
+    return RunDatabase(path, create=False, where="path")
+
+
+def import_pandas():
+    """pandas, which ``to_dataframe`` needs and nhplan does not require."""
+    try:
+        import pandas
+    except ImportError:
+        raise InputError("to_dataframe needs pandas: pip install 'nhplan[notebook]'") from None
+    return pandas
+
+
+def split_run_reference(spec: str, where: str) -> tuple[str, int] | None:
+    """``runs.sqlite#ID`` as (the database's name, the run id); None for a text without
+    '#' (the name of a file).  A malformed reference is refused naming ``where``."""
+    if "#" not in spec:
+        return None
+    name, run = spec.rsplit("#", 1)
+    if not re.fullmatch(r"[0-9]{1,19}", run) or not 1 <= int(run) <= MAX_RUN_ID:
+        raise ProblemError(f"{where}: expected runs.sqlite#ID with ID a run number (digits "
+                           f"0-9 only, from 1 to {MAX_RUN_ID}), got {ascii(spec[:80])}")
+    if not name:
+        raise ProblemError(f"{where}: expected runs.sqlite#ID: the run database's name is "
+                           f"missing before '#'")
+    check_path(name, where)
+    return name, int(run)
 
 
 def _kind(value) -> str:
