@@ -36,8 +36,9 @@ def test_figures_have_one_labelled_line_per_planner(results):
                 if label in ("ipopt", "lji", "sinusoid"):
                     colours.setdefault(label, line.get_color())
                     assert line.get_color() == colours[label]      # same colour everywhere
-        if name not in ("energy_history", "homotopy_error"):      # checked below
+        if name not in ("energy_history", "homotopy_error", "robot"):      # checked below
             assert _labels(fig.axes[0])[:3] == ["ipopt", "lji", "sinusoid"]
+    assert [ax.get_title() for ax in figs["robot"].axes] == ["ipopt", "lji", "sinusoid"]
     ee = figs["path"].axes[0]
     assert _labels(ee) == ["ipopt", "lji", "sinusoid", "start", "goal"]
     # the drawn path is the verified trajectory: it ends at the goal marker
@@ -45,7 +46,8 @@ def test_figures_have_one_labelled_line_per_planner(results):
     for line in ee.get_lines()[:3]:
         np.testing.assert_allclose(line.get_xydata()[-1], goal, atol=1e-8)
     energy = figs["energy_history"].axes[0]
-    counts = {line.get_label(): len(line.get_xdata()) for line in energy.get_lines()}
+    counts = {line.get_label(): np.isfinite(line.get_xdata()).sum()
+              for line in energy.get_lines()}
     assert counts["sinusoid (closed form)"] == 2                 # a level line
     assert counts["lji"] == results[1].iterations + 1
     feasible = [h for h in results[0].history if h["infeasibility"] <= plots.FEASIBLE]
@@ -136,19 +138,20 @@ def test_solve_plot_writes_figures(tmp_path, capsys):
 
 def test_robot_snapshots_draw_the_declared_drawing_at_start_and_goal(results):
     """The last snapshot of a verified plan is the robot at the goal: the arm's polyline ends
-    at the end effector of qd; the first starts the arm at q0."""
-    from workbench.report.robot import polylines, snapshots
+    at the end effector of qd, turned by the goal's base angle phi (the drawing is in the
+    inertial frame); the first starts the arm at q0."""
+    from workbench.report.robot import polylines, snapshots, turn
     fig = snapshots(results, count=4)
-    model = results[0].problem.model
-    goal = model.output_function(q=results[0].problem.qd)
+    model, qd = results[0].problem.model, results[0].problem.qd
+    goal = model.output_function(q=qd)
     arm_lines = [line for line in fig.axes[0].lines if len(line.get_xdata()) == 3]
     last = arm_lines[3]                                   # first planner, fourth instant
-    assert last.get_xdata()[-1] == pytest.approx(float(goal["x_e"]), abs=1e-6)
-    assert last.get_ydata()[-1] == pytest.approx(float(goal["y_e"]), abs=1e-6)
+    want = turn(np.array([[float(goal["x_e"])], [float(goal["y_e"])]]), qd[0]).ravel()
+    np.testing.assert_allclose(last.get_xydata()[-1], want, atol=1e-6)
     start = polylines(model, results[0].problem.q0)
     np.testing.assert_allclose(arm_lines[0].get_xydata().T, start[1][0], atol=1e-12)
-    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
-    assert labels == [r.solver for r in results] + ["goal"]
+    for ax, r in zip(fig.axes, results):
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == [r.solver, "goal"]
 
 
 def test_report_md_renders_as_a_table(tmp_path):

@@ -1,9 +1,11 @@
 """The robot moving: a GIF (matplotlib's Pillow writer) and a filmstrip PNG of one plan.
 
 Frames are drawn from the model's declared ``drawing`` at instants of the verified
-trajectory, with the trace of the ``path`` point and the problem's keep-out zones; a model
-with a path point but no drawing is shown as that point.  :func:`frames` is the one place
-the content of a frame is computed, for the GIF, the filmstrip and the tests.
+trajectory, in the inertial frame (:mod:`.robot`), with the trace of the ``path`` point,
+the start and the goal, and the problem's keep-out zones; a model with a path point but no
+drawing is shown as that point.  :func:`frames` is the one place the content of a frame is
+computed, for the GIF, the filmstrip and the tests.  The plans of one report share their
+axis limits (:func:`limits`), so that their animations can be compared side by side.
 """
 
 from __future__ import annotations
@@ -13,9 +15,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .plots import series
+from .plots import path_point, series
+from .robot import GOAL, angle, base_angle, plane_labels, polylines, turn
 from .style import STYLE, _line, keep_out_zones
-from .robot import polylines
+
+SIZE = (960, 720)
+"""Pixels (width, height) of a GIF frame: a slide's width."""
+DPI = 100
 
 
 def can_animate(model) -> bool:
@@ -23,95 +29,154 @@ def can_animate(model) -> bool:
 
 
 def frames(result, count: int) -> list[dict]:
-    """``count`` instants from t = 0 to T: time, state, the robot's polylines and the path
-    point's trace up to that instant."""
+    """``count`` instants from t = 0 to T: time, state, base angle, the robot's polylines
+    and the path point's trace up to that instant, in the inertial frame."""
     v, model = result.verification, result.problem.model
     index = np.linspace(0, len(v.t) - 1, count).round().astype(int)
     trace = None
     if "path" in model.roles:
-        x, y = (series(result, n) for n in model.roles["path"])
-        trace = np.vstack([x, y])
-    out = []
-    for i in index:
-        out.append({"t": float(v.t[i]), "q": v.q[i],
-                    "robot": polylines(model, v.q[i]) if model.drawing else [],
-                    "trace": None if trace is None else trace[:, :i + 1]})
+        trace = np.vstack([series(result, n) for n in model.roles["path"]])
+        if base_angle(model):                       # the path point, in the base frame
+            trace = turn(trace, v.q[:, model.state_index(base_angle(model))])
+    return [{"t": float(v.t[i]), "q": v.q[i], "angle": angle(model, v.q[i]),
+             "robot": polylines(model, v.q[i]) if model.drawing else [],
+             "trace": None if trace is None else trace[:, :i + 1]} for i in index]
+
+
+def _ends(problem) -> dict:
+    """The robot's polylines and the path point at the start and at the goal."""
+    model = problem.model
+    out = {}
+    for end, q in (("start", problem.q0), ("goal", problem.qd)):
+        point = (turn(np.reshape(path_point(model, q), (2, 1)), angle(model, q)).ravel()
+                 if "path" in model.roles else None)
+        out[end] = {"robot": polylines(model, q) if model.drawing else [], "point": point}
     return out
 
 
-def _limits(result, shots) -> tuple:
-    pts = [p for s in shots for p, _ in s["robot"]] + [s["trace"] for s in shots
-                                                        if s["trace"] is not None]
+def limits(results, shots: list[list[dict]]) -> tuple:
+    """(x limits, y limits) holding every frame of every result, the start and the goal,
+    padded."""
+    pts = [p for ss in shots for s in ss for p, _ in s["robot"]]
+    pts += [s["trace"] for ss in shots for s in ss if s["trace"] is not None]
+    for end in _ends(results[0].problem).values():
+        pts += [p for p, _ in end["robot"]] + ([end["point"].reshape(2, 1)]
+                                              if end["point"] is not None else [])
     allp = np.hstack(pts)
     lo, hi = allp.min(axis=1), allp.max(axis=1)
     pad = 0.08 * max(hi - lo) + 1e-3
     return (lo[0] - pad, hi[0] + pad), (lo[1] - pad, hi[1] + pad)
 
 
-def _draw(ax, result, shot, limits) -> None:
-    style = _line(result)
+def fit(lims, aspect: float) -> tuple:
+    """The limits widened about their centre to the ``aspect`` (height / width) of the
+    axes, so that equal scales fill the axes (no blank bands)."""
+    (x0, x1), (y0, y1) = lims
+    cx, cy, hx, hy = (x0 + x1) / 2, (y0 + y1) / 2, (x1 - x0) / 2, (y1 - y0) / 2
+    hx, hy = max(hx, hy / aspect), max(hy, hx * aspect)
+    return (cx - hx, cx + hx), (cy - hy, cy + hy)
+
+
+def _draw(ax, result, shot, lims, title, legend=True) -> None:
+    """One frame: keep-out zones, the goal (grey band, star) and the start (ring), the path
+    point's trace in the planner's style, and the robot in black."""
+    style = _line(result, markevery=None)
     model = result.problem.model
     ax.clear()
     if "path" in model.roles:
-        keep_out_zones(ax, result.problem, model.roles["path"])
+        keep_out_zones(ax, result.problem, model.roles["path"], shot["angle"])
+    ends = _ends(result.problem)
+    for k, (points, closed) in enumerate(ends["goal"]["robot"]):
+        ax.plot(*_closed(points, closed), **{**GOAL, "label": "robot at goal" if k == 0
+                                             else None})
+    for end, look in (("start", {"marker": "o", "markerfacecolor": "none"}),
+                      ("goal", {"marker": "*", "markersize": 13})):
+        if ends[end]["point"] is not None:
+            ax.plot(*ends[end]["point"], **{"color": "black", "markersize": 8, **look,
+                                            "linestyle": "none", "label": end})
     if shot["trace"] is not None:
-        ax.plot(*shot["trace"], color=style["color"], linewidth=1.0, alpha=0.6)
-        ax.plot(*shot["trace"][:, -1], "o", color=style["color"], markersize=4)
+        ax.plot(*shot["trace"], **{**style, "linewidth": 1.4,
+                                   "label": "path of ({}, {})".format(*model.roles["path"])})
+        ax.plot(*shot["trace"][:, -1], "o", color=style["color"], markersize=5)
     for points, closed in shot["robot"]:
-        if closed:
-            points = np.hstack([points, points[:, :1]])
-        ax.plot(points[0], points[1], color="black", linewidth=2.0)
-    ax.set(xlim=limits[0], ylim=limits[1], title=f"{result.solver}   t = {shot['t']:.2f}")
+        ax.plot(*_closed(points, closed), color="black", linewidth=2.0)
+    xlabel, ylabel = plane_labels(model)
+    ax.set(xlim=lims[0], ylim=lims[1], title=title, xlabel=xlabel, ylabel=ylabel)
     ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
+    if legend:
+        ax.legend(loc="upper right")
 
 
-def gif(result, count: int = 60, fps: int = 15) -> bytes:
-    """The animation as GIF bytes (``count`` frames)."""
+def _closed(points, closed):
+    return np.hstack([points, points[:, :1]]) if closed else points
+
+
+def gif(result, count: int = 60, fps: int = 15, size: tuple = SIZE, lims=None) -> bytes:
+    """The animation as GIF bytes: ``count`` frames of ``size`` = (width, height) pixels;
+    ``lims`` (x limits, y limits), e.g. shared with other plans, or those of this plan."""
+    import tempfile
     import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation, PillowWriter
     shots = frames(result, count)
-    limits = _limits(result, shots)
-    with plt.rc_context(STYLE):
-        fig, ax = plt.subplots(figsize=(4, 4), layout="constrained")
-    anim = FuncAnimation(fig, lambda k: _draw(ax, result, shots[k], limits), frames=count)
-    import tempfile
-    with tempfile.TemporaryDirectory() as folder:      # the writer needs a file name
+    scale = size[0] / SIZE[0]                      # fonts grow with the frame
+    look = {**STYLE, "font.size": 13 * scale, "axes.titlesize": 15 * scale,
+            "axes.labelsize": 13 * scale, "legend.fontsize": 11 * scale}
+    with plt.rc_context(look):
+        fig = plt.figure(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI)
+    box = (0.1, 0.09, 0.88, 0.85)                  # left, bottom, width, height: no bands
+    ax = fig.add_axes(box)
+    lims = fit(lims or limits([result], [shots]), box[3] * size[1] / (box[2] * size[0]))
+    anim = FuncAnimation(fig, lambda k: _draw(ax, result, shots[k], lims,
+                                              f"{result.solver}   t = {shots[k]['t']:.2f} s"),
+                         frames=count)
+    with tempfile.TemporaryDirectory() as folder, plt.rc_context(look):   # a file name
         target = Path(folder) / "a.gif"
-        anim.save(target, writer=PillowWriter(fps=fps), dpi=72)
+        anim.save(target, writer=PillowWriter(fps=fps), dpi=DPI)
         data = target.read_bytes()
     plt.close(fig)
     return data
 
 
-def filmstrip(result, count: int = 6) -> bytes:
-    """``count`` snapshots side by side, as PNG bytes."""
+def filmstrip_figure(result, count: int = 6, lims=None):
+    """``count`` snapshots side by side with the same limits ``lims`` (default: this
+    plan's), as a figure."""
     import matplotlib.pyplot as plt
     shots = frames(result, count)
-    limits = _limits(result, shots)
+    (x0, x1), (y0, y1) = lims = lims or limits([result], [shots])
     with plt.rc_context(STYLE):
-        fig, axes = plt.subplots(1, count, figsize=(2.4 * count, 2.6), layout="constrained")
-    for ax, shot in zip(np.atleast_1d(axes), shots):
-        _draw(ax, result, shot, limits)
-        ax.set_title(f"t = {shot['t']:.2f}")
+        fig, axes = plt.subplots(1, count, figsize=(2.6 * count, 2.6 * (y1 - y0) / (x1 - x0)
+                                                    + 1.0), layout="constrained")
+        for k, (ax, shot) in enumerate(zip(np.atleast_1d(axes), shots)):
+            _draw(ax, result, shot, lims, f"t = {shot['t']:.2f} s", legend=k == 0)
     fig.suptitle(f"{result.solver}: {result.problem.name}")
+    return fig
+
+
+def filmstrip(result, count: int = 6, lims=None) -> bytes:
+    """:func:`filmstrip_figure` as PNG bytes."""
+    import matplotlib.pyplot as plt
+    fig = filmstrip_figure(result, count, lims)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
     return buf.getvalue()
 
 
-def save_animations(results, folder) -> dict:
-    """``<planner>.gif`` and ``<planner>_filmstrip.png`` for each verified plan, written
-    atomically; returns {planner: {"gif": path, "filmstrip": path}}."""
+def save_animations(results, folder, size: tuple = SIZE) -> dict:
+    """``<planner>.gif`` (``size`` pixels) and ``<planner>_filmstrip.png`` for each
+    verified plan, all with the same limits, written atomically; returns
+    {planner: {"gif": path, "filmstrip": path}}."""
     from ..storage.writing import write_atomic_bytes
     folder = Path(folder)
+    shown = [r for r in results if r.verification is not None and can_animate(r.problem.model)]
+    if not shown:
+        return {}
+    lims = limits(shown, [frames(r, 60) for r in shown])
     written = {}
-    for r in results:
-        if r.verification is None or not can_animate(r.problem.model):
-            continue
+    for r in shown:
         gif_path, strip_path = folder / f"{r.solver}.gif", folder / f"{r.solver}_filmstrip.png"
-        write_atomic_bytes(gif_path, gif(r))
-        write_atomic_bytes(strip_path, filmstrip(r))
+        write_atomic_bytes(gif_path, gif(r, size=size, lims=lims))
+        write_atomic_bytes(strip_path, filmstrip(r, lims=lims))
         written[r.solver] = {"gif": gif_path, "filmstrip": strip_path}
     return written

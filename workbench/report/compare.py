@@ -128,6 +128,13 @@ def command(problem_path: str, solvers: list[str], out_dir: str, animate: bool =
             + (" --animate" if animate else ""))
 
 
+BODY_WIDTH = 1100
+"""Width of the HTML report's page in pixels: the table's headers wrap to fit it (and a
+table still wider scrolls within it)."""
+
+WIDE = {"robot"}
+"""Figures of one panel per planner: the whole width of the page, not half."""
+
 MARKER = "report.md"
 """The file that marks a folder as a comparison report (which a new one may replace)."""
 
@@ -208,7 +215,8 @@ def html_report(problem, entries, rows, figs, cmd, animations=None) -> str:
     images = ""
     for stem, paths in figs.items():
         data = base64.b64encode(paths["png"].read_bytes()).decode("ascii")
-        images += (f"<figure><img alt='{esc(stem.replace('_', ' '))}' "
+        span = " class='span'" if stem in WIDE else ""
+        images += (f"<figure{span}><img alt='{esc(stem.replace('_', ' '))}' "
                    f"src='data:image/png;base64,{data}'></figure>")
     settings = "".join(
         f"<h3>{esc(e.solver)}</h3><pre>{esc(_yaml(e.result.settings))}</pre>"
@@ -222,13 +230,13 @@ def html_report(problem, entries, rows, figs, cmd, animations=None) -> str:
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>nhplan comparison: {esc(problem.name)}</title>
 <style>
-body {{ font-family: sans-serif; max-width: 1100px; margin: 2em auto; color: #222; }}
-.wide {{ overflow-x: auto; }}
-table {{ border-collapse: collapse; font-size: 0.9em; }}
-th, td {{ border: 1px solid #ccc; padding: 4px 8px; text-align: right; }}
-th {{ background: #f2f2f2; white-space: nowrap; }} td:nth-child(-n+2) {{ text-align: left; }}
+body {{ font-family: sans-serif; max-width: {BODY_WIDTH}px; margin: 2em auto; color: #222; }}
+.wide {{ overflow-x: auto; max-width: 100%; }}
+table {{ border-collapse: collapse; font-size: 0.9em; width: 100%; }}
+th, td {{ border: 1px solid #ccc; padding: 4px 6px; text-align: right; }}
+th {{ background: #f2f2f2; vertical-align: bottom; }} td:nth-child(-n+2) {{ text-align: left; }}
 .grid {{ display: grid; grid-template-columns: 1fr 1fr; gap: 1em; }}
-figure {{ margin: 0; }} img {{ width: 100%; }}
+figure {{ margin: 0; }} img {{ width: 100%; }} figure.span {{ grid-column: 1 / -1; }}
 pre, code {{ background: #f7f7f7; }} pre {{ padding: 0.5em; }}
 </style></head><body>
 <h1>Planner comparison: {esc(problem.name)}</h1>

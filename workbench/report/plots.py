@@ -1,10 +1,12 @@
 """Figures in the spirit of the paper's Fig. 2-3, one planner per line, overlaid.
 
-Every function takes a list of :class:`~workbench.results.PlanResult` (those without a
-verified trajectory are skipped), draws on given axes or a new figure, and returns the
-figure, so results can be overlaid and saved by the caller.  Colours are fixed per
-planner name (:func:`color`), the same in every figure.  Failed plans that still have a
-re-simulated trajectory are drawn dashed and labelled with their status.
+For notebooks, the ``plot_*`` functions take one :class:`~workbench.results.PlanResult`
+or a list (those without a verified trajectory are skipped), draw on the given ``ax=``
+(an Axes, or a sequence of Axes for the figures of several panels) or on a new figure,
+and return their axes.  The figures of a report (:func:`figures`) are built from them.
+Each planner has one colour, line style and marker (:func:`.style.planner_style`), the
+same in every figure; failed plans that still have a re-simulated trajectory are drawn
+faded and labelled with their status.
 """
 
 from __future__ import annotations
@@ -16,8 +18,14 @@ matplotlib.use("Agg")          # headless: reports are written, not shown
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .style import BOUND_STYLE, _axes, _line, _new, _plotted, keep_out_zones  # noqa: E402
-from .robot import snapshots  # noqa: E402
+from .style import (BOUND_STYLE, _line, _panel_axes, _plotted, _results,  # noqa: E402
+                    keep_out_zones)
+from .robot import plot_robot, snapshots  # noqa: E402
+
+__all__ = ["plot_states", "plot_controls", "plot_orientation", "plot_path",
+           "plot_energy_history", "plot_homotopy_error", "plot_robot", "figures",
+           "save_figures", "series"]
+
 
 def series(result, name: str):
     """A state or model output of the verified trajectory, by name (e.g. phi, x_e)."""
@@ -34,10 +42,11 @@ def _axis_label(model, name: str) -> str:
     return f"{name} [{unit}]" if unit else name
 
 
-def orientation(results, ax=None):
-    """The state or output the model declares as its ``orientation`` (for the SRC the
-    base orientation phi, paper Fig. 2, top)."""
-    fig, ax = _axes(ax)
+def plot_orientation(results, ax=None):
+    """The state or output the model declares as its ``orientation`` over time (for the
+    SRC the base orientation phi, paper Fig. 2, top); returns the axes."""
+    results = _results(results)
+    ax, = _panel_axes(ax, 1, size=(6.4, 3.6))
     model = results[0].problem.model
     name = model.roles["orientation"]
     for r in _plotted(results):
@@ -45,13 +54,15 @@ def orientation(results, ax=None):
     ax.set(xlabel="time t [s]", ylabel=_axis_label(model, name),
            title=f"Orientation {name}")
     ax.legend(loc="best")
-    return fig
+    return ax
 
 
-def planar_path(results, ax=None):
+def plot_path(results, ax=None):
     """The planar point the model declares as its ``path`` (for the SRC the end effector
-    (x_e, y_e) in the base frame, paper Fig. 2, middle), start and goal marked."""
-    fig, ax = _axes(ax, size=(5.2, 4.6))
+    (x_e, y_e) in the base frame, paper Fig. 2, middle), start and goal marked; returns
+    the axes."""
+    results = _results(results)
+    ax, = _panel_axes(ax, 1, size=(5.2, 4.6))
     model = results[0].problem.model
     xn, yn = model.roles["path"]
     shown = _plotted(results)
@@ -61,7 +72,7 @@ def planar_path(results, ax=None):
         _time_marks(ax, r.verification.t, x, y, _line(r)["color"])
     if shown:
         r = shown[0]
-        goal = _point(model, r.problem.qd)
+        goal = path_point(model, r.problem.qd)
         ax.plot(series(r, xn)[0], series(r, yn)[0], "ko", markersize=6, label="start")
         ax.plot(goal[0], goal[1], "k*", markersize=11, label="goal")
     keep_out_zones(ax, results[0].problem, (xn, yn))
@@ -69,7 +80,7 @@ def planar_path(results, ax=None):
            title=f"Path of ({xn}, {yn})")
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="best")
-    return fig
+    return ax
 
 
 def _time_marks(ax, t, x, y, color) -> None:
@@ -84,7 +95,7 @@ def _time_marks(ax, t, x, y, color) -> None:
                         xytext=(4, 4), fontsize=7, color=color)
 
 
-def _point(model, q) -> tuple[float, float]:
+def path_point(model, q) -> tuple[float, float]:
     """The ``path`` point of the configuration q."""
     out = model.output_function(q=q) if model.outputs else {}
     values = [float(q[model.state_index(n)]) if n in model.state_names else float(out[n])
@@ -93,12 +104,11 @@ def _point(model, q) -> tuple[float, float]:
 
 
 def _panels(results, names, values, unit, title, axes=None, staircase=lambda r: False,
-            bounds=None):
+            bounds=None) -> list:
     """One panel per name, ``values(result)[:, i]`` over time for every plotted result;
-    ``bounds`` (name -> (lo, hi)) drawn as dashed grey lines."""
+    ``bounds`` (name -> (lo, hi)) drawn as dashed grey lines; returns the axes."""
     shown = _plotted(results)
-    if axes is None:
-        _, axes = _new(len(names), 1, size=(6.4, 2.3 * len(names)))
+    axes = _panel_axes(axes, len(names))
     for i, (ax, name) in enumerate(zip(axes, names)):
         for r in shown:
             ax.plot(r.verification.t, values(r)[:, i], **_line(r),
@@ -110,18 +120,22 @@ def _panels(results, names, values, unit, title, axes=None, staircase=lambda r: 
     axes[-1].set(xlabel="time t [s]")
     axes[0].set_title(title)
     axes[0].legend(loc="best")
-    return axes[0].figure
+    return axes
 
 
-def states(results, axes=None):
-    """Every state coordinate over time, one panel each."""
+def plot_states(results, ax=None) -> list:
+    """Every state coordinate over time, one panel each (``ax``: one Axes per state);
+    returns the axes."""
+    results = _results(results)
     model = results[0].problem.model
     return _panels(results, model.state_names, lambda r: r.verification.q, model.unit,
-                   "States over time", axes, bounds=results[0].problem.constraints.states)
+                   "States over time", ax, bounds=results[0].problem.constraints.states)
 
 
-def control_signals(results, axes=None):
-    """Every control over time, one panel each; piecewise-constant controls as staircases."""
+def plot_controls(results, ax=None) -> list:
+    """Every control over time, one panel each (``ax``: one Axes per control);
+    piecewise-constant controls as staircases; returns the axes."""
+    results = _results(results)
     model = results[0].problem.model
 
     def piecewise_constant(r):
@@ -129,7 +143,7 @@ def control_signals(results, axes=None):
                 and r.control.params.shape[1] == 2 + model.m)
 
     return _panels(results, model.control_names, lambda r: r.verification.u, model.unit,
-                   "Controls over time", axes, piecewise_constant,
+                   "Controls over time", ax, piecewise_constant,
                    bounds=results[0].problem.constraints.controls)
 
 
@@ -142,47 +156,84 @@ def _energy_unit(model) -> str:
     return f" [({units.pop()})² s]" if len(units) == 1 and "" not in units else ""
 
 
-def energy_history(results, ax=None):
+def history_line(history, value) -> tuple[list, list]:
+    """(iterations, values) of an iteration history, ``value(row)`` None where a row is not
+    drawn; a NaN pair where the iteration counter goes back (a restarted solver, whose
+    histories were concatenated), so that the line breaks there instead of joining."""
+    xs, ys, run, last, drawn = [], [], 0, None, None
+    for h in history:
+        run += last is not None and h["iteration"] <= last
+        last = h["iteration"]
+        v = value(h)
+        if v is None:
+            continue
+        if drawn is not None and drawn != run:
+            xs.append(np.nan)
+            ys.append(np.nan)
+        xs.append(h["iteration"])
+        ys.append(v)
+        drawn = run
+    return xs, ys
+
+
+def plot_energy_history(results, ax=None):
     """Control energy int |u|^2 at consecutive iterations (paper Fig. 3): the LJI's
-    iterates, IPOPT's objective at its feasible iterates (infeasibility <= 1e-6); a level
-    line at the verified energy for a closed-form plan (the sinusoid)."""
+    iterates, IPOPT's objective at its feasible iterates (infeasibility <= 1e-6), a break
+    where a restart begins the count again; a level line at the verified energy for a
+    closed-form plan (the sinusoid).  Returns the axes."""
     from ..planners import planner_class
-    fig, ax = _axes(ax)
+    results = _results(results)
+    ax, = _panel_axes(ax, 1, size=(6.4, 3.6))
     for r in results:
-        style = _line(r)
+        style = _line(r, markevery="all")
         if not planner_class(r.solver).iterative:
             if r.energy is not None:
-                ax.axhline(r.energy, color=style["color"], linestyle=":", linewidth=1.4,
-                           label=f"{style['label']} (closed form)")
+                ax.axhline(r.energy, **{**style, "marker": None,
+                                        "label": f"{style['label']} (closed form)"})
             continue
-        points = [(h["iteration"], h.get("control_energy", h.get("objective")))
-                  for h in r.history if h.get("infeasibility", 0.0) <= FEASIBLE]
-        points = [(i, e) for i, e in points if e is not None]
-        if points:
-            ax.plot(*zip(*points), marker="o", markersize=3.5, **style)
-    ax.set(xlabel="iteration", ylabel="control energy ∫|u|² dt" +
-           _energy_unit(results[0].problem.model),
+        xs, ys = history_line(r.history, lambda h: h.get("control_energy", h.get(
+            "objective")) if h.get("infeasibility", 0.0) <= FEASIBLE else None)
+        if xs:
+            ax.plot(xs, ys, **style)
+    ax.set(xlabel="iteration (a restart begins again at 0)", ylabel="control energy ∫|u|² dt"
+           + _energy_unit(results[0].problem.model),
            title="Control energy at consecutive iterations", yscale="log")
     ax.legend(loc="best")
-    return fig
+    return ax
 
 
-def homotopy_error(results, ax=None):
+def plot_homotopy_error(results, ax=None):
     """|e| = |H(u) - qd| of the collocated end-point map at each iteration (log scale): how
-    the homotopy (18) converges, (11) predicting the factor (1 - step) per step."""
-    fig, ax = _axes(ax)
+    the homotopy (18) converges, (11) predicting the factor (1 - step) per step.  Returns
+    the axes."""
+    results = _results(results)
+    ax, = _panel_axes(ax, 1, size=(6.4, 3.6))
     shown = False
     for r in results:
-        points = [(h["iteration"], h["error"]) for h in r.history
-                  if "error" in h and h["error"] > 0]
-        if points:
-            ax.plot(*zip(*points), marker="o", markersize=3.5, **_line(r))
+        xs, ys = history_line(r.history, lambda h: h["error"] if h.get("error", 0) > 0
+                              else None)
+        if xs:
+            ax.plot(xs, ys, **_line(r, markevery="all"))
             shown = True
     ax.set(xlabel="iteration", ylabel="end-point error |H(u) − qd|",
            title="End-point error of the homotopy", yscale="log")
     if shown:
         ax.legend(loc="best")
-    return fig
+    return ax
+
+
+def _figure(plot):
+    """A figure function of a ``plot_*`` function (a report's figures are whole figures)."""
+    def figure(results, ax=None):
+        axes = plot(results, ax)
+        return (axes if hasattr(axes, "figure") else axes[0]).figure
+    figure.__doc__ = f"The figure of :func:`{plot.__name__}`."
+    return figure
+
+
+orientation, planar_path = _figure(plot_orientation), _figure(plot_path)
+states, control_signals = _figure(plot_states), _figure(plot_controls)
+energy_history, homotopy_error = _figure(plot_energy_history), _figure(plot_homotopy_error)
 
 
 def figures(results) -> dict:

@@ -1,18 +1,66 @@
 """The robot as its model draws it: the polylines of the model file's ``drawing``,
-evaluated at configurations of a verified trajectory."""
+evaluated at configurations of a verified trajectory, in the inertial frame.
+
+A drawing that does not move with the model's ``orientation`` state (the SRC's and the
+URDF robots': arm links in the base frame, phi nowhere in it) is in the base frame; it is
+turned by that state about the origin, so that the base rotation shows.  A drawing that
+depends on it (the unicycle's body at heading theta) already is in the inertial frame.
+"""
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 
-from .style import _axes, _line, _plotted, keep_out_zones
+from .style import _line, _panel_axes, _plotted, _results, keep_out_zones
 
 
-def polylines(model, q) -> list[tuple[np.ndarray, bool]]:
-    """(points of shape (2, k), closed) for each polyline of the drawing at ``q``."""
+GOAL = {"color": "0.5", "linestyle": "-", "linewidth": 5.0, "alpha": 0.35, "zorder": 1,
+        "label": "goal"}
+"""The robot at its goal: a wide translucent grey band, under the planners' lines."""
+
+
+def base_angle(model) -> str | None:
+    """The state that turns the drawing from the base frame into the inertial frame: the
+    declared ``orientation`` when it is an angle state the drawing does not depend on;
+    None when the drawing is already inertial (or there is no such state)."""
+    name = model.roles.get("orientation")
+    if not model.drawing or name not in model.state_names or name not in model.angles:
+        return None
+    angle = model.q[model.state_index(name)]
+    if any(ca.depends_on(ca.vec(ca.SX(points)), angle) for points, _ in model.drawing.values()):
+        return None
+    return name
+
+
+def angle(model, q) -> float:
+    """The base attitude at ``q`` that turns the drawing (0 for an inertial drawing)."""
+    name = base_angle(model)
+    return 0.0 if name is None else float(np.asarray(q).ravel()[model.state_index(name)])
+
+
+def turn(points, by) -> np.ndarray:
+    """Points of shape (2, k) turned about the origin by the angle(s) ``by`` (a number, or
+    one angle per point)."""
+    x, y = np.asarray(points, float)
+    c, s = np.cos(by), np.sin(by)
+    return np.array([c * x - s * y, s * x + c * y])
+
+
+def polylines(model, q, inertial: bool = True) -> list[tuple[np.ndarray, bool]]:
+    """(points of shape (2, k), closed) for each polyline of the drawing at ``q``, in the
+    inertial frame (``inertial=False``: as the model declares them)."""
     out = model.drawing_function(q)
     out = [out] if len(model.drawing) == 1 else list(out)
-    return [(np.array(o), model.drawing[name][1]) for o, name in zip(out, model.drawing)]
+    by = angle(model, q) if inertial else 0.0
+    return [(turn(np.array(o), by), model.drawing[name][1]) for o, name in zip(out, model.drawing)]
+
+
+def plane_labels(model) -> tuple[str, str]:
+    """Axis labels of the drawing's plane, with the unit of the declared path point (the
+    drawing is in the plane of that point)."""
+    unit = model.unit(model.roles["path"][0]) if "path" in model.roles else ""
+    return tuple(f"{a} [{unit}]" if unit else a for a in ("x", "y"))
 
 
 def draw(ax, model, q, label=None, **style) -> None:
@@ -23,24 +71,53 @@ def draw(ax, model, q, label=None, **style) -> None:
         ax.plot(points[0], points[1], label=label if k == 0 else None, **style)
 
 
-def snapshots(results, count: int = 6, ax=None):
-    """Each verified plan's robot at ``count`` evenly spaced instants (fading in with
-    time, in the planner's colour), and the goal configuration in black."""
-    fig, ax = _axes(ax, size=(5.6, 4.8))
-    shown = _plotted(results)
-    model = results[0].problem.model
-    for r in shown:
-        style = _line(r)
+def plot_robot(results, count: int = 6, ax=None) -> list:
+    """Each verified plan's robot at ``count`` evenly spaced instants, one panel per plan
+    (fading in with time, in the planner's colour and line style), the goal configuration
+    as a grey band, in the inertial frame, with the same limits in every panel.
+
+    ``results``: one :class:`~workbench.results.PlanResult` or a list; ``ax``: an Axes
+    (one plan) or a sequence of one Axes per verified plan, or None for a new figure.
+    Returns the list of axes."""
+    shown = _plotted(_results(results))
+    axes = _panel_axes(ax, len(shown), ncols=3, size=(4.2, 4.0))
+    if not shown:
+        return axes
+    problem = shown[0].problem
+    model = problem.model
+    xlabel, ylabel = plane_labels(model)
+    for a, r in zip(axes, shown):
+        style = _line(r, markevery=None)
+        style.pop("alpha")
         v = r.verification
         for k, i in enumerate(np.linspace(0, len(v.t) - 1, count).round().astype(int)):
-            draw(ax, model, v.q[i], color=style["color"], linestyle=style["linestyle"],
-                 alpha=0.25 + 0.75 * k / max(1, count - 1), linewidth=1.4,
-                 label=style["label"] if k == count - 1 else None)
-    draw(ax, model, results[0].problem.qd, color="black", linestyle=":", linewidth=1.2,
-         label="goal")
-    if "path" in model.roles:
-        keep_out_zones(ax, results[0].problem, model.roles["path"])
-    ax.set(title=f"The robot at {count} instants", xlabel="x", ylabel="y")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(loc="best")
-    return fig
+            draw(a, model, v.q[i], **{**style, "linewidth": 1.6, "label": None},
+                 alpha=min(1.0, 0.2 + 0.8 * k / max(1, count - 1)))
+        a.plot([], [], **style)                  # the legend entry: the planner's style
+        draw(a, model, problem.qd, **GOAL)
+        if "path" in model.roles:
+            keep_out_zones(a, problem, model.roles["path"], angle(model, problem.qd))
+        a.set(title=style["label"], xlabel=xlabel, ylabel=ylabel)
+        a.set_aspect("equal")
+        a.legend(loc="best", fontsize=8)
+    _share_limits(axes)
+    frame = "inertial frame" + (f", base turned by {base_angle(model)}"
+                                if base_angle(model) else "")
+    axes[0].figure.suptitle(f"The robot at {count} instants\n(faint: t = 0, solid: t = T; "
+                            f"{frame})", fontsize=10)
+    return axes
+
+
+def _share_limits(axes) -> None:
+    """The union of the axes' data limits, set on each of them."""
+    boxes = [a.dataLim for a in axes]
+    lo = np.min([[b.x0, b.y0] for b in boxes], axis=0)
+    hi = np.max([[b.x1, b.y1] for b in boxes], axis=0)
+    pad = 0.06 * max(hi - lo)
+    for a in axes:
+        a.set(xlim=(lo[0] - pad, hi[0] + pad), ylim=(lo[1] - pad, hi[1] + pad))
+
+
+def snapshots(results, count: int = 6):
+    """The figure of :func:`plot_robot`."""
+    return plot_robot(results, count)[0].figure

@@ -4,8 +4,10 @@ For each sweep in the database: success rate per planner; the energy of each ver
 plan relative to the best verified plan of the same task (1 = the best planner on that
 task); how often, and by how much, each planner spends less energy than each other one
 on the tasks both solved; solve-time distributions; and a map of the tasks over the
-first two numerical axes (a grid: a heat map of the verified energy; random axes: a
-scatter), failures marked.  Every number is read from the database, i.e. from the
+first two numerical axes (a grid: a heat map of the verified energy; random axes, or a
+grid with further axes not drawn: a scatter whose coinciding tasks stand side by side),
+failures marked.  A run whose planner does not apply to its task (``not_applicable``) is
+no failure: it is counted, marked and stated apart, outside the success rate.  Every number is read from the database, i.e. from the
 independent re-simulation of each run.
 """
 
@@ -23,6 +25,10 @@ from ...storage.writing import write_atomic
 from ...storage.run_database import RunDatabase
 
 MARKER = "sweep_report.md"
+NOT_APPLICABLE = "not_applicable"
+FAILED = {"marker": "x", "color": "#d62728", "linestyle": "none", "markersize": 5}
+NA = {"marker": "o", "markerfacecolor": "none", "markeredgecolor": "0.55", "color": "0.55",
+      "linestyle": "none", "markersize": 5}
 TIE = 1e-3
 """Energies within this relative difference count as equal: the planners discretise the
 control differently (RK4 shooting, collocation, closed forms), so the same minimum comes
@@ -47,8 +53,10 @@ def analyse(rows: list[dict], planners: list[str]) -> dict:
         statuses = {}
         for r in rs:
             statuses[r["status"]] = statuses.get(r["status"], 0) + 1
-        stats[p] = {"runs": len(rs), "verified": len(ok),
-                    "rate": len(ok) / len(rs) if rs else float("nan"),
+        applicable = len(rs) - statuses.get(NOT_APPLICABLE, 0)
+        stats[p] = {"runs": len(rs), "verified": len(ok), "applicable": applicable,
+                    "not_applicable": len(rs) - applicable,
+                    "rate": len(ok) / applicable if applicable else float("nan"),
                     "statuses": statuses,
                     "ratio_median": _q(ratio[p], 50), "ratio_p90": _q(ratio[p], 90),
                     "best_share": np.mean([x <= 1 + TIE for x in ratio[p]]) if ratio[p] else None,
@@ -80,14 +88,18 @@ def figures(rows: list[dict], planners: list[str], spec: dict, found: dict) -> d
     figs = {}
     fig, axes = style._new(1, 2, size=(10, 3.4))
     ax = axes[0]
-    rates = [100 * found["stats"][p]["rate"] for p in planners]
+    rates = [100 * np.nan_to_num(found["stats"][p]["rate"]) for p in planners]
     ax.barh(planners, rates, color=[style.color(_solver(rows, p)) for p in planners])
     for i, p in enumerate(planners):
         s = found["stats"][p]
-        ax.text(1, i, f"{s['verified']}/{s['runs']}", va="center", color="white", fontsize=9)
+        text = f"{s['verified']}/{s['applicable']} verified" if s["applicable"] else ""
+        if s["not_applicable"]:
+            text += f"{', ' if text else ''}{s['not_applicable']} not applicable"
+        ax.text(101, i, text, va="center", fontsize=8,
+                color="0.2" if s["applicable"] else NA["color"])
     ax.set_xlim(0, 100)
-    ax.set_xlabel("verified plans [%]")
-    ax.set_title("success rate")
+    ax.set_xlabel("verified plans of the applicable runs [%]")
+    ax.set_title("success rate (not applicable runs apart)")
     ax.invert_yaxis()
     ax = axes[1]
     data = [found["ratio"][p] or [np.nan] for p in planners]
@@ -97,16 +109,7 @@ def figures(rows: list[dict], planners: list[str], spec: dict, found: dict) -> d
     ax.set_title("control energy relative to the best planner")
     ax.invert_yaxis()
     figs["success_and_energy"] = fig
-    fig, axes = style._new(size=(6.4, 3.2))
-    ax = axes[0]
-    times = [[r["solve_time"] for r in rows if r["planner"] == p and r["success"]] or [np.nan]
-             for p in planners]
-    ax.boxplot(times, vert=False, tick_labels=planners)
-    ax.set_xscale("log")
-    ax.set_xlabel("solve time of verified runs [s]")
-    ax.set_title("solve time")
-    ax.invert_yaxis()
-    figs["solve_time"] = fig
+    figs["solve_time"] = solve_times(rows, planners)
     axes_2d = [a for a in spec.get("axes", []) if a["kind"] == "uniform" or (
         len(a["values"]) > 1 and all(isinstance(v, (int, float)) for v in a["values"]))]
     if len(axes_2d) >= 2:
@@ -114,8 +117,58 @@ def figures(rows: list[dict], planners: list[str], spec: dict, found: dict) -> d
     return figs
 
 
+def solve_times(rows, planners):
+    """Solve time per planner: a box of the verified runs, and each failed run as a red
+    cross beside it (runs that did not apply took no time: left out, and said so)."""
+    fig, axes = style._new(size=(7.4, 0.9 + 0.6 * len(planners)))
+    ax = axes[0]
+    times = [[r["solve_time"] for r in rows if r["planner"] == p and r["success"]] or [np.nan]
+             for p in planners]
+    ax.boxplot(times, vert=False, tick_labels=planners)
+    failed = [(r["solve_time"], i + 1) for i, p in enumerate(planners) for r in rows
+              if r["planner"] == p and not r["success"] and r["status"] != NOT_APPLICABLE
+              and r["solve_time"] is not None]
+    if failed:
+        t, y = np.array(failed).T
+        ax.plot(t, y + 0.25 + _spread(len(t), 0.08), **FAILED,
+                label=f"failed runs ({len(t)})")
+        ax.legend(loc="best", fontsize=8)
+    for i, p in enumerate(planners):
+        na = sum(r["planner"] == p and r["status"] == NOT_APPLICABLE for r in rows)
+        if na:
+            ax.text(0.01, i + 1.3, f"{na} runs not applicable (no time)", fontsize=8,
+                    color=NA["color"], transform=ax.get_yaxis_transform())
+    ax.set_xscale("log")
+    ax.set_xlabel("solve time [s]")
+    ax.set_title("solve time: boxes of the verified runs, crosses of the failed ones")
+    ax.invert_yaxis()
+    return fig
+
+
+def _spread(n: int, width: float) -> np.ndarray:
+    """``n`` offsets evenly within +-width/2 (deterministic jitter)."""
+    return (np.arange(n) % 5 / 4 - 0.5) * width if n else np.zeros(0)
+
+
+def side_by_side(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
+    """Offsets along the first axis that set apart the points sharing (a, b) (tasks that
+    differ only in an axis not drawn), each group centred on its point, within 30 % of the
+    smallest spacing of ``a``; and the largest group's size (1: nothing coincides)."""
+    groups: dict = {}
+    rank = np.zeros(len(a))
+    for i, key in enumerate(zip(a.tolist(), b.tolist())):
+        rank[i] = len(groups.setdefault(key, []))
+        groups[key].append(i)
+    size = np.array([len(groups[key]) for key in zip(a.tolist(), b.tolist())], int)
+    most = int(size.max(initial=1))
+    gaps = np.diff(np.unique(a))
+    spacing = gaps.min() if len(gaps) else 1.0
+    return (rank - (size - 1) / 2) * 0.3 * spacing / most, most
+
+
 def task_map(rows, planners, ax_a, ax_b):
-    """Verified energy over two axes, one panel per planner; failures as red crosses."""
+    """Verified energy over two axes, one panel per planner; failures as red crosses, runs
+    that do not apply as grey rings; tasks that differ only in axes not drawn side by side."""
     import matplotlib.colors as mcolors
     cols = min(len(planners), 3)
     nrows = -(-len(planners) // cols)
@@ -124,27 +177,31 @@ def task_map(rows, planners, ax_a, ax_b):
     norm = mcolors.LogNorm(min(energies), max(energies)) if energies else None
     grid = ax_a["kind"] != "uniform" and ax_b["kind"] != "uniform"
     for ax, p in zip(axes, planners):
-        rs = [r for r in rows if r["planner"] == p]
+        rs = [r for r in rows if r["planner"] == p and r["repeat"] == 0]   # repeats: timing
         a = np.array([r["inputs"][ax_a["path"]] for r in rs], float)
         b = np.array([r["inputs"][ax_b["path"]] for r in rs], float)
         e = np.array([r["energy"] if r["success"] else np.nan for r in rs], float)
-        if grid:
+        na = np.array([r["status"] == NOT_APPLICABLE for r in rs], bool)
+        shift, stacked = side_by_side(a, b)
+        if grid and stacked == 1:
             xa, xb = np.unique(a), np.unique(b)
             Z = np.full((len(xb), len(xa)), np.nan)
-            for i, j, v in zip(np.searchsorted(xb, b), np.searchsorted(xa, a), e):
-                Z[i, j] = v if np.isnan(Z[i, j]) else np.nanmin([Z[i, j], v])
+            Z[np.searchsorted(xb, b), np.searchsorted(xa, a)] = e
             mesh = ax.pcolormesh(xa, xb, Z, norm=norm, shading="nearest", cmap="viridis")
         else:
-            mesh = ax.scatter(a[~np.isnan(e)], b[~np.isnan(e)], c=e[~np.isnan(e)], norm=norm,
-                              s=14, cmap="viridis")
-        fail = np.isnan(e)
-        ax.plot(a[fail], b[fail], "x", color="#d62728", markersize=5,
-                label=f"not verified ({int(fail.sum())})")
-        ax.set_title(p)
+            ok = ~np.isnan(e)
+            mesh = ax.scatter((a + shift)[ok], b[ok], c=e[ok], norm=norm, s=18, cmap="viridis")
+        fail = np.isnan(e) & ~na
+        for which, look, what in ((fail, FAILED, "not verified"), (na, NA, "not applicable")):
+            if which.any():
+                ax.plot((a + shift)[which], b[which], **look, label=f"{what} ({which.sum()})")
+        hidden = sorted(set(rs[0]["inputs"]) - {ax_a["path"], ax_b["path"]}) if rs else []
+        ax.set_title(p if stacked == 1 else f"{p}\n{stacked} tasks per point, side by side "
+                     f"(differing in {', '.join(hidden) or 'repeat'})", fontsize=9)
         ax.set_xlabel(ax_a["path"])
         ax.set_ylabel(ax_b["path"])
-        if fail.any():
-            ax.legend(loc="upper right", fontsize=8)
+        if fail.any() or na.any():
+            ax.legend(loc="best", fontsize=8)
     for ax in axes[len(planners):]:
         ax.set_visible(False)
     if energies:
@@ -165,7 +222,8 @@ def _fmt(x, digits=3):
 def tables(name: str, spec: dict, rows: list[dict], found: dict, planners: list[str]) -> list:
     """(title, header, body rows) of the report's tables."""
     stats = found["stats"]
-    per = [[p, stats[p]["runs"], stats[p]["verified"], f"{100 * stats[p]['rate']:.1f} %",
+    per = [[p, stats[p]["runs"], stats[p]["not_applicable"], stats[p]["verified"],
+            f"{100 * stats[p]['rate']:.1f} %" if stats[p]["applicable"] else "–",
             _fmt(stats[p]["energy_median"], 4), _fmt(stats[p]["ratio_median"]),
             _fmt(stats[p]["ratio_p90"]),
             "–" if stats[p]["best_share"] is None else f"{100 * stats[p]['best_share']:.0f} %",
@@ -177,7 +235,8 @@ def tables(name: str, spec: dict, rows: list[dict], found: dict, planners: list[
              f"{100 * found['pairs'][(a, b)]['tie']:.1f} %",
              _fmt(found["pairs"][(a, b)]["ratio_median"], 4)]
             for a in planners for b in planners if (a, b) in found["pairs"]]
-    return [("Per planner", ["planner", "runs", "verified", "success", "median energy",
+    return [("Per planner (success: verified of the runs the planner applies to)",
+             ["planner", "runs", "not applicable", "verified", "success", "median energy",
                              "median energy / best", "p90 energy / best", "best on task (within 0.1 %)",
                              "median solve [s]", "statuses"], per),
             ("Pairwise: energy of A against B, on the tasks both verified",
