@@ -60,7 +60,10 @@ affine:
     (UNICYCLE.replace("omega: [0, 0, 1]", "omgea: [0, 0, 1]"), "affine.G.omgea: unknown key"),
     (UNICYCLE + "roles: {path: [x, z]}\n", "roles.path: 'z' is neither a state nor an output"),
     (UNICYCLE.replace("states: [x, y, theta]", "states: [x, y, pi]"), "'pi' is reserved"),
-    (UNICYCLE + "parameters: {L: {value: -1}}\n", "declared positive but its default is -1"),
+    (UNICYCLE + "parameters: {L: {value: -1}}\n",
+     "parameters.L (its default): -1 is not allowed: parameters are positive unless"),
+    (UNICYCLE + "parameters: {L: {value: 0, sign: nonzero}}\n",
+     "parameters.L (its default): 0 is not allowed: the model declares it nonzero"),
     (UNICYCLE + "pfaffian: {A: [[1, 0, 0]], actuated: [y, theta]}\n",
      "exactly one of lagrangian, pfaffian, affine"),
     # a constraint that cannot be solved for the unactuated velocity

@@ -176,7 +176,8 @@ def test_urdfs_nhplan_cannot_represent_get_one_clear_line(tmp_path, change, mess
 def test_a_tree_needs_its_end_effector_named(tmp_path):
     path = tmp_path / "tree.urdf"
     path.write_text(random_urdf(np.random.default_rng(5), tree=True))
-    with pytest.raises(InputError, match="the tree has 2 leaves .*name the link at the tip"):
+    with pytest.raises(InputError, match=r"the tree has 2 tips \(links 'la2', 'lb1'\); name "
+                       r"the end effector's link with the option end_effector"):
         load_urdf_model(path)
     with pytest.raises(InputError, match="base: 'la0' is not the root"):
         load_urdf_model(path, {"base": "la0", "end_effector": "la2"})

@@ -41,7 +41,8 @@ def _print_summary(result) -> None:
     from .planners import planner_class
     rows.append(("iterations", str(result.iterations) if planner_class(result.solver).iterative
                  else "– (closed form)"))
-    rows.append(("time", times))
+    if times:
+        rows.append(("time", times))
     rows += [("warning", w) for w in result.warnings]
     for key, value in rows:
         print(f"  {key:<16}{value}")
@@ -77,9 +78,13 @@ def cmd_solve(args) -> int:
     problem = load_problem(args.problem)
     log = (lambda line: None) if args.quiet else (lambda line: print(f"  {line}"))
     name = args.solver or problem.solver
-    if name:
-        from .planners import planner_class
-        planner_class(name)                       # an unknown name fails before any output
+    if not name:
+        from .planners import PLANNERS
+        raise InputError(f"{args.problem}: the problem names no planner (no solver: key); add "
+                         f"'solver: ipopt' to it or pass --solver NAME (one of "
+                         f"{', '.join(sorted(PLANNERS))})")
+    from .planners import planner_class
+    planner_class(name)                           # an unknown name fails before any output
     print(f"nhplan solve {args.problem}: model {problem.model.name}, planner {name}, "
           f"T = {problem.T:g}")
     result = solve(problem, solver=args.solver, log=log)
@@ -104,7 +109,9 @@ def cmd_solve(args) -> int:
     return EXIT_OK if result.success else EXIT_FAILED
 
 
-def _animate(results, folder: Path) -> dict:
+def _animate(results, folder: Path, shown_as: Path | None = None) -> dict:
+    """Animations of ``results`` written into ``folder``; the paths printed as in
+    ``shown_as`` (the final folder, where ``folder`` is a staging one renamed into place)."""
     from .report.animation import can_animate, save_animations
     if not can_animate(results[0].problem.model):
         print(f"  no animation: model {results[0].problem.model.name} declares neither a "
@@ -112,8 +119,10 @@ def _animate(results, folder: Path) -> dict:
         return {}
     print("  writing animations ...", flush=True)
     written = save_animations(results, folder)
+    shown_as = Path(shown_as or folder)
     for files in written.values():
-        print(f"  wrote {files['gif']} and {files['filmstrip'].name}")
+        print(f"  wrote {shown_as / Path(files['gif']).relative_to(folder)} and "
+              f"{Path(files['filmstrip']).name}")
     return written
 
 
@@ -133,7 +142,8 @@ def cmd_compare(args) -> int:
     entries = compare.run(problem, solvers, log=print)
     with output_errors(), staged_folder(args.out, compare.MARKER) as folder:
         animations = (_animate([e.result for e in entries if e.result is not None],
-                               folder / "animation") if args.animate else {})
+                               folder / "animation", Path(args.out) / "animation")
+                      if args.animate else {})
         paths = compare.write(problem, entries, folder, args.problem, _formats(args),
                               animations, shown_as=args.out)
     print(compare.markdown_table([compare.row(e, problem.model) for e in entries],
@@ -291,10 +301,14 @@ def cmd_settings(args) -> int:
     return EXIT_OK
 
 
-def _model_from_argument(text: str):
-    """A library model name or the path of a model file."""
+def _model_from_argument(text: str, urdf_options: dict | None = None):
+    """A library model name or the path of a model file (or of a URDF, read with
+    ``urdf_options``)."""
     from .models import build_model, library, load_model
     if text in library():
+        if urdf_options:
+            raise InputError(f"--end-effector: an option of URDF files; {text} is a library "
+                             f"model with its end effector chosen")
         return build_model(text)
     from .inputs.reading import check_path
     check_path(text, "models")
@@ -303,7 +317,9 @@ def _model_from_argument(text: str):
         from .inputs.validation import did_you_mean
         raise InputError(f"models: {text!r} is neither a library model ({', '.join(library())})"
                          f"{did_you_mean(text, library())} nor a model file")
-    return load_model(path)
+    if urdf_options and path.suffix.lower() != ".urdf":
+        raise InputError(f"--end-effector: an option of URDF models; {text} is a model file")
+    return load_model(path, urdf_options if path.suffix.lower() == ".urdf" else None)
 
 
 def cmd_models(args) -> int:
@@ -311,7 +327,8 @@ def cmd_models(args) -> int:
     if args.model is None:
         print(listing())
     else:
-        print(describe(_model_from_argument(args.model)))
+        options = {"end_effector": args.end_effector} if args.end_effector else None
+        print(describe(_model_from_argument(args.model, options), args.all, args.model))
     return EXIT_OK
 
 
@@ -327,7 +344,11 @@ def _equivalences(files: list[str]):
     for f in files:
         data = read_yaml(f)
         if isinstance(data, dict) and "states" in data:
-            out += declared(_model_from_argument(f))
+            model = _model_from_argument(f)
+            out += declared(model)
+            if not model.feedbacks:
+                print(f"model {model.name} ({f}) declares no feedback equivalences; nothing to "
+                      f"check (declare them under feedbacks: README.md#your-own-robot)")
         else:
             out.append(load_equivalence(f))
     return out
@@ -571,7 +592,11 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--solvers", help="comma-separated planners (default: all)")
     p.set_defaults(run=cmd_suite)
     p = sub.add_parser("models", help="list the model library, or show one model's equations")
-    p.add_argument("model", nargs="?", help="a library model name or a model file")
+    p.add_argument("model", nargs="?", help="a library model name, a model file or a URDF")
+    p.add_argument("--all", action="store_true", help="print every line (default: a bounded "
+                   "listing, saying what it leaves out)")
+    p.add_argument("--end-effector", "--tip", dest="end_effector", metavar="LINK",
+                   help="of a URDF with several tips: the link that is the end effector")
     p.set_defaults(run=cmd_models)
     p = sub.add_parser("sweep", help="run planners over many tasks (grids, seeded samples) "
                        "into an SQLite run database; resumable")

@@ -78,6 +78,12 @@ class ControlAffineSystem:
     signs : dict
         What the proofs may assume of each parameter and named coefficient:
         ``positive``, ``nonzero`` or ``real`` (the default for anything not listed).
+    undeclared_signs : frozenset of str
+        The parameters whose sign is a model file's default (positive), not declared
+        (:func:`sign_violation` words its message by it).
+    limits : dict
+        State name -> (lower, upper): joint limits the robot's description declares (a
+        URDF's ``<limit>``); problems bound the states by them (:mod:`..problem.constraints`).
     units : dict
         Unit of a state, control or output by name (``rad``, ``m``, ``rad/s``); absent: none.
     angles : tuple of str
@@ -123,6 +129,8 @@ class ControlAffineSystem:
     source: str = "python"
     domain: tuple[DomainCondition, ...] = ()
     quaternion: tuple[int, int, int, int] | None = None
+    undeclared_signs: frozenset = frozenset()
+    limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
 
     def __post_init__(self):
         n, m = self.q.numel(), self.u.numel()
@@ -300,6 +308,20 @@ class ControlAffineSystem:
     def state_index(self, name: str) -> int:
         """Index of a named state coordinate."""
         return self.state_names.index(name)
+
+
+def sign_violation(at: str, sign: str, value: float, declared: bool = True) -> str | None:
+    """Why ``value`` is not allowed for a parameter of ``sign`` (``positive``, ``nonzero``,
+    ``real``), naming ``at``; None if it is allowed.  ``declared``: whether the model
+    declares the sign (else it is a model file's default, positive, and the message says
+    how to allow the value)."""
+    if sign == "real" or (sign == "positive" and value > 0) or (sign == "nonzero" and value != 0):
+        return None
+    if declared:
+        return f"{at}: {value:g} is not allowed: the model declares it {sign}"
+    return (f"{at}: {value:g} is not allowed: parameters are positive unless the model file "
+            f"declares `sign: real|nonzero|positive`; declare sign: real to allow "
+            f"{value:g}" + ("" if value == 0 else " (or sign: nonzero)"))
 
 
 class DomainMargin(NamedTuple):

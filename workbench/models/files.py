@@ -38,6 +38,10 @@ for every form a denominator of the states in what the file writes (f and G, or 
 must be nonzero, as must cos(a) for each tan(a)
 (:func:`~workbench.models.base.singular_denominators`).  Declared conditions come first;
 one with the same expression as an earlier one is dropped.
+
+``limits`` (optional) gives joint limits, ``{theta1: [-2.5, 2.5]}``: a problem bounds these
+states by them unless it bounds them itself or says ``constraints: {joint_limits: false}``
+(:mod:`workbench.problem.constraints`); a URDF's ``<limit>`` elements become them.
 """
 
 from __future__ import annotations
@@ -51,14 +55,14 @@ import numpy as np
 
 from ..inputs.errors import ModelError, ProblemError, shown_value
 from ..inputs.reading import read_yaml
-from ..inputs.validation import boolean, check_keys, choice, did_you_mean, number
+from ..inputs.validation import boolean, check_keys, choice, did_you_mean, number, vector
 from .base import (ControlAffineSystem, DomainCondition, from_pfaffian, parameter_symbols,
-                   singular_denominators, symbols)
+                   sign_violation, singular_denominators, symbols)
 from .feedback_files import declared_feedback
 from .formulas import Scope
 
 TOP_KEYS = ("name", "description", "states", "controls", "parameters", "named", "lagrangian",
-            "pfaffian", "affine", "domain", "outputs", "roles", "drawing", "feedbacks")
+            "pfaffian", "affine", "domain", "limits", "outputs", "roles", "drawing", "feedbacks")
 DYNAMICS = ("lagrangian", "pfaffian", "affine")
 SIGNS = ("positive", "nonzero", "real")
 ROLES = ("path", "orientation")
@@ -117,13 +121,13 @@ def check_name(name: Any, at: str) -> str:
     return name
 
 
-def _parameters(value: Any, where: str) -> tuple[dict, dict, dict]:
-    """name -> default value, sign, unit."""
+def _parameters(value: Any, where: str) -> tuple[dict, dict, dict, frozenset]:
+    """name -> default value, sign, unit; the names whose sign is not declared."""
     if value is None:
-        return {}, {}, {}
+        return {}, {}, {}, frozenset()
     if not isinstance(value, Mapping):
         raise ProblemError(f"{where}: parameters: expected a mapping name -> default value")
-    values, signs, units = {}, {}, {}
+    values, signs, units, declared = {}, {}, {}, set()
     for name, spec in value.items():
         check_name(name, f"{where}: parameters")
         at = f"{where}: parameters.{name}"
@@ -132,15 +136,37 @@ def _parameters(value: Any, where: str) -> tuple[dict, dict, dict]:
         check_keys(spec, ("value", "sign", "unit", "description"), at, required=("value",))
         values[name] = number(spec["value"], at)
         signs[name] = choice(SIGNS)(spec.get("sign", "positive"), f"{at}.sign")
+        declared.update([name] if "sign" in spec else [])
         units[name] = str(spec.get("unit", ""))
-        _check_sign(values[name], signs[name], at, "its default")
-    return values, signs, units
+        _check_sign(values[name], signs[name], f"{at} (its default)", "sign" in spec)
+    return values, signs, units, frozenset(n for n in values if n not in declared)
 
 
-def _check_sign(value: float, sign: str, at: str, what: str) -> None:
-    if (sign == "positive" and not value > 0) or (sign == "nonzero" and value == 0):
-        raise ProblemError(f"{at}: declared {sign} but {what} is {value:g}; fix the value or "
-                           f"the sign")
+def bounds(value: Any, names, where: str, what: str) -> dict:
+    """Bounds by name, ``{theta1: [lo, hi]}`` -> {name: (lo, hi)}: known ``names`` (of a
+    ``what``: state, control), lo <= hi; for model files' ``limits`` and problems'
+    ``constraints.states``/``controls``."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise ProblemError(f"{where}: expected a mapping {what} name -> [lo, hi]")
+    out = {}
+    for k, b in value.items():
+        if k not in names:
+            raise ProblemError(f"{where}.{k}: unknown {what} (known: {', '.join(names)})"
+                               f"{did_you_mean(str(k), names)}")
+        lo, hi = vector(b, 2, f"{where}.{k}", "[lo, hi]")
+        if lo > hi:
+            raise ProblemError(f"{where}.{k}: the lower bound {lo:g} is above the upper "
+                               f"bound {hi:g}")
+        out[k] = (lo, hi)
+    return out
+
+
+def _check_sign(value: float, sign: str, at: str, declared: bool = True) -> None:
+    reason = sign_violation(at, sign, value, declared)
+    if reason:
+        raise ProblemError(reason)
 
 
 def model_from_dict(data: Any, where: str, default_name: str, source: str,
@@ -158,7 +184,7 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
     state_names = [s["name"] for s in states]
     q = symbols(state_names)
     dq = symbols([f"d{n}" for n in state_names])
-    values, signs, units = _parameters(data.get("parameters"), where)
+    values, signs, units, undeclared = _parameters(data.get("parameters"), where)
     params = parameter_symbols(list(values))
     for i, p in enumerate(values):
         scope.add(p, params[i], "parameter", f"parameters.{p}")
@@ -224,7 +250,8 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
         parameter_values=values, description=str(data.get("description", "")),
         outputs=outputs, named=named, signs=signs, units=unit_of,
         angles=tuple(s["name"] for s in states if s["angle"]), roles=roles, drawing=drawing,
-        source=source, domain=tuple(unique.values()))
+        source=source, domain=tuple(unique.values()), undeclared_signs=undeclared,
+        limits=bounds(data.get("limits"), state_names, f"{where}: limits", "state"))
     feedbacks = {}
     specs = data.get("feedbacks") or {}
     if not isinstance(specs, Mapping):
@@ -264,7 +291,7 @@ def _named(value: Any, scope: Scope, params: ca.SX, values: dict, signs: dict) -
             signs[str(name)] = sign
             default = float(ca.Function("v", [params], [expr])(list(values.values()))) \
                 if numeric is not None else float(ca.DM(expr))
-            _check_sign(default, sign, f"{scope.where}: {at}", "its value at the defaults")
+            _check_sign(default, sign, f"{scope.where}: {at} (its value at the defaults)")
         elif "sign" in spec:
             raise ProblemError(f"{scope.where}: {at}.sign: only expressions of the parameters "
                                f"alone carry a sign")

@@ -23,7 +23,10 @@ fixed joints (tool frames, rigidly attached masses).  From it this module writes
   CasADi).  phi does not appear, so it is cyclic and dT/dphi' = p is the constraint, as
   (19) gives (21);
 * outputs ``x_e, y_e``: the end effector (the ``end_effector`` link's origin, default:
-  the one leaf of the tree), in the base frame, and the drawing of the links.
+  the one leaf of the tree; fixed joints up to it included), in the base frame, and the
+  drawing of the links;
+* ``limits``: the ``<limit>`` of each revolute joint, which problems turn into state
+  bounds (:mod:`workbench.problem.constraints`).
 """
 
 from __future__ import annotations
@@ -245,12 +248,24 @@ def tree(robot, base, where: str, at: str, kind: str):
     return links, children, parent_of, base
 
 
+def joint_limits(joint) -> tuple[float, float] | None:
+    """(lower, upper) of a revolute joint's ``<limit>``; None for a continuous joint or a
+    limit without both bounds."""
+    limit = joint.limit if joint.type == "revolute" else None
+    if limit is None or limit.lower is None or limit.upper is None:
+        return None
+    return float(limit.lower), float(limit.upper)
+
+
 def end_effector(named, leaves: list, links, where: str) -> str:
     """The link at the tip: the one named (``end_effector``), or the tree's only leaf."""
     if named is None:
         if len(leaves) != 1:
-            raise ProblemError(f"{where}.end_effector: the tree has {len(leaves)} leaves "
-                               f"({', '.join(leaves)}); name the link at the tip")
+            raise ProblemError(
+                f"{where}.end_effector: the tree has {len(leaves)} tips (links "
+                f"{', '.join(map(repr, leaves))}); name the end effector's link with the "
+                f"option end_effector, e.g. model: {{urdf: ..., end_effector: {leaves[0]}}} "
+                f"in a problem file or nhplan models FILE --end-effector {leaves[0]}")
         return leaves[0]
     if named not in links:
         raise ProblemError(f"{where}.end_effector: no link {named!r} in the URDF"
@@ -281,7 +296,7 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
         signs[key] = sign
         return key
 
-    states, named, energy_terms, mass_terms = [], {}, [], []
+    states, named, energy_terms, mass_terms, limits = [], {}, [], [], {}
     actuated, drawing_paths = [], []
     angle = {base: "0"}          # link angles and positions in the base frame
     pos = {base: ("0", "0")}
@@ -352,6 +367,7 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
                                        f"{'xyz'[n_ax]}")
                 state = _identifier(j.name, taken)
                 states.append({"name": state, "angle": True})
+                limits.update({state: bounds} if (bounds := joint_limits(j)) else {})
                 actuated.append(state)
                 child_angle = _sum(child_angle, state if axis[n_ax] > 0 else f"-{state}")
             key = names[j.child]
@@ -395,6 +411,7 @@ def urdf_model_dict(path: str | Path, options: Mapping[str, Any], where: str = "
         "named": named,
         "lagrangian": {"energy": energy, "momentum": {"coordinate": "phi", "value": "p"},
                        "actuated": actuated},
+        "limits": limits,
         "outputs": {"x_e": {"formula": tx, "unit": "m"}, "y_e": {"formula": ty, "unit": "m"}},
         "roles": {"path": ["x_e", "y_e"], "orientation": "phi"},
         "drawing": {k: v for k, v in drawing.items() if len(v["points"]) >= 2},

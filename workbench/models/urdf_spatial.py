@@ -14,13 +14,15 @@ default: the one leaf, whose frame origin is the tip), ``momentum`` (the angular
 [Lx, Ly, Lz] about the centre of mass, inertial frame, default 0).  The system is built by
 :func:`workbench.models.free_floating.free_floating_system`: the state is the base
 attitude (qw, qx, qy, qz) and the joint angles (named as the joints), the controls their
-rates; the parameters are the masses ``m_LINK`` and ``Lx, Ly, Lz``.
+rates; the parameters are the masses ``m_LINK`` and ``Lx, Ly, Lz``; the revolute joints'
+``<limit>`` become the model's ``limits`` (state bounds of its problems).
 """
 
 from __future__ import annotations
 
 import math
 import re
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -30,7 +32,7 @@ from ..inputs.errors import ProblemError
 from ..inputs.reading import read_text
 from ..inputs.validation import check_keys, vector
 from .free_floating import Body, Joint, free_floating_system
-from .urdf import end_effector, parse, tree
+from .urdf import end_effector, joint_limits, parse, tree
 
 SPATIAL_OPTIONS = ("urdf", "spatial", "base", "end_effector", "momentum")
 
@@ -138,7 +140,8 @@ def load_spatial_urdf(path: str | Path, options: Mapping[str, Any], where: str =
                     f"{len(joints)} joints, centre of mass at rest)", source=str(path),
         base_size=_base_size(links[root]))
     L = vector(options.get("momentum", [0, 0, 0]), 3, f"{where}.momentum", "[Lx, Ly, Lz]")
-    return model.with_parameters({"Lx": L[0], "Ly": L[1], "Lz": L[2]})
+    limits = {_identifier(j.name): b for j in robot.joints if (b := joint_limits(j))}
+    return replace(model, limits=limits).with_parameters({"Lx": L[0], "Ly": L[1], "Lz": L[2]})
 
 
 def _identifier(name: str) -> str:

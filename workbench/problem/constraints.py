@@ -10,6 +10,10 @@
         - {name: above_base, formula: y_e + 0.3}     # a formula of states and outputs
       path_length: 5.0                               # budget for the path point's length
       tolerance: 1e-6                                # accepted violation in verification
+      joint_limits: false                            # the model's joint limits not as bounds
+
+The model's joint limits (a URDF's ``<limit>``, a model file's ``limits``) are state
+bounds unless ``joint_limits: false``; a bound given under ``states`` replaces the limit.
 
 Every constraint is a scalar g >= 0: a state or control bound gives two (q_i - lo,
 hi - q_i); a circle around (c_x, c_y) of radius r for the model's ``path`` point (x, y)
@@ -26,8 +30,10 @@ import numpy as np
 
 from ..inputs.errors import ProblemError
 from ..inputs.expressions import evaluate
+from ..models.files import bounds
 from ..models.formulas import CASADI_FUNCTIONS, as_sx
-from ..inputs.validation import check_keys, did_you_mean, nonnegative_number, positive_number, vector
+from ..inputs.validation import (boolean, check_keys, nonnegative_number, positive_number,
+                                 vector)
 
 DEFAULT_TOLERANCE = 1e-6
 
@@ -129,12 +135,16 @@ def out_of_reach(constraints: Constraints, model, q0, qd, T: float) -> str | Non
 
 
 def from_dict(data: Any, model, where: str = "constraints") -> Constraints:
-    """Validate the ``constraints`` section of a problem file."""
-    if data is None:
-        return Constraints()
-    check_keys(data, ("states", "controls", "path", "path_length", "tolerance"), where)
-    states = _bounds(data.get("states"), model.state_names, f"{where}.states", "state")
-    controls = _bounds(data.get("controls"), model.control_names, f"{where}.controls", "control")
+    """Validate the ``constraints`` section of a problem file.  The model's joint limits
+    (``model.limits``, e.g. a URDF's) bound the states they name, unless the section bounds
+    that state itself or says ``joint_limits: false``."""
+    data = {} if data is None else data
+    check_keys(data, ("states", "controls", "path", "path_length", "tolerance",
+                      "joint_limits"), where)
+    states = bounds(data.get("states"), model.state_names, f"{where}.states", "state")
+    if boolean(data.get("joint_limits", True), f"{where}.joint_limits"):
+        states = {**model.limits, **states}
+    controls = bounds(data.get("controls"), model.control_names, f"{where}.controls", "control")
     path = tuple(_path(c, model, f"{where}.path[{i}]", i)
                  for i, c in enumerate(_list(data.get("path"), f"{where}.path")))
     names = [c.name for c in path]
@@ -156,24 +166,6 @@ def _list(value: Any, where: str) -> list:
     if not isinstance(value, list):
         raise ProblemError(f"{where}: expected a list of constraints")
     return value
-
-
-def _bounds(value: Any, names, where: str, what: str) -> dict:
-    if value is None:
-        return {}
-    if not isinstance(value, Mapping):
-        raise ProblemError(f"{where}: expected a mapping {what} name -> [lo, hi]")
-    out = {}
-    for k, b in value.items():
-        if k not in names:
-            raise ProblemError(f"{where}.{k}: unknown {what} (known: {', '.join(names)})"
-                               f"{did_you_mean(k, names)}")
-        lo, hi = vector(b, 2, f"{where}.{k}", "[lo, hi]")
-        if lo > hi:
-            raise ProblemError(f"{where}.{k}: the lower bound {lo:g} is above the upper "
-                               f"bound {hi:g}")
-        out[k] = (lo, hi)
-    return out
 
 
 def _symbols(model) -> dict:
