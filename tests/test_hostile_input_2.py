@@ -19,7 +19,8 @@ from conftest import ROOT
 from workbench import load_problem, problem_from_dict
 from workbench.cli import main
 from workbench.inputs.errors import InputError
-from workbench.storage.run_database import COLUMNS, SCHEMA, RunDatabase
+from workbench.storage.run_database import (ADDED_IN_2, COLUMNS, SCHEMA, SCHEMA_V1,
+                                             SCHEMA_VERSION, RunDatabase)
 
 TASK = "model: unicycle\nhorizon: 10\nstart: [0, 0, 0]\ngoal: [1, 0.5, 0]\n"
 NHPLAN = [sys.executable, "-m", "workbench"]
@@ -155,13 +156,15 @@ def test_a_good_database_still_warm_starts(tmp_path):
 
 
 def _legacy(path: Path) -> Path:
-    """A database as nhplan wrote it before the schema stamps (application_id, user_version)."""
+    """A database as nhplan wrote it before the schema stamps (application_id, user_version):
+    version 1's tables."""
     conn = sqlite3.connect(path)
-    conn.executescript(SCHEMA)
-    conn.execute(f"INSERT INTO runs ({', '.join(COLUMNS)}) VALUES "
-                 f"({', '.join('?' * len(COLUMNS))})",
+    conn.executescript(SCHEMA_V1)
+    old = [c for c in COLUMNS if c not in ADDED_IN_2]
+    conn.execute(f"INSERT INTO runs ({', '.join(old)}) VALUES "
+                 f"({', '.join('?' * len(old))})",
                  [json.dumps(v) if c in ("settings", "inputs", "problem", "warnings", "versions")
-                  else v for c, v in _row().items()])
+                  else v for c, v in _row().items() if c in old])
     conn.execute("INSERT INTO controls VALUES (1, ?)", (json.dumps(_control()),))
     conn.execute("INSERT INTO sweeps VALUES ('s', '{}', 'now')")
     conn.commit()
@@ -173,8 +176,9 @@ def test_a_database_written_before_the_stamps_is_read_and_stamped(tmp_path):
     db = _legacy(tmp_path / "runs.sqlite")
     with RunDatabase(db, create=False) as conn:
         assert len(conn.runs()) == 1
-    with RunDatabase(db) as conn:
-        assert conn.conn.execute("PRAGMA user_version").fetchone()[0] == 1
+    with RunDatabase(db) as conn:                  # stamped, and upgraded to the new columns
+        assert conn.conn.execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION
+        assert len(conn.runs()) == 1 and conn.runs()[0]["objective"] is None
 
 
 SWEEP = """name: tiny

@@ -119,7 +119,8 @@ def test_problem_model_section_errors(write_problem):
              ("model: {name: unicylce}\n", "did you mean 'unicycle'"),
              ("model: {name: {a: 1}}\n", "unknown model {'a': 1}"),
              ("model: {name: unicycle, parameters: 0}\n", "model.parameters: expected a mapping"),
-             ("model: {name: kinematic_car, parameters: {L: -1}}\n", "declares it positive")]
+             ("model: {name: kinematic_car, parameters: {L: -1}}\n",
+              "parameters are positive unless the model file declares")]
     for model, message in cases:
         with pytest.raises(ProblemError) as info:
             load_problem(write_problem(model + base))

@@ -231,11 +231,12 @@ def test_an_end_effector_keep_out_sphere_is_honoured():
     pb = load_problem(ROOT / "problems" / "spatial" / "keep_out_arm3.yaml")
     settings = {"N": 25, "ipopt": {"hessian_approximation": "limited-memory"}}
     unconstrained = solve(free, "ipopt", settings)
-    (inside,) = verify(pb, unconstrained.control).margins
+    (inside,) = [m for m in verify(pb, unconstrained.control).margins
+                 if m["constraint"] == "antenna"]     # the URDF's joint limits are the rest
     assert inside["margin"] < -0.005
     r = solve(pb, "ipopt", settings)
     assert r.success, r.message
-    (m,) = r.verification.margins
+    (m,) = [m for m in r.verification.margins if m["constraint"] == "antenna"]
     tr = r.trajectory
     c = np.array([0.456, 0.006, -0.064])
     dense = ((tr["x_e"] - c[0]) ** 2 + (tr["y_e"] - c[1]) ** 2 + (tr["z_e"] - c[2]) ** 2

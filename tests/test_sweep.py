@@ -245,7 +245,7 @@ planners: [lji, sinusoid]
     md = (out / "sweep_report.md").read_text()
     rows = list(_rows(db).values())
     verified = sum(r["success"] for r in rows if r["planner"] == "lji")
-    assert f"| lji | 6 | {verified} |" in md
+    assert f"| lji | 6 | 0 | {verified} |" in md          # runs, not applicable, verified
     for stem in ("success_and_energy", "solve_time", "task_map"):
         assert (out / "figures" / "grid" / f"{stem}.png").stat().st_size > 1000
     assert "data:image/png;base64" in (out / "sweep_report.html").read_text()

@@ -18,6 +18,12 @@ from .inputs.errors import InputError, one_line
 EXIT_OK, EXIT_FAILED, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 
+def _horizon_words(problem) -> str:
+    """'T = 20', or 'T free in [1, 5]'."""
+    free = problem.free_horizon
+    return f"T = {problem.T:g}" if free is None else f"T free in [{free.lower:g}, {free.upper:g}]"
+
+
 def _print_summary(result) -> None:
     m = result.metrics()
     err = m["verified_endpoint_error"]
@@ -27,6 +33,12 @@ def _print_summary(result) -> None:
         rows.append(("verified error", f"{err:.3e}  (|q(T) - qd| by cvodes re-simulation; "
                                        f"tolerance {m['tolerance']:g})"))
         rows.append(("control energy", f"{m['control_energy']:.6e}  (int_0^T |u|^2 dt)"))
+        if not result.problem.objective.is_default:
+            rows.append(("objective", f"{m['objective']:.6e}  ({m['objective_stated']}, "
+                                      f"of the re-simulated motion)"))
+        if result.problem.free_horizon is not None:
+            rows.append(("horizon", f"{m['horizon']:.6g}  (chosen in [{result.problem.free_horizon.lower:g}, "
+                                    f"{result.problem.free_horizon.upper:g}])"))
         end = ", ".join(f"{x:.6f}" for x in m["verified_endpoint"])
         rows.append(("reached q(T)", f"({end})"))
     if result.yardstick is not None:
@@ -86,7 +98,8 @@ def cmd_solve(args) -> int:
     from .planners import planner_class
     planner_class(name)                           # an unknown name fails before any output
     print(f"nhplan solve {args.problem}: model {problem.model.name}, planner {name}, "
-          f"T = {problem.T:g}")
+          + _horizon_words(problem) + ("" if problem.objective.is_default else
+                                       f", objective {problem.objective.describe(problem.model.control_names)}"))
     result = solve(problem, solver=args.solver, log=log)
     _print_summary(result)
     if args.out:
@@ -136,7 +149,7 @@ def cmd_compare(args) -> int:
     _check_out(args.out)
     problem = load_problem(args.problem)
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else None
-    print(f"nhplan compare {args.problem}: model {problem.model.name}, T = {problem.T:g}")
+    print(f"nhplan compare {args.problem}: model {problem.model.name}, {_horizon_words(problem)}")
     from .storage.writing import check_replaceable, output_errors, staged_folder
     check_replaceable(Path(args.out), compare.MARKER)
     entries = compare.run(problem, solvers, log=print)
@@ -147,7 +160,8 @@ def cmd_compare(args) -> int:
         paths = compare.write(problem, entries, folder, args.problem, _formats(args),
                               animations, shown_as=args.out)
     print(compare.markdown_table([compare.row(e, problem.model) for e in entries],
-                                problem.model, bool(problem.constraints), escape=False))
+                                problem.model, bool(problem.constraints), escape=False,
+                                problem=problem))
     print(f"  wrote {len(paths)} files to {args.out} (report.html, report.md, figures/, one "
           f"folder per planner)")
     solvers = [e.solver for e in entries]
@@ -648,6 +662,7 @@ def _version() -> str:
 
 
 def main(argv=None) -> int:
+    os.environ.setdefault("MPLBACKEND", "Agg")     # reports are written, not shown
     args = parser().parse_args(argv)
     try:
         return args.run(args)

@@ -60,8 +60,16 @@ class PlanResult:
         return (f"PlanResult(solver={self.solver!r}, status={self.status.value!r}, "
                 f"verified_error={'None' if err is None else f'{err:.2e}'}, "
                 f"energy={'None' if energy is None else f'{energy:.6g}'}, "
-                f"iterations={self.iterations}, time={sum(self.times.values()):.3f} s, "
+                + ("" if self.problem.objective.is_default or self.objective is None else
+                   f"objective={self.objective:.6g}, ")
+                + (f"T={self.problem.T:.6g}, " if self.problem.free_horizon else "")
+                + f"iterations={self.iterations}, time={sum(self.times.values()):.3f} s, "
                 f"warnings={len(self.warnings)})")
+
+    @property
+    def objective(self) -> float | None:
+        """The problem's objective J of the verified motion (None without one)."""
+        return None if self.verification is None else self.verification.objective
 
     @property
     def trajectory(self) -> "Trajectory | None":
@@ -109,8 +117,9 @@ class PlanResult:
 
     def metrics(self) -> dict:
         """The verified measures of the plan by name (None where there is no re-simulation):
-        end-point errors, energies, path length, constraint margins, the energy yardstick
-        and the problem's tolerance; as stored under ``metrics`` in result.json."""
+        end-point errors, energies, path length, the problem's objective (its value and in
+        words) and horizon, constraint margins, the energy yardstick and the problem's
+        tolerance; as stored under ``metrics`` in result.json."""
         v = self.verification
         return {
             "verified_endpoint_error": None if v is None else v.endpoint_error,
@@ -119,6 +128,9 @@ class PlanResult:
             "control_energy": None if v is None else v.energy,
             "state_energy": None if v is None else v.state_energy,
             "path_length": None if v is None else v.path_length,
+            "objective": self.objective,
+            "objective_stated": self.problem.objective.describe(self.problem.model.control_names),
+            "horizon": self.problem.T,
             "constraint_margins": None if v is None else v.margins,
             "energy_yardstick": None if self.yardstick is None else self.yardstick["energy"],
             "tolerance": self.problem.tolerance,
@@ -370,8 +382,12 @@ def _load_run(path: Path, run_id: int, base_dir: Path) -> PlanResult:
 def _result(problem, control: dict | None, where: str, **fields) -> PlanResult:
     """A stored plan (``fields``: the rest of :class:`PlanResult`'s) with its control
     checked against the problem and re-simulated."""
+    from dataclasses import replace
     from .dynamics.control_files import from_dict_checked
     from .verification.verify import verify
+    if problem.free_horizon is not None and isinstance(control, dict) and \
+            isinstance(control.get("breakpoints"), list) and control["breakpoints"]:
+        problem = replace(problem, T=float(control["breakpoints"][-1]))   # the chosen T
     control = None if control is None else from_dict_checked(control, problem.model.m,
                                                              problem.T, where)
     verification = None if control is None else verify(problem, control)

@@ -20,6 +20,7 @@ from .inputs.validation import did_you_mean
 from .planners import PLANNERS, planner_class
 from .problem import Problem
 from .problem.constraints import out_of_reach
+from .problem.objective import refusal
 from .problem.task import problem_from_dict as read_problem_dict, read_problem
 from .verification.quality import plan_warnings
 from .results import PlanResult
@@ -120,7 +121,9 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     yardstick : bool
         Measure a verified plan against a quick estimate of the minimum energy
         (:func:`energy_yardstick`); False skips it.  A planner that declares the yardstick
-        (it minimises the energy itself) is not measured against a coarse run of itself.
+        (it minimises the energy itself) is not measured against a coarse run of itself, and
+        a problem with another objective or a free horizon has none (the yardstick
+        estimates the least int |u|^2 dt on the fixed T).
 
     Bad input raises :class:`~workbench.inputs.errors.InputError` before any work; every other
     outcome, a planner that does not apply included, is a result with a status.
@@ -135,12 +138,13 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
         settings = dict(problem.settings.get(name, {}))
     checked = cls.schema.validate(settings, "solver.settings")
     cls.check_settings(checked, problem, "solver.settings")
-    reason = cls.applies(problem)
+    reason = refusal(problem.objective, problem.horizon, cls.minimises, cls.chooses_horizon,
+                     name) or cls.applies(problem)
     if reason:
         return PlanResult(Status.NOT_APPLICABLE, reason, problem, name, checked, None, None,
                           0, {}, [], None, {})
     unreachable = out_of_reach(problem.constraints, problem.model, problem.q0, problem.qd,
-                               problem.T)
+                               problem.horizon.upper)
     if unreachable:
         return PlanResult(Status.INFEASIBLE, unreachable, problem, name, checked, None, None,
                           0, {}, [], None, {})
@@ -202,12 +206,15 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
                 status, message = Status.NOT_VERIFIED, left
             else:
                 message += f" ({left})"
+    if outcome.horizon is not None:           # a free horizon: the result is on the chosen T
+        problem = replace(problem, T=float(outcome.horizon))
     result = PlanResult(status, message, problem, name, checked, outcome.control, verification,
                         outcome.iterations, times, outcome.history,
                         outcome.planner_endpoint_error, outcome.extra)
     if status.success:                   # the quality checks count as verification time
         t0 = time.perf_counter()
-        if yardstick and cls.yardstick_settings is None:   # not against a coarse run of itself
+        if yardstick and cls.yardstick_settings is None and problem.objective.is_default \
+                and problem.free_horizon is None:     # not against a coarse run of itself
             result.yardstick = energy_yardstick(problem, cache)
         result.warnings = plan_warnings(result)
         times["verify"] += time.perf_counter() - t0

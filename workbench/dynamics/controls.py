@@ -67,8 +67,9 @@ class Control:
         out = np.array(fn(times[None, :], self.params[seg].T)).T
         return out[0] if np.ndim(t) == 0 else out
 
-    def energy(self, points: int = 8) -> float:
-        """The control energy  int_0^T |u(t)|^2 dt  by Gauss-Legendre quadrature.
+    def energy(self, points: int = 8, weights=None) -> float:
+        """The control energy  int_0^T |u(t)|^2 dt  by Gauss-Legendre quadrature, or
+        int u^T R u dt with R = diag(weights).
 
         Exact for piecewise polynomials of degree < points; other kinds are
         integrated on 64 pieces per segment (Gauss error ~ (h/T)^16).
@@ -82,7 +83,8 @@ class Control:
         h = b - a
         t = (a[:, None] + h[:, None] * (x[None, :] + 1) / 2).ravel()
         u = self(t).reshape(len(h), points, -1)
-        return float(np.sum((h[:, None] / 2) * w[None, :] * np.sum(u ** 2, axis=2)))
+        r = np.ones(u.shape[2]) if weights is None else np.asarray(weights, float)
+        return float(np.sum((h[:, None] / 2) * w[None, :] * np.sum(r * u ** 2, axis=2)))
 
     def to_dict(self) -> dict:
         """JSON-ready description.

@@ -3,7 +3,7 @@
 Each planner is a module or a package of its own holding its mathematics:
 :mod:`.ipopt` (multiple shooting), :mod:`.lji` (the homotopy (18) and its collocation,
 inverses and constrained step), :mod:`.sinusoid` (closed forms on a normal form) and
-:mod:`.portfolio` (``best``: the least-energy verified plan of the others from seeded starts).
+:mod:`.portfolio` (``best``: the least-objective verified plan of the others from seeded starts).
 """
 
 from .base import PLANNERS, PlanOutcome, Planner, planner_class, register

@@ -69,6 +69,8 @@ class PlanOutcome:
     history: list[dict] = field(default_factory=list)
     planner_endpoint_error: float | None = None
     extra: dict = field(default_factory=dict)
+    horizon: float | None = None
+    """The final time the planner chose (a free horizon); None: the problem's T."""
 
     @property
     def success(self) -> bool:
@@ -82,6 +84,12 @@ class Planner:
     schema: ClassVar[Schema] = Schema()
     refine_hint: ClassVar[str] = "refine the planner's discretisation"
     iterative: ClassVar[bool] = True          # False: a closed form, no iterations to count
+    minimises: ClassVar[frozenset[str] | None] = None
+    """The objective terms (:mod:`workbench.problem.objective`) this planner minimises; None:
+    it finds a plan and minimises nothing (its plans' objective is reported, not claimed
+    minimal).  A problem asking for another term is not applicable."""
+    chooses_horizon: ClassVar[bool] = False
+    """Whether it can choose T in a free horizon."""
     yardstick_settings: ClassVar[dict | None] = None
     """Settings of a quick, coarse run of this planner that estimates the minimum energy of a
     task: the yardstick every verified plan is measured against (None: it offers none)."""

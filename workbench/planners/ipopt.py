@@ -1,6 +1,7 @@
-"""Minimum-energy planning by direct multiple shooting and IPOPT (``solver: ipopt``).
+"""Optimal planning by direct multiple shooting and IPOPT (``solver: ipopt``).
 
-    minimise   int_0^T |u(t)|^2 dt
+    minimise   J = w_E int_0^T u^T R u dt + w_T T + w_L L   (the problem's objective,
+               by default int_0^T |u(t)|^2 dt; :mod:`workbench.problem.objective`)
     subject to q' = f(q) + G(q) u,  q(0) = q0,  q(T) = qd,
                the problem's constraints: state bounds and path constraints
                g(q) >= constraint_margin at the N + 1 shooting nodes and at the M - 1
@@ -12,7 +13,9 @@
 
 with u a polynomial of degree ``degree`` on each of N intervals (coefficients in
 the monomials of the local time tau in [0, 1]), so the energy is the exact
-quadrature sum_k h_k c_k^T H c_k, H the Hilbert matrix.  Each interval is
+quadrature sum_k h_k c_k^T (H (x) R) c_k, H the Hilbert matrix.  The path length L is
+Simpson's rule on the nodes and sub-steps.  With a free horizon T is one more unknown,
+within its bounds, and every interval has length h = T / N.  Each interval is
 integrated by M RK4 steps (or by a CasADi integrator); the interval end states are
 decision variables, initialised by simulating the initial guess: the problem's initial
 control, another planner's verified plan (``initial_guess: {planner: sinusoid}``) or a
@@ -252,9 +255,11 @@ def _scatter(values: np.ndarray, positions: np.ndarray) -> np.ndarray:
 
 @register("ipopt")
 class IpoptPlanner(Planner):
-    """Direct multiple shooting, minimum control energy, IPOPT."""
+    """Direct multiple shooting, the problem's objective, IPOPT."""
 
     schema = SCHEMA
+    minimises = frozenset({"energy", "weighted_energy", "time", "path_length"})
+    chooses_horizon = True
     refine_hint = "raise N or M, or use integrator: cvodes"
     yardstick_settings = {"N": 25, "M": 2, "retry_from": [], "time_limit": 10.0,
                           "ipopt": {"hessian_approximation": "limited-memory"}}
@@ -265,6 +270,13 @@ class IpoptPlanner(Planner):
     @classmethod
     def check_settings(cls, settings: dict, problem, where: str) -> None:
         from .base import PLANNERS
+        if settings["solver"] == "fatrop" and problem.objective.path_length:
+            raise ProblemError(f"{where}.solver: fatrop takes the NLP stage by stage, and the "
+                               f"path-length objective's epigraph is not staged; use "
+                               f"solver: ipopt")
+        if settings["solver"] == "fatrop" and problem.horizon.free:
+            raise ProblemError(f"{where}.solver: fatrop takes the NLP stage by stage, and a "
+                               f"free final time is shared by every stage; use solver: ipopt")
         model = problem.model
         others = list(settings["retry_from"])
         guess = settings["initial_guess"]
@@ -286,14 +298,17 @@ class IpoptPlanner(Planner):
         """The NLP depends on the model, T, the settings and the constraints; start and goal
         are bounds, given at each solve."""
         return (problem.model, problem.T, settings_key(settings),
-                settings_key(problem.echo.get("constraints")))
+                settings_key(problem.echo.get("constraints")), problem.objective,
+                problem.free_horizon)
 
     def build(self) -> None:
         s, model, pb = self.settings, self.problem.model, self.problem
         N, d = s["N"], s["degree"]
         n, m = model.n, model.m
         self.grid = np.linspace(0.0, pb.T, N + 1)
-        h = pb.T / N
+        self.free = pb.horizon.free
+        T = self._T = ca.MX.sym("T") if self.free else pb.T
+        h = T / N
         if s["integrator"] == "rk4":
             step = rk4_interval(model, d, s["M"])
             self._substeps = s["M"]
@@ -316,11 +331,23 @@ class IpoptPlanner(Planner):
         ends, sub = step.map(N)(X[:, :-1], U, h)
         gaps = ends - X[:, 1:]
         hilbert = np.array([[1.0 / (i + j + 1) for j in range(d + 1)] for i in range(d + 1)])
-        weight = h * np.kron(hilbert, np.eye(m))          # coefficient order: (power, control)
-        energy = ca.sum2(ca.sum1(U * ca.mtimes(ca.DM(weight), U)))
+        objective = pb.objective
+        weight = np.kron(hilbert, np.diag(objective.weights(m)))   # order: (power, control)
+        cost = objective.energy * h * ca.sum2(ca.sum1(U * ca.mtimes(ca.DM(weight), U)))
+        if objective.time:
+            cost += objective.time * T
         w = z if self.fatrop else ca.vertcat(ca.vec(X), ca.vec(U))
-        g, self.lbg, self.ubg = self._constraints(X, U, sub, gaps)
-        nlp = {"x": w, "f": energy, "g": g}
+        g, self.lbg, self.ubg = self._constraints(X, U, sub, gaps, h)
+        self._slacks = 0
+        if objective.path_length:
+            S, length, rows = self._length_term(X, U, sub, h)
+            cost += objective.path_length * length
+            w, g, self._slacks = ca.vertcat(w, ca.vec(S)), ca.vertcat(g, rows), S.numel()
+            self.lbg = np.concatenate([self.lbg, np.zeros(rows.numel())])
+            self.ubg = np.concatenate([self.ubg, np.full(rows.numel(), np.inf)])
+        if self.free:
+            w = ca.vertcat(w, T)
+        nlp = {"x": w, "f": cost, "g": g}
         if model.quaternion is not None:     # the goal up to the quaternion's sign
             goal = ca.MX.sym("qd", n)
             end = model.goal_residual(X[:, -1], goal)
@@ -349,7 +376,7 @@ class IpoptPlanner(Planner):
             "ipopt": opts, "print_time": False, "show_eval_warnings": False,
             "expand": expand})
 
-    def _constraints(self, X, U, sub, gaps):
+    def _constraints(self, X, U, sub, gaps, h):
         """The NLP's constraint rows: continuity (= 0), then the problem's constraints
         g >= 0 on the states at the interior nodes and sub-steps (their lower bound is the
         margin, set in :meth:`plan`), the control bounds on the Bernstein coefficients
@@ -379,7 +406,7 @@ class IpoptPlanner(Planner):
                 lower.append(np.zeros(rows[-1].numel()))
                 stages.append(np.repeat(np.arange(N), rows[-1].numel() // N))
         if cons.path_length is not None:
-            rows.append(cons.path_length - self._path_length(X, U, sub))
+            rows.append(cons.path_length - self._path_length(X, U, sub, h))
             lower.append(np.zeros(1))
             stages.append(np.array([N]))             # fatrop refuses it (check_settings)
         self._row_stage = np.concatenate(stages)
@@ -387,17 +414,23 @@ class IpoptPlanner(Planner):
         ubg = np.concatenate([np.zeros(gaps.numel()), np.full(lbg.size - gaps.numel(), np.inf)])
         return ca.vertcat(*rows), lbg, ubg
 
-    def _path_length(self, X, U, sub):
+    def _path_length(self, X, U, sub, h):
         """int |p'| dt of the path point p, by Simpson's rule on the speed at the interval
         start and the M sub-steps (trapezoid for odd M): O(h^4), where chords would always
-        fall short of the arc."""
+        fall short of the arc; h the interval length."""
+        squared, w = self._squared_speeds(X, U, sub)
+        return h * ca.sum1(ca.mtimes(ca.DM(w).T, ca.sqrt(squared + 1e-24)).T)
+
+    def _squared_speeds(self, X, U, sub):
+        """|p'|^2 of the path point at the interval starts and the M sub-steps, shape
+        (M + 1, N), and the quadrature weights of those points (Simpson's, or the
+        trapezoid's for odd M), shape (M + 1,), summing to 1."""
         s, model = self.settings, self.problem.model
         N, d, M, m = s["N"], s["degree"], self._substeps, model.m
         from ..verification.verify import named_expression
         point = ca.vertcat(*[named_expression(model, k) for k in model.roles["path"]])
-        speed = ca.Function("speed", [model.q, model.u], [ca.sqrt(ca.sumsqr(
-            ca.mtimes(ca.jacobian(point, model.q), model.rhs)) + 1e-24)])
-        taus = np.linspace(0.0, 1.0, M + 1)
+        squared = ca.Function("speed2", [model.q, model.u], [ca.sumsqr(
+            ca.mtimes(ca.jacobian(point, model.q), model.rhs))])
         if M % 2 == 0:
             w = np.ones(M + 1)
             w[1:-1:2], w[2:-1:2] = 4, 2
@@ -406,12 +439,25 @@ class IpoptPlanner(Planner):
             w = np.full(M + 1, 1.0 / M)
             w[[0, -1]] = 0.5 / M
         C = ca.reshape(U, m * (d + 1), N)
-        total = 0
-        for j, tau in enumerate(taus):
+        rows = []
+        for j, tau in enumerate(np.linspace(0.0, 1.0, M + 1)):
             states = X[:, :-1] if j == 0 else sub[:, j - 1::M]
             basis = np.kron([tau ** i for i in range(d + 1)], np.eye(m))
-            total += w[j] * ca.sum2(speed.map(N)(states, ca.mtimes(ca.DM(basis), C)))
-        return self.problem.T / N * total
+            rows.append(squared.map(N)(states, ca.mtimes(ca.DM(basis), C)))
+        return ca.vertcat(*rows), w
+
+    def _length_term(self, X, U, sub, h):
+        """The path length as an objective, in epigraph form: slacks S >= 0 at the
+        quadrature points with S^2 >= |p'|^2, and the length h sum w_j S_j.  The length
+        itself, a norm, is not differentiable where the point stops, which is where a
+        shortest path turns (a unicycle turning on the spot); the epigraph's rows are
+        smooth.  Returns the slacks, the length and the rows S^2 - |p'|^2 (>= 0)."""
+        squared, w = self._squared_speeds(X, U, sub)
+        S = ca.MX.sym("S", *squared.shape)
+        self._speed = ca.Function("speed", [X, U] + ([self._T] if self.free else []),
+                                  [ca.sqrt(squared)])
+        length = h * ca.sum1(ca.mtimes(ca.DM(w).T, S).T)
+        return S, length, ca.vec(S ** 2 - squared)
 
     def _bounds(self, N, d):
         """Start and goal fixed; control bounds on the coefficients of degree-0 controls."""
@@ -430,6 +476,11 @@ class IpoptPlanner(Planner):
                 ulo[i], uhi[i] = lo, hi
         self.lbx = np.concatenate([xlo.ravel(order="F"), ulo.ravel(order="F")])
         self.ubx = np.concatenate([xhi.ravel(order="F"), uhi.ravel(order="F")])
+        self.lbx = np.concatenate([self.lbx, np.zeros(self._slacks)])
+        self.ubx = np.concatenate([self.ubx, np.full(self._slacks, np.inf)])
+        if self.free:
+            self.lbx = np.append(self.lbx, pb.horizon.lower)
+            self.ubx = np.append(self.ubx, pb.horizon.upper)
 
     def initial_guess(self, control) -> np.ndarray:
         """Project ``control`` onto the grid and simulate it with the planner's own step."""
@@ -440,7 +491,10 @@ class IpoptPlanner(Planner):
         h = pb.T / N
         X = np.array(self.step.mapaccum(N)(pb.q0, coeffs, h)[0])
         X = np.hstack([pb.q0[:, None], X])
-        return np.concatenate([X.ravel(order="F"), coeffs.ravel(order="F")])
+        tail = [pb.T] if self.free else []
+        slacks = [] if not self._slacks else \
+            1.1 * np.array(self._speed(X, coeffs, *tail)).ravel(order="F") + 1e-3   # inside
+        return np.concatenate([X.ravel(order="F"), coeffs.ravel(order="F"), slacks, tail])
 
     def _first_guess(self):
         """The control to start from, and where it comes from."""
@@ -520,9 +574,11 @@ class IpoptPlanner(Planner):
         w = np.array(sol["x"]).ravel()
         if self.fatrop:
             w = w[self._order]
-        coeffs = w[n * (N + 1):].reshape(m * (d + 1), N, order="F")
-        control = controls.piecewise_polynomial(self.grid, coeffs.T.reshape(N, d + 1, m))
-        x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, pb.T / N)[0])[:, -1]
+        T = float(w[-1]) if self.free else pb.T
+        coeffs = w[n * (N + 1):n * (N + 1) + m * (d + 1) * N].reshape(m * (d + 1), N, order="F")
+        grid = np.linspace(0.0, T, N + 1)
+        control = controls.piecewise_polynomial(grid, coeffs.T.reshape(N, d + 1, m))
+        x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, T / N)[0])[:, -1]
         its = stats.get("iterations", {})
         history = [{"iteration": k, "objective": float(o), "infeasibility": float(i)}
                    for k, (o, i) in enumerate(zip(its.get("obj", []), its.get("inf_pr", [])))]
@@ -535,9 +591,10 @@ class IpoptPlanner(Planner):
         message = f"{back} from {origin}: {ret}" + ("" if status.success else
                                                    f" - {status.remedy}")
         self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations from {origin}, "
-                 f"energy {float(sol['f']):.6e}")
+                 f"objective {float(sol['f']):.6e}" + (f", T = {T:.6g}" if self.free else ""))
         return PlanOutcome(status, message, control, int(stats.get("iter_count", 0)), history,
-                           float(model.goal_error(x_end, pb.qd)), {"initial_guess": origin})
+                           float(model.goal_error(x_end, pb.qd)), {"initial_guess": origin},
+                           T if self.free else None)
 
     def _fatrop_status(self, stats: dict, violation: float):
         """fatrop's outcome as a status and a word: its return flag 0 is success; at its

@@ -5,8 +5,10 @@ depends on where it starts.  The portfolio runs every listed planner that applie
 problem's initial control and from ``starts`` seeded random controls (a constant and two
 harmonics per input, of the order of the average rate |qd - q0| / T, inside the control
 bounds), each through the driver, so every attempt is verified independently, and returns
-the verified plan of least control energy with a table of what every attempt found
-(planner, start, status, energy, verified error, seconds) in ``extra.portfolio``.
+the verified plan of least objective (the problem's, by default the control energy;
+:mod:`workbench.problem.objective`) with a table of what every attempt found (planner,
+start, status, energy, objective, verified error, seconds) in ``extra.portfolio``.  A
+planner that cannot honour the objective or a free horizon is skipped as not applicable.
 
 The work is fixed by the settings (planners x starts), so the same input gives the same
 plan; ``time_limit`` is only a safety net that ends the search with the best plan so far.
@@ -44,9 +46,10 @@ SCHEMA = Schema(
 
 @register("best")
 class PortfolioPlanner(Planner):
-    """The least-energy verified plan over planners and seeded starts."""
+    """The least-objective verified plan over planners and seeded starts."""
 
     schema = SCHEMA
+    chooses_horizon = True           # where one of its planners does
 
     @classmethod
     def check_settings(cls, settings: dict, problem, where: str) -> None:
@@ -75,7 +78,8 @@ class PortfolioPlanner(Planner):
             reason = self.consult_applies(name)
             if reason:
                 rows.append({"planner": name, "start": None, "status": "not_applicable",
-                             "energy": None, "verified_error": None, "seconds": 0.0})
+                             "energy": None, "objective": None, "verified_error": None,
+                             "seconds": 0.0, "reason": reason})
                 continue
             once = not PLANNERS[name].iterative
             for k, u0 in enumerate(starts[:1] if once else starts):
@@ -85,14 +89,15 @@ class PortfolioPlanner(Planner):
                 t0 = time.perf_counter()
                 result = self.consult(name, u0)
                 iterations += result.iterations
+                value = result.verification.objective if result.success else None
                 rows.append({"planner": name, "start": k, "status": result.status.value,
                              "energy": result.energy if result.success else None,
-                             "verified_error": result.endpoint_error,
+                             "objective": value, "verified_error": result.endpoint_error,
                              "seconds": time.perf_counter() - t0})
                 self.log(f"best: {name} from start {k}: {result.status}"
-                         + (f", energy {result.energy:.6g}" if result.success else ""))
-                if result.success and (best is None or result.energy < best[0].energy):
-                    best = (result, k)
+                         + (f", objective {value:.6g}" if result.success else ""))
+                if result.success and (best is None or value < best[2]):
+                    best = (result, k, value)
             if stopped:
                 break
         tried = sum(1 for r in rows if r["start"] is not None)
@@ -105,12 +110,12 @@ class PortfolioPlanner(Planner):
                                    f"ended the search)" if stopped else
                                    "; add starts or planners"), None, iterations, [], None,
                                extra)
-        result, k = best
+        result, k, _ = best
         extra.update(chosen={"planner": result.solver, "start": k})
-        message = (f"the least-energy verified plan of {tried} attempts: {result.solver} from "
+        message = (f"the least-objective verified plan of {tried} attempts: {result.solver} from "
                    f"{'the initial control' if k == 0 else f'random start {k}'}")
         if stopped:
             message += f" (the safety net time_limit = {s['time_limit']:g} s ended the search)"
         return PlanOutcome(Status.TIME_LIMIT if stopped else Status.SOLVED, message,
                            result.control, iterations, [], result.planner_endpoint_error,
-                           extra)
+                           extra, result.problem.T if self.problem.free_horizon else None)

@@ -25,18 +25,20 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import constraints as constraint_files
+from .objective import Horizon, Objective, horizon_from, objective_from
 from ..dynamics import controls
 from ..dynamics.control_files import default_initial_control, from_description
 from ..inputs.errors import ModelError, ProblemError
 from ..models import ControlAffineSystem, build_model, library, load_model
-from ..models.base import outside_domain
+from ..models.base import outside_domain, sign_violation
 from ..models.urdf import OPTIONS as PLANAR_URDF_OPTIONS
 from ..models.urdf_spatial import SPATIAL_OPTIONS
 from ..inputs.reading import read_yaml
 from ..inputs.validation import check_keys, did_you_mean, number, positive_number, vector
 
 TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
-            "tolerance", "rank_tolerance", "constraints", "solver", "planner_settings")
+            "tolerance", "rank_tolerance", "constraints", "objective", "solver",
+            "planner_settings")
 URDF_OPTIONS = tuple(dict.fromkeys(PLANAR_URDF_OPTIONS + SPATIAL_OPTIONS))
 DEFAULT_TOLERANCE = 1e-8
 DEFAULT_RANK_TOLERANCE = 1e-8
@@ -65,6 +67,11 @@ class Problem:
         The problem as read, for result files.
     constraints : Constraints
         Bounds and path constraints every planner honours and verification checks.
+    objective : Objective
+        What a plan is judged by (:mod:`workbench.problem.objective`; default int |u|^2 dt).
+    free_horizon : Horizon or None
+        With ``horizon: {min, max}``: T is chosen by the planner in [min, max] (T is then
+        the initial horizon, or, in a result, the chosen one).
     """
 
     name: str
@@ -81,6 +88,23 @@ class Problem:
     echo: Mapping[str, Any] = field(default_factory=dict)
     base_dir: Path = Path(".")
     constraints: constraint_files.Constraints = field(default_factory=constraint_files.Constraints)
+    objective: Objective = field(default_factory=Objective)
+    free_horizon: Horizon | None = None
+
+    @property
+    def horizon(self) -> Horizon:
+        """T fixed, or free within the problem's bounds."""
+        return self.free_horizon or Horizon(self.T, self.T, self.T)
+
+    def __repr__(self) -> str:
+        T = (f"T={self.T:g}" if self.free_horizon is None else
+             f"T free in [{self.free_horizon.lower:g}, {self.free_horizon.upper:g}]")
+        cons = ", ".join(self.constraints.names()) if self.constraints else "none"
+        cons = cons if len(cons) <= 60 else cons[:57] + "..."
+        return (f"Problem({self.name!r}, model={self.model.name!r} (n={self.model.n}, "
+                f"m={self.model.m}), {T}, q0={_short(self.q0)}, qd={_short(self.qd)}, "
+                f"objective={self.objective.describe(self.model.control_names)!r}, "
+                f"constraints: {cons}, solver={self.solver!r})")
 
 
 def read_problem(path: str | Path) -> Problem:
@@ -133,9 +157,10 @@ def _model(data: Any, base_dir: Path) -> ControlAffineSystem:
     check_keys(params, model.parameter_values, "model.parameters")
     values = {k: number(v, f"model.parameters.{k}") for k, v in params.items()}
     for k, v in values.items():
-        sign = model.signs.get(k, "real")
-        if (sign == "positive" and v <= 0) or (sign == "nonzero" and v == 0):
-            raise ProblemError(f"model.parameters.{k}: the model declares it {sign}, got {v:g}")
+        reason = sign_violation(f"model.parameters.{k}", model.signs.get(k, "real"), v,
+                                declared=k not in model.undeclared_signs)
+        if reason:
+            raise ProblemError(reason)
     try:
         return model.with_parameters(values)
     except ModelError as exc:
@@ -148,7 +173,8 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     base_dir = Path(base_dir)
     check_keys(data, TOP_KEYS, "", required=("model", "horizon", "start", "goal"))
     model = _model(data["model"], base_dir)
-    T = positive_number(data["horizon"], "horizon")
+    horizon = horizon_from(data["horizon"])
+    T = horizon.initial
     q0 = np.array(vector(data["start"], model.n, "start", f"({', '.join(model.state_names)})"))
     qd = np.array(vector(data["goal"], model.n, "goal", f"({', '.join(model.state_names)})"))
     if model.quaternion is not None:
@@ -169,9 +195,14 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
                                f"in solver.settings already; keep one of them")
         per_planner[solver] = settings
     cons = constraint_files.from_dict(data.get("constraints"), model)
+    objective = objective_from(data.get("objective"), model, horizon)
     return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
                    model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data),
-                   base_dir, cons)
+                   base_dir, cons, objective, horizon if horizon.free else None)
+
+
+def _short(v: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:.4g}" for x in v[:8]) + (", ..." if v.size > 8 else "") + "]"
 
 
 def _unit_attitude(q: np.ndarray, model, where: str) -> np.ndarray:

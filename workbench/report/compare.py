@@ -67,13 +67,18 @@ def run(problem: Problem, solvers: list[str] | None = None, log=print) -> list[E
     return entries
 
 
-def columns(model, constrained=False) -> list[tuple[str, str]]:
+def columns(model, constrained=False, problem=None) -> list[tuple[str, str]]:
     """(key, label) of the table's columns; the orientation and path columns appear for
-    models that declare those roles, labelled with the model's own names."""
+    models that declare those roles, labelled with the model's own names; the objective
+    and the chosen T where ``problem`` states another objective or a free horizon."""
     cols = [("planner", "planner"), ("status", "status"),
             ("verified_endpoint_error", "verified |q(T) − qd|"),
             ("control_energy", "control energy ∫|u|² dt"),
             ("state_energy", "state energy ∫|q̇|² dt")]
+    if problem is not None and not problem.objective.is_default:
+        cols.append(("objective", f"objective J = {problem.objective.describe(model.control_names)}"))
+    if problem is not None and problem.free_horizon is not None:
+        cols.append(("horizon", "chosen T"))
     if "orientation" in model.roles:
         name = model.roles["orientation"]
         unit = model.unit(name)
@@ -91,13 +96,14 @@ def columns(model, constrained=False) -> list[tuple[str, str]]:
 def row(entry: Entry, model) -> dict:
     """The table row of an entry (None where a metric does not exist)."""
     out = {key: None for key, _ in columns(model, True)}
+    out.update(objective=None, horizon=None)
     out.update(planner=entry.solver, status=entry.status)
     r = entry.result
     if r is None:
         return out
     m = r.metrics()
     out.update({k: m[k] for k in ("verified_endpoint_error", "control_energy", "state_energy",
-                                  "path_length")})
+                                  "path_length", "objective", "horizon")})
     out["iterations"] = r.iterations if planner_class(r.solver).iterative else None
     for phase in ("build", "solve", "verify"):
         out[f"time_{phase}"] = r.times.get(phase)
@@ -166,10 +172,11 @@ def _md(text: str) -> str:
     return text.replace("|", "\\|")
 
 
-def markdown_table(rows: list[dict], model, constrained=False, escape=True) -> str:
+def markdown_table(rows: list[dict], model, constrained=False, escape=True,
+                   problem=None) -> str:
     """The comparison table in Markdown (``escape=False``: for a terminal, where the
     escapes a Markdown renderer needs would show as backslashes)."""
-    cols = columns(model, constrained)
+    cols = columns(model, constrained, problem)
     cell = _md if escape else str
     head = "| " + " | ".join(cell(label) for _, label in cols) + " |"
     rule = "|" + "---|" * len(cols)
@@ -180,7 +187,8 @@ def markdown_table(rows: list[dict], model, constrained=False, escape=True) -> s
 def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
     lines = [f"# Planner comparison: {problem.name}", "", problem.description, "",
              f"Reproduce: `{cmd}`", "", markdown_table(rows, problem.model,
-                                                      bool(problem.constraints)), ""]
+                                                      bool(problem.constraints),
+                                                      problem=problem), ""]
     for e in entries:
         if not _succeeded(e):
             lines.append(f"- **{e.solver}** ({e.status}): {e.message}")
@@ -202,7 +210,7 @@ def markdown(problem, entries, rows, figs, cmd, out: Path) -> str:
 
 def html_report(problem, entries, rows, figs, cmd, animations=None) -> str:
     esc = html.escape
-    cols = columns(problem.model, bool(problem.constraints))
+    cols = columns(problem.model, bool(problem.constraints), problem)
     head = "".join(f"<th>{esc(label)}</th>" for _, label in cols)
     body = ""
     for r in rows:

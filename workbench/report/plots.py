@@ -11,12 +11,8 @@ faded and labelled with their status.
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")          # headless: reports are written, not shown
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 from .style import (BOUND_STYLE, _line, _panel_axes, _plotted, _results,  # noqa: E402
                     keep_out_zones)

@@ -6,12 +6,8 @@ from __future__ import annotations
 
 import zlib
 
-import matplotlib
-
-matplotlib.use("Agg")          # headless: reports are written, not shown
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 PLANNER_STYLES = {
     # colour-blind-safe colours (Okabe & Ito); a solid wide line drawn first, narrower

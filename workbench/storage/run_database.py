@@ -60,7 +60,9 @@ CREATE TABLE IF NOT EXISTS runs (
     warnings TEXT NOT NULL,
     versions TEXT NOT NULL,
     worker TEXT NOT NULL,
-    finished TEXT NOT NULL
+    finished TEXT NOT NULL,
+    objective REAL,                  -- the problem's objective J (version 2)
+    final_time REAL                  -- the plan's final time T (version 2)
 );
 CREATE INDEX IF NOT EXISTS runs_by_task ON runs (sweep, task, repeat);
 CREATE TABLE IF NOT EXISTS controls (
@@ -71,7 +73,10 @@ CREATE TABLE IF NOT EXISTS controls (
 COLUMNS = ("run_key", "sweep", "task", "repeat", "planner", "solver", "settings", "inputs",
            "problem_hash", "problem", "status", "success", "message", "endpoint_error",
            "energy", "state_energy", "path_length", "min_margin", "iterations", "build_time",
-           "solve_time", "verify_time", "warnings", "versions", "worker", "finished")
+           "solve_time", "verify_time", "warnings", "versions", "worker", "finished",
+           "objective", "final_time")
+ADDED_IN_2 = ("objective", "final_time")
+"""The columns version 2 added to version 1's runs table (at its end: ALTER TABLE)."""
 JSON_COLUMNS = {"settings": dict, "inputs": dict, "problem": dict, "warnings": list,
                 "versions": dict}
 """The columns holding JSON, and the type of the value each holds."""
@@ -79,27 +84,35 @@ TEXT_COLUMNS = ("run_key", "sweep", "planner", "solver", "problem_hash", "status
                 "worker", "finished")
 INTEGER_COLUMNS = ("task", "repeat", "success")
 REAL_COLUMNS = ("endpoint_error", "energy", "state_energy", "path_length", "min_margin",
-                "build_time", "solve_time", "verify_time")
+                "build_time", "solve_time", "verify_time", "objective", "final_time")
 NONNEGATIVE = ("endpoint_error", "energy", "state_energy", "path_length", "build_time",
                "solve_time", "verify_time")
+SCHEMA_V1 = SCHEMA.replace(""",
+    objective REAL,                  -- the problem's objective J (version 2)
+    final_time REAL                  -- the plan's final time T (version 2)
+""", "\n")
 APPLICATION_ID = 0x6E68706C
 """``PRAGMA application_id`` of nhplan's run databases ("nhpl")."""
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 """``PRAGMA user_version`` of the schema above.  A database without either stamp is taken
 for one written before the stamps if its tables, columns, indexes are exactly nhplan's
-(and then stamped when a sweep writes to it)."""
+(and then stamped when a sweep writes to it).  A version-1 database (without the objective
+and final_time columns) is read as it is (those columns None) and upgraded in place when a
+sweep writes to it."""
 MAX_RUN_ID = 2 ** 63 - 1
 TABLE_COLUMNS = ("id", "sweep", "task", "repeat", "planner", "solver", "status", "success",
-                 "endpoint_error", "energy", "state_energy", "path_length", "min_margin",
-                 "iterations", "build_time", "solve_time", "verify_time", "message")
+                 "endpoint_error", "energy", "state_energy", "path_length", "objective",
+                 "final_time", "min_margin", "iterations", "build_time", "solve_time",
+                 "verify_time", "message")
 """The columns of :meth:`RunDatabase.to_dataframe` before the sweep's axes."""
 FIX = "name a run database written by 'nhplan sweep', or a new file"
 
 
-def _reference_schema() -> dict:
+def _reference_schema(version_1: bool = False) -> dict:
+    """The shape of nhplan's schema (of version 1's, without the columns 2 added)."""
     conn = sqlite3.connect(":memory:")
     try:
-        conn.executescript(SCHEMA)
+        conn.executescript(SCHEMA_V1 if version_1 else SCHEMA)
         return _schema_of(conn)
     finally:
         conn.close()
@@ -192,6 +205,7 @@ class RunDatabase:
     def _check(self, create: bool, empty_ok: bool = False) -> None:
         conn = self.conn
         app = conn.execute("PRAGMA application_id").fetchone()[0]
+        self.version = SCHEMA_VERSION
         version = conn.execute("PRAGMA user_version").fetchone()[0]
         shape = _schema_of(conn)
         if not shape["objects"] and app == 0 and version == 0:
@@ -209,13 +223,14 @@ class RunDatabase:
             return
         if app not in (0, APPLICATION_ID):
             self._refuse(f"its application id is {app}, not nhplan's")
-        if app == APPLICATION_ID and version != SCHEMA_VERSION:
-            self._refuse(f"schema version {version}; this nhplan reads version "
+        self.version = 1 if version == 0 else version   # unstamped: written by version 1
+        if app == APPLICATION_ID and version not in (1, SCHEMA_VERSION):
+            self._refuse(f"schema version {version}; this nhplan reads versions 1 to "
                          f"{SCHEMA_VERSION}" + ("; a newer nhplan wrote it" if version >
                                                 SCHEMA_VERSION else ""))
         if app == 0 and version != 0:
             self._refuse(f"user_version {version} without nhplan's application id")
-        reference = _reference_schema()
+        reference = _reference_schema(self.version == 1)
         kinds = {k for k, _, _ in shape["objects"]}
         if kinds - {"table", "index"}:
             self._refuse(f"it has {' and '.join(sorted(kinds - {'table', 'index'}))}s, which "
@@ -238,7 +253,14 @@ class RunDatabase:
         if create and app == 0:                          # written before the stamps
             with conn:
                 conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+                conn.execute("PRAGMA user_version = 1")
+        if create and self.version == 1:                 # upgraded in place, in one step
+            with conn:
+                conn.execute("BEGIN IMMEDIATE")
+                for column in ADDED_IN_2:
+                    conn.execute(f"ALTER TABLE runs ADD COLUMN {column} REAL")
                 conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            self.version = SCHEMA_VERSION
 
     def close(self) -> None:
         if self.conn is not None:
@@ -308,8 +330,10 @@ class RunDatabase:
         return tuple(self._query("SELECT count(*), min(id), max(id) FROM runs")[0])
 
     def _select(self, condition: str, args: tuple) -> list[dict]:
-        query = f"SELECT id, {', '.join(COLUMNS)} FROM runs {condition} ORDER BY id"
-        return [self._row(dict(zip(("id",) + COLUMNS, values)))
+        columns = COLUMNS if self.version != 1 else tuple(c for c in COLUMNS
+                                                           if c not in ADDED_IN_2)
+        query = f"SELECT id, {', '.join(columns)} FROM runs {condition} ORDER BY id"
+        return [self._row({**dict.fromkeys(ADDED_IN_2), **dict(zip(("id",) + columns, values))})
                 for values in self._query(query, args)]
 
     def to_dataframe(self, sweep: str | None = None):

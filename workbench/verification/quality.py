@@ -5,7 +5,7 @@ Every check reads the independent re-simulation (never the planner's own numbers
 * joint travel: an angle that turns more than a full turn although its start and goal are
   less than half a turn apart;
 * controls at their bounds for more than a quarter of the horizon (the bound, not the
-  task, shapes the plan);
+  task, shapes the plan; not with a time objective, whose optimum rides them);
 * a nearly singular controllability Gramian (12) of the plan (condition number >= 1e6,
   the square root of the default rank threshold): a control close to a singular one;
 * a motion that comes within DOMAIN_WARNING (relative) of where the model is not defined
@@ -42,6 +42,8 @@ def plan_warnings(result) -> list[str]:
             out.append(f"{name} turns {travel / (2 * np.pi):.1f} times ({travel:.3g} rad) "
                        f"although its start and goal are {apart:.3g} rad apart")
     for name, (lo, hi) in pb.constraints.controls.items():
+        if pb.objective.time:        # a minimum-time control rides its bounds by design
+            break
         j = model.control_names.index(name)
         scale = max(1.0, abs(lo), abs(hi))
         at = np.mean((np.abs(v.u[:, j] - lo) < 1e-6 * scale) | (np.abs(v.u[:, j] - hi) < 1e-6 * scale))
@@ -74,16 +76,20 @@ def gramian_condition(result) -> float:
 
 
 def relative_warnings(results) -> dict[str, list[str]]:
-    """Planner -> warnings for energies ENERGY_RATIO times another verified plan's."""
+    """Planner -> warnings for an objective (by default the control energy) ENERGY_RATIO
+    times another verified plan's."""
     verified = [r for r in results if r is not None and r.success]
     if not verified:
         return {}
-    best = min(verified, key=lambda o: o.energy)
+    best = min(verified, key=lambda o: o.verification.objective)
+    low = best.verification.objective
+    what = ("control energy" if best.problem.objective.is_default else "objective")
     out = {}
     for r in verified:
-        if best is not r and best.energy > 0 and r.energy >= ENERGY_RATIO * best.energy:
-            out[r.solver] = [f"control energy {r.energy:.4g} is {r.energy / best.energy:.0f} "
-                             f"times that of the {best.solver} plan ({best.energy:.4g})"]
+        value = r.verification.objective
+        if best is not r and low > 0 and value >= ENERGY_RATIO * low:
+            out[r.solver] = [f"{what} {value:.4g} is {value / low:.0f} times that of the "
+                             f"{best.solver} plan ({low:.4g})"]
     return out
 
 

@@ -55,6 +55,9 @@ class Verification:
     domain : DomainMargin or None
         How close the motion comes to where the model is not defined, and where it
         crosses it (:func:`workbench.models.base.domain_margin`).
+    objective : float or None
+        The problem's objective J (:mod:`workbench.problem.objective`) of the re-simulated
+        motion: its weighted energy, T and path length.
     """
     t: np.ndarray
     q: np.ndarray
@@ -66,6 +69,7 @@ class Verification:
     margins: list = field(default_factory=list)
     gramian: np.ndarray | None = None
     domain: DomainMargin | None = None
+    objective: float | None = None
 
     @property
     def endpoint(self) -> np.ndarray:
@@ -94,8 +98,12 @@ def verify(problem: "Problem", control: Control, samples: int | None = None) -> 
     if cons.path_length is not None:
         found.append({"constraint": f"path length <= {cons.path_length:g}",
                       "margin": cons.path_length - length, "time": float(t[-1])})
-    return Verification(t, q, u, err, control.energy(), float(x[-1, n]), length, found,
-                        0.5 * (W + W.T), domain_margin(model, q))
+    energy, objective = control.energy(), problem.objective
+    weighted = energy if objective.control_weights is None else \
+        control.energy(weights=objective.weights(model.m))
+    return Verification(t, q, u, err, energy, float(x[-1, n]), length, found,
+                        0.5 * (W + W.T), domain_margin(model, q),
+                        objective.value(weighted, float(t[-1]), length))
 
 
 def violations(problem: "Problem", verification: Verification) -> list[dict]:

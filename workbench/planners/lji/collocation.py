@@ -59,8 +59,12 @@ def scheme(degree: int, nodes: str = "legendre") -> Scheme:
 class CollocatedSystem:
     """The collocated end-point map of a model on a uniform grid."""
 
-    def __init__(self, model: ControlAffineSystem, T: float, N: int, sch: Scheme):
+    def __init__(self, model: ControlAffineSystem, T: float, N: int, sch: Scheme,
+                 control_weights=None):
         self.model, self.T, self.N, self.scheme = model, float(T), int(N), sch
+        self.r = np.ones(model.m) if control_weights is None else np.asarray(control_weights,
+                                                                              float)
+        """r: the energy int u^T R u dt, R = diag(r), of the energy metric."""
         self.h = self.T / self.N
         self.grid = np.linspace(0.0, self.T, self.N + 1)
         self.node_times = (self.grid[:-1, None] + self.h * sch.tau[None, :])   # (N, d)
@@ -106,8 +110,13 @@ class CollocatedSystem:
         return controls.piecewise_polynomial(self.grid, coeffs)
 
     def energy(self, U: np.ndarray) -> float:
-        """int |u|^2 dt, exact for the degree d-1 control by the node quadrature (degree >= 2d-2)."""
-        return float(self.h * np.einsum("j,kjm->", self.scheme.weights, U ** 2))
+        """int u^T R u dt (R = diag(r), default I), exact for the degree d-1 control by the
+        node quadrature (degree >= 2d-2)."""
+        return float(self.h * np.einsum("j,m,kjm->", self.scheme.weights, self.r, U ** 2))
+
+    def inner(self, a: np.ndarray, b: np.ndarray) -> float:
+        """<a, b> in the energy metric: the node quadrature of int a^T R b dt."""
+        return float(self.h * np.einsum("j,m,kjm,kjm->", self.scheme.weights, self.r, a, b))
 
     # -- the map and its derivative --------------------------------------------
     def simulate(self, q0, U: np.ndarray):

@@ -52,7 +52,7 @@ class ConstrainedStep:
         # bounds on them bound the polynomial on the whole interval
         self.basis = bernstein_matrix(d - 1) @ cs.scheme.to_monomial          # (d, d)
         self.nu = N * d * m
-        self.w = np.tile(np.repeat(cs.h * cs.scheme.weights, m), N)   # W, per node value
+        self.w = np.tile(np.outer(cs.h * cs.scheme.weights, cs.r).ravel(), N)   # W, per node value
         # The programme's unknowns are the Bernstein coefficients z of dU (z_k = basis dU_k
         # per control): the control bounds, rows +-u_i + c >= 0, are then simple bounds on z,
         # which DAQP keeps out of its constraint matrix
@@ -64,8 +64,9 @@ class ConstrainedStep:
         k, c, p, q = np.meshgrid(np.arange(N), np.arange(m), np.arange(d), np.arange(d),
                                  indexing="ij")
         rows_, cols_ = ((k * d + p) * m + c).ravel(), ((k * d + q) * m + c).ravel()
+        values = block[None, None] * cs.r[None, :, None, None]      # r_c: R = diag(r)
         self.H = ca.DM(ca.Sparsity.triplet(self.nu, self.nu, rows_.tolist(), cols_.tolist()),
-                       np.broadcast_to(block, k.shape).ravel()[np.lexsort((rows_, cols_))])
+                       np.broadcast_to(values, k.shape).ravel()[np.lexsort((rows_, cols_))])
         # which of z each control row bounds (+1: from below, -1: from above)
         rows = np.zeros((N, d, self.n_control), dtype=int)
         side = np.zeros_like(rows)

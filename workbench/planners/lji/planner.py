@@ -20,7 +20,8 @@ Three safeguards and one variant, all settings:
   not see, P = I - J+ J the projector onto the null space of the discrete Jacobian in
   the energy metric (J+ its minimum-norm right inverse).  Since J P = 0 the error still
   follows (11); a fixed point has e = 0 and P u = 0, i.e. u in the range of J+ : the
-  first-order condition of minimum energy int |u|^2 subject to the end point.  So
+  first-order condition of minimum energy int |u|^2 subject to the end point (with the
+  problem's weighted energy int u^T R u dt, the metric and the projector are R's).  So
   the LJI saves control energy by design.
 
 With constraints (the problem's ``constraints:``), each step is instead the projection of
@@ -172,7 +173,8 @@ class LJIPlanner(Planner):
     @classmethod
     def build_key(cls, problem, settings):
         """The grids depend on the model, T and the settings, not on start, goal or u0."""
-        return (problem.model, problem.T, settings_key(settings))
+        return (problem.model, problem.T, settings_key(settings),
+                problem.objective.control_weights if cls.minimises else None)
 
     def build(self) -> None:
         s, pb = self.settings, self.problem
@@ -186,7 +188,8 @@ class LJIPlanner(Planner):
         """The collocated system on N intervals and its inverse, built once per N."""
         if N not in self._grids:
             s, pb = self.settings, self.problem
-            cs = CollocatedSystem(pb.model, pb.T, N, scheme(s["degree"], s["nodes"]))
+            weights_ = pb.objective.control_weights if self.minimises else None
+            cs = CollocatedSystem(pb.model, pb.T, N, scheme(s["degree"], s["nodes"]), weights_)
             self._grids[N] = (cs, FORMULATIONS[s["formulation"]](cs))
         return self._grids[N]
 
@@ -196,20 +199,21 @@ class LJIPlanner(Planner):
 
     def _null_part(self, lin, U):
         """P U = U - J+ J U, J+ the minimum-norm right inverse of the discrete Jacobian in
-        the energy metric (the moore-penrose inverse on the node quadrature).  For the
-        control itself, P u is the gradient of int |u|^2 / 2 along the end-point
-        constraint."""
+        the energy metric (the moore-penrose inverse on the node quadrature, R = diag(r)
+        of the objective for the energy variant).  For the control itself, P u is the
+        gradient of int u^T R u / 2 along the end-point constraint, in that metric."""
         J = self.cs.jacobian_rows(lin)
         JU = np.einsum("akc,kc->a", J, U.reshape(self.cs.N, -1))
         Q, S, R = weights("moore-penrose", lin["A"], lin["B"])
+        R = R * self.cs.r[:, None]                     # the metric of int u^T R u dt
         return U - self.inverse(lin, Q, S, R, JU, 0.0).V
 
     def _norm(self, U) -> float:
         return float(np.sqrt(self.cs.energy(U)))
 
     def _inner(self, a, b) -> float:
-        """<a, b> in the energy metric (the node quadrature of int a . b dt)."""
-        return float(self.cs.h * np.einsum("j,kjm,kjm->", self.cs.scheme.weights, a, b))
+        """<a, b> in the energy metric (the node quadrature of int a^T R b dt)."""
+        return self.cs.inner(a, b)
 
     def _descent(self, lin, gradient):
         """The quasi-Newton direction in the null space: L-BFGS (two-loop recursion, energy
@@ -581,3 +585,4 @@ class EnergyLJIPlanner(LJIPlanner):
     """The LJI homotopy with the null-space energy descent (energy_step = 1)."""
 
     schema = SCHEMA.with_defaults(energy_step=1.0, max_iter=150)
+    minimises = frozenset({"energy", "weighted_energy"})

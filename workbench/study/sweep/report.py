@@ -35,13 +35,24 @@ control differently (RK4 shooting, collocation, closed forms), so the same minim
 out a few 1e-4 apart."""
 
 
+def measure(rows: list[dict]) -> tuple[str, str]:
+    """What the report compares: the control energy, or the objective the sweep's problem
+    states (``objective:``, :mod:`workbench.problem.objective`) where it states another;
+    (the run column, its name in words)."""
+    stated = {str(r.get("problem", {}).get("objective")) for r in rows
+              if r.get("problem", {}).get("objective") not in (None, "energy", {"energy": 1})}
+    return ("objective", "objective J") if stated else ("energy", "energy")
+
+
 def analyse(rows: list[dict], planners: list[str]) -> dict:
-    """Per-planner statistics and pairwise comparisons of one sweep's runs."""
+    """Per-planner statistics and pairwise comparisons of one sweep's runs, on the energy or
+    the stated objective (:func:`measure`)."""
+    what, label = measure(rows)
     best = {}
     for r in rows:
-        if r["success"] and r["energy"] is not None:
+        if r["success"] and r[what] is not None:
             key = (r["task"], r["repeat"])
-            best[key] = min(best.get(key, np.inf), r["energy"])
+            best[key] = min(best.get(key, np.inf), r[what])
     ratio = {p: [] for p in planners}
     stats = {}
     for p in planners:
@@ -49,7 +60,7 @@ def analyse(rows: list[dict], planners: list[str]) -> dict:
         ok = [r for r in rs if r["success"]]
         for r in ok:
             b = best[(r["task"], r["repeat"])]
-            ratio[p].append(r["energy"] / b if b > 0 else 1.0)
+            ratio[p].append(r[what] / b if b > 0 else 1.0)
         statuses = {}
         for r in rs:
             statuses[r["status"]] = statuses.get(r["status"], 0) + 1
@@ -61,8 +72,8 @@ def analyse(rows: list[dict], planners: list[str]) -> dict:
                     "ratio_median": _q(ratio[p], 50), "ratio_p90": _q(ratio[p], 90),
                     "best_share": np.mean([x <= 1 + TIE for x in ratio[p]]) if ratio[p] else None,
                     "solve_median": _q([r["solve_time"] for r in ok], 50),
-                    "energy_median": _q([r["energy"] for r in ok], 50)}
-    energy = {(r["task"], r["repeat"], r["planner"]): r["energy"] for r in rows if r["success"]}
+                    "energy_median": _q([r[what] for r in ok], 50)}
+    energy = {(r["task"], r["repeat"], r["planner"]): r[what] for r in rows if r["success"]}
     pairs = {}
     for a in planners:
         for b in planners:
@@ -75,7 +86,7 @@ def analyse(rows: list[dict], planners: list[str]) -> dict:
                 pairs[(a, b)] = {"tasks": len(both), "less": float(np.mean(ea < (1 - TIE) * eb)),
                                  "tie": float(np.mean(np.abs(ea - eb) <= TIE * eb)),
                                  "ratio_median": float(np.median(ea / np.maximum(eb, 1e-300)))}
-    return {"stats": stats, "ratio": ratio, "pairs": pairs}
+    return {"stats": stats, "ratio": ratio, "pairs": pairs, "measure": what, "label": label}
 
 
 def _q(values, q):
@@ -103,17 +114,20 @@ def figures(rows: list[dict], planners: list[str], spec: dict, found: dict) -> d
     ax.invert_yaxis()
     ax = axes[1]
     data = [found["ratio"][p] or [np.nan] for p in planners]
-    ax.boxplot(data, vert=False, tick_labels=planners, showfliers=True)
+    ax.boxplot(data, orientation="horizontal", tick_labels=planners, showfliers=True)
     ax.set_xscale("log")
-    ax.set_xlabel("energy / best verified energy of the task")
-    ax.set_title("control energy relative to the best planner")
+    label = found.get("label", "energy")
+    ax.set_xlabel(f"{label} / best verified {label} of the task")
+    ax.set_title(f"{'control ' if label == 'energy' else ''}{label} relative to the best "
+                 f"planner")
     ax.invert_yaxis()
     figs["success_and_energy"] = fig
     figs["solve_time"] = solve_times(rows, planners)
     axes_2d = [a for a in spec.get("axes", []) if a["kind"] == "uniform" or (
         len(a["values"]) > 1 and all(isinstance(v, (int, float)) for v in a["values"]))]
     if len(axes_2d) >= 2:
-        figs["task_map"] = task_map(rows, planners, axes_2d[0], axes_2d[1])
+        figs["task_map"] = task_map(rows, planners, axes_2d[0], axes_2d[1],
+                                    found.get("measure", "energy"))
     return figs
 
 
@@ -124,7 +138,7 @@ def solve_times(rows, planners):
     ax = axes[0]
     times = [[r["solve_time"] for r in rows if r["planner"] == p and r["success"]] or [np.nan]
              for p in planners]
-    ax.boxplot(times, vert=False, tick_labels=planners)
+    ax.boxplot(times, orientation="horizontal", tick_labels=planners)
     failed = [(r["solve_time"], i + 1) for i, p in enumerate(planners) for r in rows
               if r["planner"] == p and not r["success"] and r["status"] != NOT_APPLICABLE
               and r["solve_time"] is not None]
@@ -166,21 +180,21 @@ def side_by_side(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, int]:
     return (rank - (size - 1) / 2) * 0.3 * spacing / most, most
 
 
-def task_map(rows, planners, ax_a, ax_b):
-    """Verified energy over two axes, one panel per planner; failures as red crosses, runs
+def task_map(rows, planners, ax_a, ax_b, key: str = "energy"):
+    """Verified energy (or ``key``: the stated objective) over two axes, one panel per planner; failures as red crosses, runs
     that do not apply as grey rings; tasks that differ only in axes not drawn side by side."""
     import matplotlib.colors as mcolors
     cols = min(len(planners), 3)
     nrows = -(-len(planners) // cols)
     fig, axes = style._new(nrows, cols, size=(4.2 * cols, 3.4 * nrows))
-    energies = [r["energy"] for r in rows if r["success"] and r["energy"]]
+    energies = [r[key] for r in rows if r["success"] and r[key]]
     norm = mcolors.LogNorm(min(energies), max(energies)) if energies else None
     grid = ax_a["kind"] != "uniform" and ax_b["kind"] != "uniform"
     for ax, p in zip(axes, planners):
         rs = [r for r in rows if r["planner"] == p and r["repeat"] == 0]   # repeats: timing
         a = np.array([r["inputs"][ax_a["path"]] for r in rs], float)
         b = np.array([r["inputs"][ax_b["path"]] for r in rs], float)
-        e = np.array([r["energy"] if r["success"] else np.nan for r in rs], float)
+        e = np.array([r[key] if r["success"] else np.nan for r in rs], float)
         na = np.array([r["status"] == NOT_APPLICABLE for r in rs], bool)
         shift, stacked = side_by_side(a, b)
         if grid and stacked == 1:
@@ -205,7 +219,8 @@ def task_map(rows, planners, ax_a, ax_b):
     for ax in axes[len(planners):]:
         ax.set_visible(False)
     if energies:
-        fig.colorbar(mesh, ax=axes[:len(planners)].tolist(), label="verified control energy")
+        fig.colorbar(mesh, ax=axes[:len(planners)].tolist(),
+                     label="verified control energy" if key == "energy" else f"verified {key}")
     return fig
 
 
@@ -235,13 +250,14 @@ def tables(name: str, spec: dict, rows: list[dict], found: dict, planners: list[
              f"{100 * found['pairs'][(a, b)]['tie']:.1f} %",
              _fmt(found["pairs"][(a, b)]["ratio_median"], 4)]
             for a in planners for b in planners if (a, b) in found["pairs"]]
+    label = found.get("label", "energy")
     return [("Per planner (success: verified of the runs the planner applies to)",
-             ["planner", "runs", "not applicable", "verified", "success", "median energy",
-                             "median energy / best", "p90 energy / best", "best on task (within 0.1 %)",
-                             "median solve [s]", "statuses"], per),
-            ("Pairwise: energy of A against B, on the tasks both verified",
+             ["planner", "runs", "not applicable", "verified", "success", f"median {label}",
+              f"median {label} / best", f"p90 {label} / best", "best on task (within 0.1 %)",
+              "median solve [s]", "statuses"], per),
+            (f"Pairwise: {label} of A against B, on the tasks both verified",
              ["A", "B", "tasks", "A spends less (by > 0.1 %)", "within 0.1 %",
-              "median E_A / E_B"], pair)]
+              "median E_A / E_B" if label == "energy" else "median J_A / J_B"], pair)]
 
 
 def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> list[Path]:
@@ -314,8 +330,11 @@ def _check_spec(db_path, name: str, spec: dict, rows: list[dict]) -> None:
 def _intro(spec: dict, rows: list[dict]) -> str:
     axes = ", ".join(f"{a['path']} ({a['kind']})" for a in spec.get("axes", [])) or "none"
     tasks = len({r["task"] for r in rows})
+    stated = "" if not rows or measure(rows)[0] == "energy" else (
+        f" Plans are compared by the objective the problem states, "
+        f"{rows[0]['problem'].get('objective')}, from each run's re-simulation.")
     return (f"{len(rows)} runs on {tasks} tasks; axes: {axes}; seed {spec.get('seed')}, "
-            f"repeat {spec.get('repeat')}; sweep file {spec.get('file')}.")
+            f"repeat {spec.get('repeat')}; sweep file {spec.get('file')}.{stated}")
 
 
 def markdown(db_path, sections, folder: Path) -> str:

@@ -81,7 +81,7 @@ def run_job(job: dict) -> tuple[dict, dict | None]:
     row = {k: job[k] for k in ("run_key", "sweep", "task", "repeat", "planner", "solver",
                                "settings", "inputs", "problem_hash", "problem")}
     row.update(endpoint_error=None, energy=None, state_energy=None, path_length=None,
-               min_margin=None, iterations=None, build_time=None, solve_time=None,
+               objective=None, final_time=None, min_margin=None, iterations=None, build_time=None, solve_time=None,
                verify_time=None, warnings=[], versions=_VERSIONS,
                worker=f"{socket.gethostname()}:{os.getpid()}")
     control = None
@@ -101,11 +101,13 @@ def run_job(job: dict) -> tuple[dict, dict | None]:
         if v is not None:
             row.update(endpoint_error=v.endpoint_error, energy=v.energy,
                        state_energy=v.state_energy, path_length=v.path_length,
+                       objective=v.objective, final_time=result.problem.T,
                        min_margin=min((m["margin"] for m in v.margins), default=None))
         if result.control is not None:
             control = result.control.to_dict()
     row["finished"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
-    for k in ("endpoint_error", "energy", "state_energy", "path_length", "min_margin"):
+    for k in ("endpoint_error", "energy", "state_energy", "path_length", "objective",
+              "min_margin"):
         if row[k] is not None and not np.isfinite(row[k]):
             row[k] = None
     return row, control
