@@ -52,3 +52,19 @@ def test_compare_embeds_the_animations(tmp_path, capsys):
 def test_animate_needs_an_output_folder(capsys):
     assert main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--animate"]) == 2
     assert "--animate: give --out DIR" in capsys.readouterr().err
+
+
+def test_the_gif_size_is_an_option_of_solve(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--solver", "sinusoid",
+                 "--out", str(out), "--animate", "--gif-size", "640x400", "--quiet"]) == 0
+    gif = Image.open(out / "animation" / "sinusoid.gif")
+    assert gif.size == (640, 400) and gif.n_frames > 10
+    with pytest.raises(SystemExit) as stop:
+        main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--gif-size", "12x5"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "--gif-size: expected WIDTHxHEIGHT" in err and len(err.strip().splitlines()) == 1
+    assert main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--gif-size",
+                 "640x400"]) == 2
+    assert "add --animate" in capsys.readouterr().err

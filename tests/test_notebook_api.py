@@ -2,42 +2,17 @@
 DataFrame) and load_result of a run database's row, on a real sweep."""
 
 import os
-import re
-import shlex
 import sys
 
 import numpy as np
 import pytest
 
 from conftest import ROOT
+from helpers import run_doc
 from workbench import InputError, load_result, open_runs, problem_from_dict, solve
-from workbench.cli import main
 from workbench.study.sweep.runner import run_sweep
 from workbench.study.sweep.spec import load_sweep
 
-BLOCK = re.compile(r"```(python|bash)\n(.*?)```", re.S)
-
-
-def run_doc(name: str, folder) -> dict:
-    """Run docs/NAME in ``folder`` (which sees the repository's problems/ and configs/): its
-    Python blocks in one namespace, returned, and the nhplan lines of its bash blocks
-    through the command line."""
-    for shared in ("problems", "configs"):
-        (folder / shared).symlink_to(ROOT / shared)
-    here = os.getcwd()
-    os.chdir(folder)
-    try:
-        namespace = {}
-        for kind, code in BLOCK.findall((ROOT / "docs" / name).read_text()):
-            if kind == "python":
-                exec(compile(code, name, "exec"), namespace)
-                continue
-            for line in code.splitlines():
-                if line.startswith("nhplan "):
-                    assert main(shlex.split(line)[1:]) == 0, line
-    finally:
-        os.chdir(here)
-    return namespace
 
 
 def test_the_notebook_walkthrough_runs(tmp_path, capsys):
@@ -131,3 +106,27 @@ def test_a_missing_database_is_not_created(tmp_path):
     with pytest.raises(InputError, match="no such run database"):
         open_runs(tmp_path / "runs.sqlite")
     assert not (tmp_path / "runs.sqlite").exists()
+
+
+def test_a_problem_prints_in_one_short_line(src_paper):
+    text = repr(src_paper)
+    assert "\n" not in text and len(text) < 300
+    for part in ("'src_manipulator' (n=3, m=2)", "T=20", "objective='∫|u|² dt'",
+                 "solver='ipopt'", "q0=[0, 0, 0.3927]"):
+        assert part in text, part
+
+
+def test_the_plot_helpers_come_from_the_package_and_matplotlib_only_when_asked():
+    import subprocess
+    import sys
+    code = ("import sys, workbench; assert 'matplotlib' not in sys.modules; "
+            "from workbench import plot_states; import workbench.report as r; "
+            "assert plot_states is r.plot_states; assert 'matplotlib' in sys.modules; "
+            "import matplotlib; print(matplotlib.get_backend())")
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    import workbench
+    with pytest.raises(AttributeError, match="no attribute 'plot_everything'"):
+        workbench.plot_everything

@@ -86,6 +86,8 @@ def cmd_solve(args) -> int:
         raise InputError("--pdf: figures are written only with --plot; add --plot")
     if args.animate and not args.out:
         raise InputError("--animate: give --out DIR for the animation")
+    if args.gif_size and not args.animate:
+        raise InputError("--gif-size: the size of --animate's GIF; add --animate")
     _check_out(args.out)
     problem = load_problem(args.problem)
     log = (lambda line: None) if args.quiet else (lambda line: print(f"  {line}"))
@@ -115,23 +117,42 @@ def cmd_solve(args) -> int:
                 companions += [p for f in figs.values() for p in f.values()]
                 print(f"  wrote {len(figs)} figures to {out / 'figures'}")
             if args.animate:
-                companions += [p for f in _animate([result], out / "animation").values()
+                companions += [p for f in _animate([result], out / "animation",
+                                                   size=args.gif_size).values()
                                for p in f.values()]
             for path in save(result, out, companions)[len(companions):]:   # result.json last
                 print(f"  wrote {path}")
     return EXIT_OK if result.success else EXIT_FAILED
 
 
-def _animate(results, folder: Path, shown_as: Path | None = None) -> dict:
-    """Animations of ``results`` written into ``folder``; the paths printed as in
-    ``shown_as`` (the final folder, where ``folder`` is a staging one renamed into place)."""
+def _gif_size(text: str) -> tuple[int, int]:
+    """``--gif-size WxH``: pixels, each from 160 to 3840."""
+    import re
+    found = re.fullmatch(r"\s*(\d{1,4})\s*[xX]\s*(\d{1,4})\s*", text)
+    if not found or not all(160 <= int(v) <= 3840 for v in found.groups()):
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT in pixels, each from 160 to "
+                                         f"3840, e.g. 1280x720; got {text!r}")
+    return int(found[1]), int(found[2])
+
+
+def _animation_options(p, what: str) -> None:
+    p.add_argument("--animate", action="store_true", help=what)
+    p.add_argument("--gif-size", type=_gif_size, default=None, metavar="WxH",
+                   help="with --animate: the GIFs' size in pixels (default 960x720)")
+
+
+def _animate(results, folder: Path, shown_as: Path | None = None,
+             size: tuple[int, int] | None = None) -> dict:
+    """Animations of ``results`` written into ``folder`` (GIFs of ``size`` pixels); the paths
+    printed as in ``shown_as`` (the final folder, where ``folder`` is a staging one renamed
+    into place)."""
     from .report.animation import can_animate, save_animations
     if not can_animate(results[0].problem.model):
         print(f"  no animation: model {results[0].problem.model.name} declares neither a "
               f"drawing nor a path point")
         return {}
     print("  writing animations ...", flush=True)
-    written = save_animations(results, folder)
+    written = save_animations(results, folder, *([size] if size else []))
     shown_as = Path(shown_as or folder)
     for files in written.values():
         print(f"  wrote {shown_as / Path(files['gif']).relative_to(folder)} and "
@@ -147,6 +168,8 @@ def cmd_compare(args) -> int:
     from .solve import load_problem
     from .report import compare
     _check_out(args.out)
+    if args.gif_size and not args.animate:
+        raise InputError("--gif-size: the size of --animate's GIFs; add --animate")
     problem = load_problem(args.problem)
     solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else None
     print(f"nhplan compare {args.problem}: model {problem.model.name}, {_horizon_words(problem)}")
@@ -155,7 +178,8 @@ def cmd_compare(args) -> int:
     entries = compare.run(problem, solvers, log=print)
     with output_errors(), staged_folder(args.out, compare.MARKER) as folder:
         animations = (_animate([e.result for e in entries if e.result is not None],
-                               folder / "animation", Path(args.out) / "animation")
+                               folder / "animation", Path(args.out) / "animation",
+                               args.gif_size)
                       if args.animate else {})
         paths = compare.write(problem, entries, folder, args.problem, _formats(args),
                               animations, shown_as=args.out)
@@ -550,16 +574,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress log")
     p.add_argument("--plot", action="store_true", help="also write the figures to OUT/figures")
     p.add_argument("--pdf", action="store_true", help="with --plot: figures also as PDF")
-    p.add_argument("--animate", action="store_true", help="write a GIF and a filmstrip of the "
-                   "robot to OUT/animation")
+    _animation_options(p, "write a GIF and a filmstrip of the robot to OUT/animation")
     p.set_defaults(run=cmd_solve)
     p = sub.add_parser("compare", help="run several planners on one problem and write a report")
     p.add_argument("problem")
     p.add_argument("--solvers", help="comma-separated planners (default: all that apply)")
     p.add_argument("--out", default="report", help="report folder (default: report)")
     p.add_argument("--pdf", action="store_true", help="figures also as PDF")
-    p.add_argument("--animate", action="store_true", help="animations of every plan, side by "
-                   "side in report.html")
+    _animation_options(p, "animations of every plan, side by side in report.html")
     p.set_defaults(run=cmd_compare)
     p = sub.add_parser("singular", help="Gram-matrix singularity test (12) of a control")
     p.add_argument("problem")

@@ -11,7 +11,6 @@ allow, made regular by a small sinusoid where it is singular.
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 from typing import Any
 
@@ -19,16 +18,15 @@ import numpy as np
 
 from . import controls
 from ..inputs.errors import ProblemError
-from ..inputs.reading import check_path, read_json
+from ..inputs.reading import read_json
 from ..inputs.validation import MAX_MAGNITUDE, check_keys, matrix, vector
+from ..storage.run_database import read_control, split_run_reference
 
 DEFAULT_SEGMENTS = 40
 MAX_SEGMENTS = 100_000
 """The most segments of a stored control (a warm start)."""
 MAX_HARMONICS = 1000
 """The most harmonics of a ``fourier`` control."""
-MAX_RUN_ID = 2 ** 63 - 1
-"""The largest run id of a run database (SQLite's largest integer)."""
 
 
 def from_description(data: Any, m: int, T: float, base_dir: Path,
@@ -89,18 +87,11 @@ def from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> cont
     sweep's run database, ``runs.sqlite#ID``."""
     if not isinstance(spec, str):
         raise ProblemError(f"{where}: expected the path of a result.json or runs.sqlite#ID")
-    if "#" in spec:
-        name, run = spec.rsplit("#", 1)
-        if not re.fullmatch(r"[0-9]{1,19}", run) or not 1 <= int(run) <= MAX_RUN_ID:
-            raise ProblemError(f"{where}: expected runs.sqlite#ID with ID a run number (digits "
-                               f"0-9 only, from 1 to {MAX_RUN_ID}), got {ascii(spec[:80])}")
-        if not name:
-            raise ProblemError(f"{where}: expected runs.sqlite#ID: the run database's name is "
-                               f"missing before '#'")
-        from ..storage.run_database import read_control
-        check_path(name, where)
+    reference = split_run_reference(spec, where)
+    if reference is not None:
+        name, run = reference
         path = Path(name) if Path(name).is_absolute() else base_dir / name
-        return from_dict_checked(read_control(path, int(run), where), m, T,
+        return from_dict_checked(read_control(path, run, where), m, T,
                                  f"{where}: {path}#{run}")
     path = Path(spec) if Path(spec).is_absolute() else base_dir / spec
     data = read_json(path, where)
