@@ -16,9 +16,15 @@ and the interval ends, their derivatives through the forward sensitivities of th
 collocated states; control bounds on the Bernstein coefficients of each interval's
 polynomial (:func:`~workbench.dynamics.controls.bernstein_matrix`), which bound the whole
 polynomial, not only its values at the check points.  Only rows a trust-region step can
-reach enter.  Solved by DAQP (a dual active-set method, through CasADi's conic interface;
-on one of these programmes qpOASES took 26 s and OSQP 12 s against DAQP's 0.2 s).  The driver's
-dense re-simulation decides whether the margin was enough between the check points.
+reach enter, and those lazily: the programme is solved with the local minima in time of
+each constraint's slack (and the rows already short), then again with every left-out row
+its step violates, until none is (row generation: the same step as with all rows, with a
+few dozen rows where there are hundreds; src_constrained's LJI 1.75 times faster).  Solved
+by DAQP (a dual active-set method, through CasADi's conic interface; on one of these
+programmes qpOASES took 26 s and OSQP 12 s against DAQP's 0.2 s; ProxQP is faster on
+feasible programmes but slow to give up on infeasible ones, which the homotopy meets when
+it shortens its step).  The driver's dense re-simulation decides whether the margin was
+enough between the check points.
 """
 
 from __future__ import annotations
@@ -165,17 +171,42 @@ class ConstrainedStep:
             np.maximum.at(lbx, z[lo], bound[lo])
             np.minimum.at(ubx, z[hi], -bound[hi])
         rows = keep & general
-        A = _sparse(self._to_z(np.vstack([J.reshape(n, -1), G[rows]])))
-        lba = np.concatenate([-gamma * e, floor[rows] - g[rows]])
-        uba = np.concatenate([-gamma * e, np.full(int(rows.sum()), np.inf)])
-        qp = ca.conic("step", "daqp", {"h": self.H.sparsity(), "a": A.sparsity()},
-                      {"error_on_fail": False})
         linear = np.zeros(nz) if U is None else self._to_z((self.w * np.ravel(U))[None])[0]
-        sol = qp(h=self.H, g=linear, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
-        z = np.array(sol["x"]).reshape(self.cs.N, -1, self.model.m)
-        dU = np.einsum("jp,kpc->kjc", self._T_inv, z).ravel()
-        return dU, bool(qp.stats().get("success", False)), int(keep.sum()), \
-            np.array(sol["lam_a"]).ravel()[:n]
+        # rows generated lazily: the local minima in time of each state constraint's slack
+        # first, then every row the step's linearisation violates, until none does; the
+        # programme's solution is then that of all the rows (the others hold at it)
+        chosen = rows & self._first_rows(g - floor)
+        for _ in range(MAX_ROUNDS):
+            A = _sparse(self._to_z(np.vstack([J.reshape(n, -1), G[chosen]])))
+            lba = np.concatenate([-gamma * e, floor[chosen] - g[chosen]])
+            uba = np.concatenate([-gamma * e, np.full(int(chosen.sum()), np.inf)])
+            qp = ca.conic("step", "daqp", {"h": self.H.sparsity(), "a": A.sparsity()},
+                          {"error_on_fail": False})
+            sol = qp(h=self.H, g=linear, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+            z = np.array(sol["x"]).reshape(self.cs.N, -1, self.model.m)
+            dU = np.einsum("jp,kpc->kjc", self._T_inv, z).ravel()
+            solved = bool(qp.stats().get("success", False))
+            rest = rows & ~chosen
+            slack = G[rest] @ dU + g[rest] - floor[rest]
+            broken = slack < -ROW_TOLERANCE * (1.0 + np.abs(floor[rest]))
+            if not solved or not broken.any():
+                break
+            chosen[np.flatnonzero(rest)[broken]] = True
+        return dU, solved, int(keep.sum()), np.array(sol["lam_a"]).ravel()[:n]
+
+    def _first_rows(self, slack: np.ndarray) -> np.ndarray:
+        """The rows a step's programme starts from: of each state constraint, the check
+        points where its slack g - floor is a local minimum in time or negative; every
+        other row (control bounds that are no simple bounds)."""
+        first = np.ones(len(slack), dtype=bool)
+        if self.state_g is None:
+            return first
+        P = self.cs.N * (self.cs.scheme.degree + 1) + 1           # the check points
+        s = slack[:P * self.n_state].reshape(P, self.n_state)
+        before = np.vstack([np.full((1, s.shape[1]), np.inf), s[:-1]])
+        after = np.vstack([s[1:], np.full((1, s.shape[1]), np.inf)])
+        first[:s.size] = ((s <= before) & (s <= after) | (s <= 0)).ravel()
+        return first
 
     def _to_z(self, A: np.ndarray) -> np.ndarray:
         """Rows A over dU as rows over z: A T_inv, interval by interval."""
@@ -188,6 +219,13 @@ class ConstrainedStep:
         margin (the steps aim at the margin; half of it counts as met)."""
         g = self.values(U, x, Z)
         return float(max(0.0, 0.5 * self.margin - g.min())) if g.size else 0.0
+
+
+MAX_ROUNDS = 50
+"""Rounds of row generation in a step's programme (each adds the rows it violated)."""
+ROW_TOLERANCE = 1e-9
+"""A row left out is violated when the step's linearisation misses it by more than this
+(relative to 1 + |floor|): DAQP's own feasibility tolerance is finer."""
 
 
 def _sparse(A: np.ndarray) -> ca.DM:
