@@ -282,3 +282,17 @@ def test_solve_and_compare_state_the_objective(tmp_path):
     md = (tmp_path / "cmp" / "report.md").read_text()
     assert "objective J = ∫ uᵀRu dt (R = diag(u1 1, u2 4)) + T" in md and "chosen T" in md
     assert "| sinusoid | not_applicable |" in md
+
+
+def test_a_free_horizon_plan_is_tracked_on_its_chosen_horizon(tmp_path, capsys):
+    from workbench.cli import main
+    path = tmp_path / "fastest.yaml"
+    path.write_text(yaml.safe_dump({
+        "model": "unicycle", "horizon": {"min": 0.5, "max": 10}, "start": [0, 0, 0],
+        "goal": [1, 0, 0], "objective": "time", "initial_control": {"constant": [0.1, 0]},
+        "constraints": {"controls": {"v": [-0.5, 0.5], "omega": [-1, 1]}},
+        "solver": {"name": "ipopt", "settings": {"N": 40}}}))
+    assert main(["solve", str(path), "--out", str(tmp_path / "run"), "--quiet"]) == 0
+    for extra in ([], ["--plan", str(tmp_path / "run" / "result.json")]):
+        assert main(["track", str(path), "--draws", "3", *extra]) == 0
+        assert "within tol" in capsys.readouterr().out

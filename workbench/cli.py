@@ -11,6 +11,7 @@ import argparse
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from .inputs.errors import InputError, one_line
@@ -277,7 +278,13 @@ def cmd_track(args) -> int:
     problem = load_problem(args.problem)
     model = problem.model
     perturbation = load_perturbation(args.perturb, model) if args.perturb else Perturbation()
-    if args.plan:
+    if args.plan and problem.free_horizon is not None:   # the plan's own, chosen T
+        from .results import load_result
+        control, source = load_result(args.plan).control, args.plan
+        if control is None:
+            raise InputError(f"--plan: {args.plan} holds no plan")
+        problem = replace(problem, T=float(control.T))
+    elif args.plan:
         control = from_result(args.plan, model.m, problem.T, Path("."), "--plan")
         source = args.plan
     else:
@@ -287,6 +294,7 @@ def cmd_track(args) -> int:
                   f"({result.status}: {result.message})")
             return EXIT_FAILED
         control, source = result.control, f"a verified {result.solver} plan"
+        problem = result.problem                      # on the chosen T of a free horizon
     n, m = model.n, model.m
     if args.replan is not None:
         from .planners import planner_class
