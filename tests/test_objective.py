@@ -296,3 +296,13 @@ def test_a_free_horizon_plan_is_tracked_on_its_chosen_horizon(tmp_path, capsys):
     for extra in ([], ["--plan", str(tmp_path / "run" / "result.json")]):
         assert main(["track", str(path), "--draws", "3", *extra]) == 0
         assert "within tol" in capsys.readouterr().out
+
+
+def test_the_portfolio_skips_the_planners_that_cannot_choose_t():
+    problem = brockett({"energy": 1, "time": 2 * math.pi}, {"min": 0.2, "max": 5})
+    r = solve(problem, "best", {"starts": 1})
+    assert r.success and r.problem.T == pytest.approx(1.0, rel=2e-3)
+    skipped = [row for row in r.extra["portfolio"] if row["status"] == "not_applicable"]
+    assert {row["planner"] for row in skipped} == {"lji", "lji_energy", "sinusoid"}
+    assert all(row["start"] is None and "fixed horizon" in row["reason"] for row in skipped)
+    assert "of 2 attempts" in r.message

@@ -19,6 +19,7 @@ import numpy as np
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 
 from .dynamics.controls import Control
 from .dynamics.simulate import DEFAULT_TOLERANCE
@@ -71,9 +72,10 @@ class PlanResult:
         """The problem's objective J of the verified motion (None without one)."""
         return None if self.verification is None else self.verification.objective
 
-    @property
+    @cached_property
     def trajectory(self) -> "Trajectory | None":
-        """The verified motion as named arrays (None if there is no re-simulation)."""
+        """The verified motion as named arrays (None if there is no re-simulation); built
+        once, so ``result[name]`` in a loop does not map the outputs over every sample again."""
         return None if self.verification is None else Trajectory.of(self)
 
     def keys(self) -> list[str]:

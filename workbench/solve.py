@@ -20,7 +20,6 @@ from .inputs.validation import did_you_mean
 from .planners import PLANNERS, planner_class
 from .problem import Problem
 from .problem.constraints import out_of_reach
-from .problem.objective import refusal
 from .problem.task import problem_from_dict as read_problem_dict, read_problem
 from .verification.quality import plan_warnings
 from .results import PlanResult
@@ -138,8 +137,7 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
         settings = dict(problem.settings.get(name, {}))
     checked = cls.schema.validate(settings, "solver.settings")
     cls.check_settings(checked, problem, "solver.settings")
-    reason = refusal(problem.objective, problem.horizon, cls.minimises, cls.chooses_horizon,
-                     name) or cls.applies(problem)
+    reason = cls.refuses(problem)
     if reason:
         return PlanResult(Status.NOT_APPLICABLE, reason, problem, name, checked, None, None,
                           0, {}, [], None, {})
@@ -236,7 +234,7 @@ def energy_yardstick(problem: Problem, cache: BuildCache | None = None) -> dict 
     reach = YARDSTICK_REACH * max(1.0, float(np.linalg.norm(problem.qd - problem.q0)))
     for name in sorted(PLANNERS):
         cls = PLANNERS[name]
-        if cls.yardstick_settings is None or cls.applies(problem):
+        if cls.yardstick_settings is None or cls.refuses(problem):
             continue
         quick = solve(problem, name, dict(cls.yardstick_settings), cache=cache,
                       yardstick=False)

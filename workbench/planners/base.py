@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Callable, ClassVar
 
 from ..dynamics.controls import Control
 from ..inputs.errors import ProblemError
+from ..problem.objective import refusal
 from .status import Status
 from ..inputs.validation import Schema, did_you_mean
 
@@ -126,7 +127,7 @@ class Planner:
 
     def consult_applies(self, planner: str) -> str | None:
         """Why another planner does not apply to this problem (None: it does)."""
-        return planner_class(planner).applies(self.problem)
+        return planner_class(planner).refuses(self.problem)
 
     @classmethod
     def check_settings(cls, settings: dict, problem: "Problem", where: str) -> None:
@@ -140,8 +141,17 @@ class Planner:
 
     @classmethod
     def applies(cls, problem: "Problem") -> str | None:
-        """Why this planner cannot plan ``problem`` (None: it can)."""
+        """Why this planner cannot plan ``problem`` (None: it can); a planner's own limits
+        (the objective and a free horizon are checked by :meth:`refuses`)."""
         return None
+
+    @classmethod
+    def refuses(cls, problem: "Problem") -> str | None:
+        """Why this planner cannot plan ``problem``: an objective term it does not minimise
+        or a free horizon it cannot choose (:func:`~workbench.problem.objective.refusal`),
+        else :meth:`applies`.  The driver and the planners that consult others ask this."""
+        return refusal(problem.objective, problem.horizon, cls.minimises,
+                       cls.chooses_horizon, cls.name) or cls.applies(problem)
 
     def build(self) -> None:
         """Construct CasADi functions and solvers."""

@@ -41,9 +41,8 @@ def plan_warnings(result) -> list[str]:
         if travel > 2 * np.pi and apart < np.pi:
             out.append(f"{name} turns {travel / (2 * np.pi):.1f} times ({travel:.3g} rad) "
                        f"although its start and goal are {apart:.3g} rad apart")
-    for name, (lo, hi) in pb.constraints.controls.items():
-        if pb.objective.time:        # a minimum-time control rides its bounds by design
-            break
+    bounds = {} if pb.objective.time else pb.constraints.controls   # minimum time rides them
+    for name, (lo, hi) in bounds.items():
         j = model.control_names.index(name)
         scale = max(1.0, abs(lo), abs(hi))
         at = np.mean((np.abs(v.u[:, j] - lo) < 1e-6 * scale) | (np.abs(v.u[:, j] - hi) < 1e-6 * scale))
