@@ -568,11 +568,24 @@ class _Parser(argparse.ArgumentParser):
         sys.exit(EXIT_INPUT)
 
 
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked for (importlib.metadata
+    scans the installed packages: tens of milliseconds every command would pay)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show the version and exit"):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"nhplan {_version()}")
+        parser.exit()
+
+
 def parser() -> argparse.ArgumentParser:
     from .planners import PLANNERS
     ap = _Parser(prog="nhplan", description="Motion planning for non-holonomic "
                  "robotic systems (Tchon & Ratajczak), built on CasADi.")
-    ap.add_argument("--version", action="version", version=f"nhplan {_version()}")
+    ap.add_argument("--version", action=_VersionAction)
     sub = ap.add_subparsers(dest="command", required=True)
     planners = ", ".join(sorted(PLANNERS))
     p = sub.add_parser("solve", help="plan a motion and verify it")
