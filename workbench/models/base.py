@@ -93,6 +93,11 @@ class ControlAffineSystem:
         path, e.g. the end effector) and ``orientation`` (the base or body orientation).
     drawing : dict
         Name -> (points, closed): SX of shape (2, k), a polyline of the robot in q.
+    drawing_3d : dict
+        Name -> (points, kind): SX of shape (3, k) in the inertial frame, a part of a
+        spatial robot in q; ``kind`` says how to draw it: ``chain`` (a polyline through
+        joints), ``box`` (the 8 corners of a box, corner i at the signs of bits 0, 1, 2 of i
+        along its edges) or ``frame`` (an origin and the tips of its x, y, z axes).
     feedbacks : dict
         Declared feedbacks to other systems by target name (``Feedback`` objects).
     source : str
@@ -128,6 +133,7 @@ class ControlAffineSystem:
     feedbacks: Mapping[str, Any] = field(default_factory=dict)
     source: str = "python"
     domain: tuple[DomainCondition, ...] = ()
+    drawing_3d: Mapping[str, tuple] = field(default_factory=dict)
     quaternion: tuple[int, int, int, int] | None = None
     undeclared_signs: frozenset = frozenset()
     limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
@@ -281,9 +287,17 @@ class ControlAffineSystem:
         """Function q -> one (2, k) array of points per polyline of ``drawing``."""
         if not self.drawing:
             return None
-        names = list(self.drawing)
-        exprs = [self.substitute_parameters(self.drawing[k][0]) for k in names]
-        return ca.Function("drawing", [self.q], exprs, ["q"], names)
+        return self._points_function("drawing", self.drawing)
+
+    @cached_property
+    def drawing_3d_function(self) -> ca.Function | None:
+        """Function q -> one (3, k) array of points per part of ``drawing_3d``."""
+        return self._points_function("drawing_3d", self.drawing_3d) if self.drawing_3d else None
+
+    def _points_function(self, name: str, parts: Mapping[str, tuple]) -> ca.Function:
+        names = list(parts)
+        exprs = [self.substitute_parameters(parts[k][0]) for k in names]
+        return ca.Function(name, [self.q], exprs, ["q"], names)
 
     @cached_property
     def domain_function(self) -> ca.Function:

@@ -68,7 +68,7 @@ def _inverse3(H: ca.SX) -> ca.SX:
 def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints: list[Joint],
                          end_effector: tuple[str, np.ndarray], frames: dict | None = None,
                          description: str = "", source: str = "python",
-                         base_size: float = 0.5) -> ControlAffineSystem:
+                         base_box: tuple | None = None) -> ControlAffineSystem:
     """The associated system of a free-floating tree (see the module docstring).
 
     Parameters
@@ -85,8 +85,9 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
     frames : dict, optional
         Frame name -> (link, 4 x 4 pose in that link): frames merged into links (tool
         frames of fixed joints), so ``end_effector`` may name them.
-    base_size : float
-        Edge of the cube that draws the base.
+    base_box : (edges, pose), optional
+        The box that draws the base: its edges (3,) and its pose (4 x 4) in the base frame
+        (default: a cube of 0.5 m edge at the base frame's origin).
 
     Parameters of the model: ``m_LINK`` for every mass (base included) and ``Lx, Ly, Lz``,
     the angular momentum about the centre of mass in the inertial frame (default 0).
@@ -154,7 +155,11 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
     outputs = {"x_e": r_tip[0], "y_e": r_tip[1], "z_e": r_tip[2],
                "x_b": r_base[0], "y_b": r_base[1], "z_b": r_base[2],
                "attitude": attitude_angle(att, identity)}
-    drawing = _drawing(Ra, pbar, pos, joint_at, joints, tip, ee_link, base_size)
+    edges, box_pose = base_box if base_box is not None else (np.full(3, 0.5), np.eye(4))
+    parts = _parts(pos, joint_at, joints, tip, ee_link, np.asarray(edges, float),
+                   np.asarray(box_pose, float))
+    drawing = _side_view(Ra, pbar, parts)
+    drawing_3d = _drawing_3d(Ra, pbar, parts)
     units = {n: "rad" for n in names}
     units.update({f"d{n}": "rad/s" for n in names})
     units.update({k_: "m" for k_ in ("x_e", "y_e", "z_e", "x_b", "y_b", "z_b")})
@@ -165,7 +170,7 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
         parameter_values=values, description=description, outputs=outputs,
         signs={masses[n]: "positive" for n in massive}, units=units, angles=tuple(names),
         roles={"path": ("x_e", "z_e"), "orientation": "attitude",
-               "point": ("x_e", "y_e", "z_e")}, drawing=drawing,
+               "point": ("x_e", "y_e", "z_e")}, drawing=drawing, drawing_3d=drawing_3d,
         source=source, quaternion=(0, 1, 2, 3))
 
 
@@ -178,14 +183,19 @@ def _xi(att) -> ca.SX:
                             ca.horzcat(-y, x, w))
 
 
-def _drawing(Ra, pbar, pos, joint_at, joints, tip, ee_link, size) -> dict:
-    """Side view (x, z) of the robot in the inertial frame: the base as the outline of its
-    cube's x-z section, each chain of links as a polyline through its joints."""
-    def world(point):
-        return ca.mtimes(Ra, point - pbar)
-    h = size / 2
-    corners = [ca.DM([sx * h, 0, sz * h]) for sx, sz in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-    drawing = {"base": (ca.horzcat(*[world(c)[[0, 2]] for c in corners]), True)}
+def _parts(pos, joint_at, joints, tip, ee_link, edges, box_pose) -> dict:
+    """The robot's parts in the base frame, name -> (list of points, kind): the base box's
+    8 corners (corner i at the signs of bits 0, 1, 2 of i along the box's edges), its body
+    frame (origin and axis tips, each axis 0.4 of the box's largest edge: seen through the
+    box's faces, clear of an arm mounted on a face) and, for each leaf, the chain of links
+    from where it leaves the box (:func:`_mount`) through its joints (the end effector's
+    chain ending at the tip)."""
+    corners = [ca.DM(box_pose[:3, :3] @ (0.5 * edges * [(-1, 1)[(i >> a) & 1] for a in range(3)])
+                     + box_pose[:3, 3]) for i in range(8)]
+    size = 0.4 * float(np.max(edges))
+    parts = {"base": (corners, "box"),
+             "base_frame": ([ca.DM.zeros(3)] + [ca.DM(size * np.eye(3)[:, a]) for a in range(3)],
+                            "frame")}
     children = {j.parent for j in joints}
     parents = {j.child: j.parent for j in joints}
     for j in joints:
@@ -195,8 +205,42 @@ def _drawing(Ra, pbar, pos, joint_at, joints, tip, ee_link, size) -> dict:
         while link in joint_at:
             chain.append(joint_at[link])
             link = parents[link]
-        points = [world(pos[link])] + [world(c) for c in reversed(chain)]
-        if j.child == ee_link:
-            points.append(world(tip))
-        drawing[f"arm_{j.child}"] = (ca.horzcat(*[pt[[0, 2]] for pt in points]), False)
+        chain = list(reversed(chain))
+        first = np.array(ca.evalf(chain[0]), float).ravel()   # a fixed point of the base
+        points = [ca.DM(_mount(first, edges, box_pose))] + chain + \
+            ([tip] if j.child == ee_link else [])
+        parts[f"arm_{j.child}"] = (points, "chain")
+    return parts
+
+
+def _mount(joint: np.ndarray, edges: np.ndarray, box_pose: np.ndarray) -> np.ndarray:
+    """Where the segment from the base frame's origin to an arm's first joint leaves the
+    base box (the joint itself if it is inside; the origin if the origin is outside)."""
+    R, c = box_pose[:3, :3], box_pose[:3, 3]
+    start, step = R.T @ -c, R.T @ joint                  # box coordinates of origin + s joint
+    half = 0.5 * edges
+    if np.any(np.abs(start) > half + 1e-12):
+        return np.zeros(3)
+    exits = [(np.sign(d) * h - s0) / d for s0, d, h in zip(start, step, half) if d != 0]
+    return min([1.0] + exits) * joint
+
+
+def _drawing_3d(Ra, pbar, parts) -> dict:
+    """The parts in the inertial frame, the centre of mass at the origin: name -> (SX of
+    shape (3, k), kind), the model's ``drawing_3d``."""
+    return {name: (ca.horzcat(*[ca.mtimes(Ra, p - pbar) for p in points]), kind)
+            for name, (points, kind) in parts.items()}
+
+
+def _side_view(Ra, pbar, parts) -> dict:
+    """Side view (x, z) of the robot in the inertial frame: the base as the outline of its
+    box's section through its centre parallel to the box's x-z faces, each chain of links
+    as a polyline through its joints."""
+    drawing = {}
+    for name, (points, kind) in _drawing_3d(Ra, pbar, parts).items():
+        if kind == "box":
+            section = 0.5 * (points[:, [0, 1, 5, 4]] + points[:, [2, 3, 7, 6]])
+            drawing[name] = (section[[0, 2], :], True)
+        elif kind == "chain":
+            drawing[name] = (points[[0, 2], :], False)
     return drawing

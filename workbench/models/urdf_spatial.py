@@ -94,6 +94,7 @@ def load_spatial_urdf(path: str | Path, options: Mapping[str, Any], where: str =
     robot = parse(read_text(path, f"{where}.urdf"), at0)
     links, children, _, root = tree(robot, options.get("base"), where, at0, "spatial")
     bodies = {n: _body(links[n], f"{at0}: link {n!r}") for n in links}
+    base_box = _base_box(links[root], bodies[root])        # of the base link alone
     host = {root: (root, np.eye(4))}         # link -> (the body it is part of, its pose there)
     joints, order, seen = [], [root], {root}
     stack = list(reversed(children[root]))
@@ -138,7 +139,7 @@ def load_spatial_urdf(path: str | Path, options: Mapping[str, Any], where: str =
         (tip, np.zeros(3)), frames,
         description=f"free-floating spatial robot from {path.name} (base {root}, "
                     f"{len(joints)} joints, centre of mass at rest)", source=str(path),
-        base_size=_base_size(links[root]))
+        base_box=base_box)
     L = vector(options.get("momentum", [0, 0, 0]), 3, f"{where}.momentum", "[Lx, Ly, Lz]")
     limits = {_identifier(j.name): b for j in robot.joints if (b := joint_limits(j))}
     return replace(model, limits=limits).with_parameters({"Lx": L[0], "Ly": L[1], "Lz": L[2]})
@@ -149,10 +150,23 @@ def _identifier(name: str) -> str:
     return out if out and not out[0].isdigit() else f"_{out}"
 
 
-def _base_size(link) -> float:
-    """The edge of the cube that draws the base: its box visual's largest edge, or 0.5."""
+def _base_box(link, body: Body) -> tuple[np.ndarray, np.ndarray]:
+    """The box that draws the base, (edges (3,), pose (4 x 4) in the base frame): the base
+    link's first box visual (its size and origin); otherwise the box of uniform density with
+    the base's mass and inertia (principal moments I_1, I_2, I_3 about the centre of mass:
+    edge a_i = sqrt(6 (I_j + I_k - I_i) / m)), along its principal axes at its centre of
+    mass; a cube of 0.5 m edge at the origin for a base without mass or inertia."""
     for visual in getattr(link, "visuals", None) or []:
         box = getattr(getattr(visual, "geometry", None), "box", None)
         if box is not None and box.size is not None:
-            return float(np.max(box.size))
-    return 0.5
+            pose = np.eye(4) if visual.origin is None else np.asarray(visual.origin, float)
+            return np.asarray(box.size, float), pose
+    moments, axes = np.linalg.eigh(0.5 * (body.inertia + body.inertia.T))
+    edges = np.sqrt(np.maximum(6 * (moments.sum() - 2 * moments) / body.mass, 0.0)) \
+        if body.mass > 0 else np.zeros(3)
+    if not edges.max() > 0:
+        return np.full(3, 0.5), np.eye(4)
+    pose = np.eye(4)
+    pose[:3, :3] = axes * np.sign(np.linalg.det(axes))          # a rotation
+    pose[:3, 3] = body.com
+    return np.maximum(edges, 0.02 * edges.max()), pose
