@@ -704,8 +704,23 @@ def _version() -> str:
         return "unknown"
 
 
+BLAS_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _one_blas_thread() -> None:
+    """One OpenBLAS thread per nhplan process unless the user chose a number (any of
+    :data:`BLAS_THREAD_VARIABLES`).  nhplan's matrices are small; OpenBLAS's extra threads
+    do no work on them but spin when idle, about half the CPU of ``nhplan solve
+    problems/src_paper.yaml`` (0.6 s -> 0.4 s, the same result to the last digit; issue 22).
+    Set before numpy loads OpenBLAS, so only when nhplan runs as a command, not when a
+    program that already imported numpy calls :func:`main`."""
+    if "numpy" not in sys.modules and not any(v in os.environ for v in BLAS_THREAD_VARIABLES):
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+
 def main(argv=None) -> int:
     os.environ.setdefault("MPLBACKEND", "Agg")     # reports are written, not shown
+    _one_blas_thread()
     args = parser().parse_args(argv)
     try:
         return args.run(args)
