@@ -141,15 +141,16 @@ class PlanResult:
 
 def versions() -> dict:
     import casadi
-    import matplotlib
     import yaml
     from importlib.metadata import PackageNotFoundError, version
+    # matplotlib's version read from its metadata, not by importing it: a result written
+    # without figures does not load matplotlib (tests/test_startup.py)
     try:
         own = version("nhplan")
     except PackageNotFoundError:
         own = "unknown"
     return {"nhplan": own, "python": platform.python_version(), "casadi": casadi.__version__,
-            "numpy": np.__version__, "matplotlib": matplotlib.__version__, "pyyaml": yaml.__version__}
+            "numpy": np.__version__, "matplotlib": version("matplotlib"), "pyyaml": yaml.__version__}
 
 
 @dataclass(frozen=True, repr=False)
