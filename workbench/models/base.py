@@ -315,8 +315,11 @@ class ControlAffineSystem:
             return np.zeros(0)
         points = np.random.default_rng(0).uniform(-3, 3, (self.n, 64))
         values = np.abs(np.array(self.domain_function(points)))
-        scale = np.array([np.median(v[np.isfinite(v)]) if np.isfinite(v).any() else 0.0
-                          for v in values])
+        # each row's median of its finite values (not np.median: it imports numpy.ma, some
+        # 15 ms of every command; issue 22)
+        finite = [np.sort(v[np.isfinite(v)]) for v in values]
+        scale = np.array([0.0 if not len(s) else s[len(s) // 2] if len(s) % 2
+                          else (s[len(s) // 2 - 1] + s[len(s) // 2]) / 2 for s in finite])
         return np.where((scale > 0) & np.isfinite(scale), scale, 1.0)
 
     def state_index(self, name: str) -> int:
