@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .plots import path_point, series
+from . import robot3d
 from .robot import GOAL, angle, base_angle, plane_labels, polylines, turn
 from .style import STYLE, _line, keep_out_zones
 
@@ -25,43 +26,68 @@ DPI = 100
 
 
 def can_animate(model) -> bool:
-    return bool(model.drawing) or "path" in model.roles
+    return bool(model.drawing) or robot3d.is_spatial(model) or "path" in model.roles
+
+
+def _traced(model) -> tuple | None:
+    """The names of the point whose trace is drawn: the ``point`` in space of a 3-D
+    drawing, else the planar ``path`` point (None: no trace)."""
+    if robot3d.is_spatial(model):
+        return model.roles.get("point")
+    return model.roles.get("path")
+
+
+def _robot(model, q) -> list:
+    """The robot at ``q``: (points, kind) of its 3-D parts for a 3-D drawing, else
+    (points, closed) of its planar polylines (empty: no drawing)."""
+    if robot3d.is_spatial(model):
+        return robot3d.parts(model, q)
+    return polylines(model, q) if model.drawing else []
 
 
 def frames(result, count: int) -> list[dict]:
     """``count`` instants from t = 0 to T: time, state, base angle, the robot's polylines
-    and the path point's trace up to that instant, in the inertial frame."""
+    (3-D parts for a 3-D drawing) and the traced point's trace up to that instant, in the
+    inertial frame."""
     v, model = result.verification, result.problem.model
     index = np.linspace(0, len(v.t) - 1, count).round().astype(int)
-    trace = None
-    if "path" in model.roles:
-        trace = np.vstack([series(result, n) for n in model.roles["path"]])
+    trace, names = None, _traced(model)
+    if names:
+        trace = np.vstack([series(result, n) for n in names])
         if base_angle(model):                       # the path point, in the base frame
             trace = turn(trace, v.q[:, model.state_index(base_angle(model))])
     return [{"t": float(v.t[i]), "q": v.q[i], "angle": angle(model, v.q[i]),
-             "robot": polylines(model, v.q[i]) if model.drawing else [],
+             "robot": _robot(model, v.q[i]),
              "trace": None if trace is None else trace[:, :i + 1]} for i in index]
 
 
 def _ends(problem) -> dict:
-    """The robot's polylines and the path point at the start and at the goal."""
+    """The robot and the traced point at the start and at the goal."""
     model = problem.model
+    names = _traced(model)
     out = {}
     for end, q in (("start", problem.q0), ("goal", problem.qd)):
-        point = (turn(np.reshape(path_point(model, q), (2, 1)), angle(model, q)).ravel()
-                 if "path" in model.roles else None)
-        out[end] = {"robot": polylines(model, q) if model.drawing else [], "point": point}
+        point = None
+        if names and robot3d.is_spatial(model):
+            values = model.output_function(q=q) if model.outputs else {}
+            point = np.array([float(q[model.state_index(n)]) if n in model.state_names
+                              else float(values[n]) for n in names])
+        elif names:
+            point = turn(np.reshape(path_point(model, q), (2, 1)), angle(model, q)).ravel()
+        out[end] = {"robot": _robot(model, q), "point": point}
     return out
 
 
 def limits(results, shots: list[list[dict]]) -> tuple:
     """(x limits, y limits) holding every frame of every result, the start and the goal,
-    padded."""
+    padded; (x, y, z limits) of a cube for a 3-D drawing."""
     pts = [p for ss in shots for s in ss for p, _ in s["robot"]]
     pts += [s["trace"] for ss in shots for s in ss if s["trace"] is not None]
     for end in _ends(results[0].problem).values():
-        pts += [p for p, _ in end["robot"]] + ([end["point"].reshape(2, 1)]
+        pts += [p for p, _ in end["robot"]] + ([end["point"].reshape(-1, 1)]
                                               if end["point"] is not None else [])
+    if robot3d.is_spatial(results[0].problem.model):
+        return robot3d.cube_limits(pts)
     allp = np.hstack(pts)
     lo, hi = allp.min(axis=1), allp.max(axis=1)
     pad = 0.08 * max(hi - lo) + 1e-3
@@ -108,13 +134,42 @@ def _draw(ax, result, shot, lims, title, legend=True) -> None:
         ax.legend(loc="upper right")
 
 
+def _draw_3d(ax, result, shot, lims, title, legend=True, view=robot3d.VIEW) -> None:
+    """One frame of a 3-D drawing: the goal (grey band, star), the start (ring), the traced
+    point's trace in the planner's style, the robot in black with its base box and frame."""
+    style = _line(result, markevery=None)
+    model = result.problem.model
+    ax.clear()
+    ends = _ends(result.problem)
+    robot3d.draw(ax, model, result.problem.qd, color=GOAL["color"],
+                 linewidth=GOAL["linewidth"], alpha=GOAL["alpha"], label="robot at goal",
+                 frame=False, faces=False)
+    for end, look in (("start", {"marker": "o", "markerfacecolor": "none"}),
+                      ("goal", {"marker": "*", "markersize": 13})):
+        if ends[end]["point"] is not None:
+            ax.plot(*ends[end]["point"].reshape(3, 1), **{"color": "black", "markersize": 8,
+                                                          **look, "linestyle": "none",
+                                                          "label": end})
+    if shot["trace"] is not None:
+        ax.plot(*shot["trace"], **{**style, "linewidth": 1.4, "label": "path of ({})".format(
+            ", ".join(_traced(model)))})
+        ax.plot(*shot["trace"][:, -1:], "o", color=style["color"], markersize=5)
+    robot3d.draw(ax, model, shot["q"], color="black", linewidth=2.0)
+    robot3d.setup(ax, model, lims, title, view)
+    if legend:
+        robot3d.frame_legend(ax)
+        ax.legend(loc="upper left", fontsize="small")
+
+
 def _closed(points, closed):
     return np.hstack([points, points[:, :1]]) if closed else points
 
 
-def gif(result, count: int = 60, fps: int = 15, size: tuple = SIZE, lims=None) -> bytes:
+def gif(result, count: int = 60, fps: int = 15, size: tuple = SIZE, lims=None,
+        view=robot3d.VIEW) -> bytes:
     """The animation as GIF bytes: ``count`` frames of ``size`` = (width, height) pixels;
-    ``lims`` (x limits, y limits), e.g. shared with other plans, or those of this plan."""
+    ``lims`` (x limits, y limits), e.g. shared with other plans, or those of this plan;
+    a 3-D drawing in 3-D, seen from ``view`` = (elevation, azimuth) in degrees."""
     import tempfile
     import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation, PillowWriter
@@ -124,12 +179,22 @@ def gif(result, count: int = 60, fps: int = 15, size: tuple = SIZE, lims=None) -
             "axes.labelsize": 13 * scale, "legend.fontsize": 11 * scale}
     with plt.rc_context(look):
         fig = plt.figure(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI)
-    box = (0.1, 0.09, 0.88, 0.85)                  # left, bottom, width, height: no bands
-    ax = fig.add_axes(box)
-    lims = fit(lims or limits([result], [shots]), box[3] * size[1] / (box[2] * size[0]))
-    anim = FuncAnimation(fig, lambda k: _draw(ax, result, shots[k], lims,
-                                              f"{result.solver}   t = {shots[k]['t']:.2f} s"),
-                         frames=count)
+    if robot3d.is_spatial(result.problem.model):
+        ax = fig.add_axes((0.0, 0.02, 0.78, 0.9), projection="3d")
+        lims = lims or limits([result], [shots])
+
+        def draw(k):
+            _draw_3d(ax, result, shots[k], lims, f"{result.solver}   t = {shots[k]['t']:.2f} s",
+                     view=view)
+            ax.legend(loc="upper left", bbox_to_anchor=(0.98, 0.9))
+    else:
+        box = (0.1, 0.09, 0.88, 0.85)              # left, bottom, width, height: no bands
+        ax = fig.add_axes(box)
+        lims = fit(lims or limits([result], [shots]), box[3] * size[1] / (box[2] * size[0]))
+
+        def draw(k):
+            _draw(ax, result, shots[k], lims, f"{result.solver}   t = {shots[k]['t']:.2f} s")
+    anim = FuncAnimation(fig, draw, frames=count)
     with tempfile.TemporaryDirectory() as folder, plt.rc_context(look):   # a file name
         target = Path(folder) / "a.gif"
         anim.save(target, writer=PillowWriter(fps=fps), dpi=DPI)
@@ -138,11 +203,24 @@ def gif(result, count: int = 60, fps: int = 15, size: tuple = SIZE, lims=None) -
     return data
 
 
-def filmstrip_figure(result, count: int = 6, lims=None):
+def filmstrip_figure(result, count: int = 6, lims=None, view=robot3d.VIEW):
     """``count`` snapshots side by side with the same limits ``lims`` (default: this
-    plan's), as a figure."""
+    plan's), as a figure; a 3-D drawing in 3-D, seen from ``view``."""
     import matplotlib.pyplot as plt
     shots = frames(result, count)
+    if robot3d.is_spatial(result.problem.model):
+        lims = lims or limits([result], [shots])
+        axes = robot3d.axes_3d(None, count, ncols=3, size=(3.8, 3.6))
+        for k, (ax, shot) in enumerate(zip(axes, shots)):
+            _draw_3d(ax, result, shot, lims, f"t = {shot['t']:.2f} s", legend=False,
+                     view=view)
+        fig = axes[0].figure
+        robot3d.frame_legend(axes[0])
+        handles, labels = axes[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncols=len(labels))
+        fig.suptitle(f"{result.solver}: {result.problem.name} (inertial frame, centre of "
+                     f"mass at the origin)")
+        return fig
     (x0, x1), (y0, y1) = lims = lims or limits([result], [shots])
     with plt.rc_context(STYLE):
         fig, axes = plt.subplots(1, count, figsize=(2.6 * count, 2.6 * (y1 - y0) / (x1 - x0)
@@ -153,10 +231,10 @@ def filmstrip_figure(result, count: int = 6, lims=None):
     return fig
 
 
-def filmstrip(result, count: int = 6, lims=None) -> bytes:
+def filmstrip(result, count: int = 6, lims=None, view=robot3d.VIEW) -> bytes:
     """:func:`filmstrip_figure` as PNG bytes."""
     import matplotlib.pyplot as plt
-    fig = filmstrip_figure(result, count, lims)
+    fig = filmstrip_figure(result, count, lims, view)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)

@@ -16,9 +16,10 @@ import numpy as np
 
 from .style import (BOUND_STYLE, _line, _panel_axes, _plotted, _results,  # noqa: E402
                     keep_out_zones)
+from . import robot3d  # noqa: E402
 from .robot import plot_robot, snapshots  # noqa: E402
 
-__all__ = ["plot_states", "plot_controls", "plot_orientation", "plot_path",
+__all__ = ["plot_states", "plot_controls", "plot_orientation", "plot_attitude", "plot_path",
            "plot_energy_history", "plot_homotopy_error", "plot_robot", "figures",
            "save_figures", "series"]
 
@@ -51,6 +52,43 @@ def plot_orientation(results, ax=None):
            title=f"Orientation {name}")
     ax.legend(loc="best")
     return ax
+
+
+AXIS_SHOWN = 1e-4
+"""The rotation axis is not drawn where the angle is below this share of its largest value
+(at the start it is undefined, and near it numerically meaningless)."""
+
+
+def attitude_change(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, angle, axis) of the base's rotation from its start attitude along the verified
+    trajectory of a model with a quaternion state: the angle in [0, pi] of the rotation
+    from q(0) to q(t) and its unit axis (rows) in the start's base frame, NaN where the
+    angle is below :data:`AXIS_SHOWN` of its largest."""
+    from ..models.spatial import rotation_between
+    model, v = result.problem.model, result.verification
+    q = v.q[:, list(model.quaternion)]
+    turns = [rotation_between(q[0], qk) for qk in q]
+    angle = np.array([a for a, _ in turns])
+    axis = np.array([x for _, x in turns])
+    axis[angle <= AXIS_SHOWN * angle.max()] = np.nan
+    return v.t, angle, axis
+
+
+def plot_attitude(results, ax=None) -> list:
+    """The base attitude of a spatial robot over time: the angle of its rotation from the
+    start attitude (radians, degrees on the right) and the components of that rotation's
+    unit axis in the start's base frame, one panel each (``ax``: 4 Axes); returns the axes."""
+    results = _results(results)
+    changes = {id(r): attitude_change(r) for r in _plotted(results)}
+    names = ("angle", "axis x", "axis y", "axis z")
+    axes = _panels(results, names, lambda r: np.column_stack(changes[id(r)][1:]),
+                   lambda n: "rad" if n == names[0] else "",
+                   "Base attitude: the rotation from its start (axis in the start's base "
+                   "frame)", ax)
+    axes[0].secondary_yaxis("right", functions=(np.degrees, np.radians)).set_ylabel("angle [deg]")
+    for a in axes[1:]:
+        a.set_ylim(-1.1, 1.1)
+    return axes
 
 
 def plot_path(results, ax=None):
@@ -194,7 +232,8 @@ def plot_energy_history(results, ax=None):
     ax.set(xlabel="iteration (a restart begins again at 0)", ylabel="control energy ∫|u|² dt"
            + _energy_unit(results[0].problem.model),
            title="Control energy at consecutive iterations", yscale="log")
-    ax.legend(loc="best")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="best")
     return ax
 
 
@@ -228,6 +267,7 @@ def _figure(plot):
 
 
 orientation, planar_path = _figure(plot_orientation), _figure(plot_path)
+attitude = _figure(plot_attitude)
 states, control_signals = _figure(plot_states), _figure(plot_controls)
 energy_history, homotopy_error = _figure(plot_energy_history), _figure(plot_homotopy_error)
 
@@ -238,9 +278,11 @@ def figures(results) -> dict:
     out = {}
     if "orientation" in model.roles and model.roles["orientation"] not in model.state_names:
         out["orientation"] = orientation(results)          # a state is in the states figure
+    if model.quaternion is not None:
+        out["attitude"] = attitude(results)
     if "path" in model.roles:
         out["path"] = planar_path(results)
-    if model.drawing:
+    if model.drawing or robot3d.is_spatial(model):
         out["robot"] = snapshots(results)
     out["states"] = states(results)
     out["controls"] = control_signals(results)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from . import robot3d
 from .style import _line, _panel_axes, _plotted, _results, keep_out_zones
 
 
@@ -71,15 +72,19 @@ def draw(ax, model, q, label=None, **style) -> None:
         ax.plot(points[0], points[1], label=label if k == 0 else None, **style)
 
 
-def plot_robot(results, count: int = 6, ax=None) -> list:
+def plot_robot(results, count: int = 6, ax=None, view=None) -> list:
     """Each verified plan's robot at ``count`` evenly spaced instants, one panel per plan
     (fading in with time, in the planner's colour and line style), the goal configuration
-    as a grey band, in the inertial frame, with the same limits in every panel.
+    as a grey band, in the inertial frame, with the same limits in every panel.  A model
+    with a 3-D drawing (:mod:`.robot3d`) is drawn in 3-D, seen from ``view`` = (elevation,
+    azimuth) in degrees (default :data:`.robot3d.VIEW`).
 
     ``results``: one :class:`~workbench.results.PlanResult` or a list; ``ax``: an Axes
-    (one plan) or a sequence of one Axes per verified plan, or None for a new figure.
-    Returns the list of axes."""
+    (one plan) or a sequence of one Axes per verified plan (3-D axes for a 3-D drawing),
+    or None for a new figure.  Returns the list of axes."""
     shown = _plotted(_results(results))
+    if shown and robot3d.is_spatial(shown[0].problem.model):
+        return _plot_robot_3d(shown, count, ax, view or robot3d.VIEW)
     axes = _panel_axes(ax, len(shown), ncols=3, size=(4.2, 4.0))
     if not shown:
         return axes
@@ -108,6 +113,35 @@ def plot_robot(results, count: int = 6, ax=None) -> list:
     return axes
 
 
+def _plot_robot_3d(shown, count, ax, view) -> list:
+    """:func:`plot_robot` for a 3-D drawing: the base box and frame at the last instant."""
+    axes = robot3d.axes_3d(ax, len(shown))
+    problem = shown[0].problem
+    model = problem.model
+    points = [p for q in (problem.q0, problem.qd) for p, _ in robot3d.parts(model, q)]
+    for a, r in zip(axes, shown):
+        style = _line(r, markevery=None)
+        v = r.verification
+        index = np.linspace(0, len(v.t) - 1, count).round().astype(int)
+        for k, i in enumerate(index):
+            last = k == count - 1
+            robot3d.draw(a, model, v.q[i], color=style["color"], linewidth=1.8,
+                         alpha=min(1.0, 0.2 + 0.8 * k / max(1, count - 1)),
+                         label=style["label"] if last else None, frame=last, faces=last,
+                         box=k in (0, count - 1))
+            points += [p for p, _ in robot3d.parts(model, v.q[i])]
+        robot3d.draw(a, model, problem.qd, color=GOAL["color"], linewidth=GOAL["linewidth"],
+                     alpha=GOAL["alpha"], label="goal", frame=False, faces=False)
+        robot3d.frame_legend(a)
+        a.legend(loc="upper left", fontsize=8)
+    lims = robot3d.cube_limits(points)
+    for a, r in zip(axes, shown):
+        robot3d.setup(a, model, lims, _line(r)["label"], view)
+    axes[0].figure.suptitle(f"The robot at {count} instants (faint: t = 0, solid: t = T)\n"
+                            f"inertial frame, centre of mass at the origin", fontsize=10)
+    return axes
+
+
 def _share_limits(axes) -> None:
     """The union of the axes' data limits, set on each of them."""
     boxes = [a.dataLim for a in axes]
@@ -118,6 +152,6 @@ def _share_limits(axes) -> None:
         a.set(xlim=(lo[0] - pad, hi[0] + pad), ylim=(lo[1] - pad, hi[1] + pad))
 
 
-def snapshots(results, count: int = 6):
+def snapshots(results, count: int = 6, view=None):
     """The figure of :func:`plot_robot`."""
-    return plot_robot(results, count)[0].figure
+    return plot_robot(results, count, view=view)[0].figure
