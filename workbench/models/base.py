@@ -100,6 +100,9 @@ class ControlAffineSystem:
         along its edges) or ``frame`` (an origin and the tips of its x, y, z axes).
     feedbacks : dict
         Declared feedbacks to other systems by target name (``Feedback`` objects).
+    bodies : dict
+        Collision bodies by name (a model file's ``bodies:``, read by
+        :func:`.files.collision_bodies`): what a scene's obstacles keep out.
     source : str
         Where the model was defined (a model file's path, or "python").
     domain : tuple of DomainCondition
@@ -137,6 +140,7 @@ class ControlAffineSystem:
     quaternion: tuple[int, int, int, int] | None = None
     undeclared_signs: frozenset = frozenset()
     limits: Mapping[str, tuple[float, float]] = field(default_factory=dict)
+    bodies: Mapping[str, dict] = field(default_factory=dict)
 
     def __post_init__(self):
         n, m = self.q.numel(), self.u.numel()

@@ -62,7 +62,7 @@ from .feedback_files import declared_feedback
 from .formulas import Scope
 
 TOP_KEYS = ("name", "description", "states", "controls", "parameters", "named", "lagrangian",
-            "pfaffian", "affine", "domain", "limits", "outputs", "roles", "drawing", "feedbacks")
+            "pfaffian", "affine", "domain", "limits", "outputs", "roles", "drawing", "bodies", "feedbacks")
 DYNAMICS = ("lagrangian", "pfaffian", "affine")
 SIGNS = ("positive", "nonzero", "real")
 ROLES = ("path", "orientation")
@@ -232,9 +232,13 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
     unit_of.update(out_units)
     roles = _roles(data.get("roles"), where, state_names, outputs)
     drawing = _drawing(data.get("drawing"), scope)
+    bodies = collision_bodies(data.get("bodies"), scope)
     _no_velocities(where, dq, {"the dynamics": ca.vertcat(model.f_sym, ca.vec(model.G_sym)),
                                **{f"outputs.{k}": v for k, v in outputs.items()},
-                               **{f"drawing.{k}": v[0] for k, v in drawing.items()}})
+                               **{f"drawing.{k}": v[0] for k, v in drawing.items()},
+                               **{f"bodies.{k}": ca.vertcat(*[ca.vec(x) for x in v.values()
+                                                              if isinstance(x, ca.SX)])
+                                  for k, v in bodies.items()}})
     domain += model.domain
     for at, expr in written.items():
         for den in singular_denominators(expr, q, params):
@@ -251,7 +255,8 @@ def model_from_dict(data: Any, where: str, default_name: str, source: str,
         outputs=outputs, named=named, signs=signs, units=unit_of,
         angles=tuple(s["name"] for s in states if s["angle"]), roles=roles, drawing=drawing,
         source=source, domain=tuple(unique.values()), undeclared_signs=undeclared,
-        limits=bounds(data.get("limits"), state_names, f"{where}: limits", "state"))
+        limits=bounds(data.get("limits"), state_names, f"{where}: limits", "state"),
+        bodies=bodies)
     feedbacks = {}
     specs = data.get("feedbacks") or {}
     if not isinstance(specs, Mapping):
@@ -513,6 +518,63 @@ def _drawing(value: Any, scope: Scope) -> dict:
                 for i, p in enumerate(pts)]
         out[str(name)] = (ca.horzcat(*cols), boolean(spec.get("closed", False),
                                                      f"{scope.where}: {at}.closed"))
+    return out
+
+
+BODY_KINDS = {   # kind -> its keys (all required), and an example for messages
+    "circle": (("center", "radius"), "{circle: {center: [x, y], radius: 0.2}}"),
+    "sphere": (("center", "radius"), "{sphere: {center: [x, y, z], radius: 0.1}}"),
+    "capsule": (("points", "radius"),
+                "{capsule: {points: [[0, 0], [l1*cos(theta1), l1*sin(theta1)]], radius: 0.05}}"),
+    "box": (("center", "heading", "length", "width"),
+            "{box: {center: [x, y], heading: theta, length: 0.8, width: 0.4}}"),
+}
+
+
+def collision_bodies(value: Any, scope: Scope) -> dict:
+    """``bodies:`` of a model file: name -> {kind: shape}, the robot's collision bodies as
+    formulas of the states (and parameters, outputs, named expressions).
+
+    Read into name -> dict with ``kind`` and SX entries: ``circle`` (``center`` 2, ``radius``),
+    ``sphere`` (``center`` 3, ``radius``), ``capsule`` (``points``: a (d, 2) SX, the two
+    ends of its segment in 2 or 3 dimensions, ``radius``), ``box`` (``center`` 2, ``heading``,
+    ``length`` along the heading, ``width`` across it).  Scenes
+    (:mod:`workbench.problem.scene`) keep these bodies out of their obstacles."""
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping) or not value:
+        raise ProblemError(f"{scope.where}: bodies: expected a mapping name -> shape, e.g. "
+                           f"car: {BODY_KINDS['box'][1]}")
+    out = {}
+    for name, spec in value.items():
+        at = f"bodies.{name}"
+        kinds = list(spec) if isinstance(spec, Mapping) else []
+        if len(kinds) != 1 or kinds[0] not in BODY_KINDS:
+            raise ProblemError(f"{scope.where}: {at}: expected one of "
+                               f"{', '.join(BODY_KINDS)}, e.g. {name}: {BODY_KINDS['box'][1]}")
+        kind = kinds[0]
+        keys, example = BODY_KINDS[kind]
+        shape = check_keys(spec[kind], keys, f"{scope.where}: {at}.{kind}", required=keys)
+        body: dict = {"kind": kind}
+        for key in keys:
+            where = f"{at}.{kind}.{key}"
+            if key == "center":
+                size = 3 if kind == "sphere" else 2
+                body[key] = ca.vertcat(*scope.formulas(shape[key], size, where,
+                                                        "x, y, z" if size == 3 else "x and y"))
+            elif key == "points":
+                ends = shape[key]
+                if not isinstance(ends, list) or len(ends) != 2 or \
+                        not all(isinstance(p, list) and len(p) in (2, 3) for p in ends) or \
+                        len(ends[0]) != len(ends[1]):
+                    raise ProblemError(f"{scope.where}: {where}: expected the two ends of the "
+                                       f"segment, [[x, y], [x, y]] or [[x, y, z], [x, y, z]]")
+                body[key] = ca.horzcat(*[ca.vertcat(*scope.formulas(p, len(p), f"{where}[{i}]",
+                                                                     "coordinates"))
+                                         for i, p in enumerate(ends)])
+            else:
+                body[key] = scope.formula(shape[key], where)
+        out[str(name)] = body
     return out
 
 

@@ -12,6 +12,10 @@
       tolerance: 1e-6                                # accepted violation in verification
       joint_limits: false                            # the model's joint limits not as bounds
 
+A problem's ``scene:`` (:mod:`.scene`) adds one path constraint per pair of an obstacle and
+a body of the robot, ``OBSTACLE/BODY``: planners enforce its smooth conservative clearance,
+verification its exact clearance (:mod:`.geometry`).
+
 The model's joint limits (a URDF's ``<limit>``, a model file's ``limits``) are state
 bounds unless ``joint_limits: false``; a bound given under ``states`` replaces the limit.
 
@@ -23,11 +27,13 @@ gives (x - c_x)^2 + (y - c_y)^2 - r^2.  Formulas go through the safe parser.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Mapping
 
 import casadi as ca
 import numpy as np
 
+from .scene import read_scene, scene_constraints
 from ..inputs.errors import ProblemError
 from ..inputs.expressions import evaluate
 from ..models.files import bounds
@@ -40,11 +46,20 @@ DEFAULT_TOLERANCE = 1e-6
 
 @dataclass(frozen=True)
 class PathConstraint:
-    """g(q) >= 0; ``circle`` = (c_x, c_y, r, (x name, y name)) where it is a keep-out circle."""
+    """g(q) >= 0; ``circle`` = (c_x, c_y, r, (x name, y name)) where it is a keep-out circle;
+    ``exact`` the g verification checks where planners enforce a conservative ``expr`` (a
+    scene's clearance between a body and ``obstacle``)."""
     name: str
     expr: ca.SX                # in model.q, numerical parameters
     text: str
     circle: tuple | None = None
+    exact: ca.SX | None = None
+    obstacle: Any = None
+
+    @property
+    def checked(self) -> ca.SX:
+        """The g verification checks: the exact one where there is one."""
+        return self.expr if self.exact is None else self.exact
 
 
 @dataclass(frozen=True)
@@ -86,12 +101,13 @@ class Constraints:
         rows = self._bound_rows(self.controls, list(model.control_names), u)
         return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
-    def g(self, model, q, u) -> ca.SX:
+    def g(self, model, q, u, exact: bool = False) -> ca.SX:
         """All constraints as one column g(q, u) >= 0, in the order of :meth:`names`: state
-        bounds, control bounds, path constraints."""
+        bounds, control bounds, path constraints (with ``exact``, the exact clearances of a
+        scene where planners see conservative ones: what verification checks)."""
         rows = self._bound_rows(self.states, list(model.state_names), q)
         rows += self._bound_rows(self.controls, list(model.control_names), u)
-        rows += [ca.substitute(c.expr, model.q, q) for c in self.path]
+        rows += [ca.substitute(c.checked if exact else c.expr, model.q, q) for c in self.path]
         return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
     def function(self, model) -> ca.Function:
@@ -134,10 +150,12 @@ def out_of_reach(constraints: Constraints, model, q0, qd, T: float) -> str | Non
     return None
 
 
-def from_dict(data: Any, model, where: str = "constraints") -> Constraints:
-    """Validate the ``constraints`` section of a problem file.  The model's joint limits
-    (``model.limits``, e.g. a URDF's) bound the states they name, unless the section bounds
-    that state itself or says ``joint_limits: false``."""
+def from_dict(data: Any, model, where: str = "constraints", scene: Any = None,
+              base_dir: Path = Path(".")) -> Constraints:
+    """Validate the ``constraints`` section of a problem file, and its ``scene`` (a scene
+    file's path relative to ``base_dir``, or a mapping; :mod:`.scene`).  The model's joint
+    limits (``model.limits``, e.g. a URDF's) bound the states they name, unless the section
+    bounds that state itself or says ``joint_limits: false``."""
     data = {} if data is None else data
     check_keys(data, ("states", "controls", "path", "path_length", "tolerance",
                       "joint_limits"), where)
@@ -147,9 +165,15 @@ def from_dict(data: Any, model, where: str = "constraints") -> Constraints:
     controls = bounds(data.get("controls"), model.control_names, f"{where}.controls", "control")
     path = tuple(_path(c, model, f"{where}.path[{i}]", i)
                  for i, c in enumerate(_list(data.get("path"), f"{where}.path")))
+    if scene is not None:
+        path += tuple(PathConstraint(name, smooth, f"{name}: clear of the obstacle", None,
+                                     exact, obstacle)
+                      for name, smooth, exact, obstacle in
+                      scene_constraints(read_scene(scene, base_dir), model))
     names = [c.name for c in path]
     if len(set(names)) != len(names):
-        raise ProblemError(f"{where}.path: two constraints share a name; name them apart")
+        raise ProblemError(f"{where}.path: two constraints share a name; name them apart "
+                           f"(a scene's are named OBSTACLE/BODY)")
     length = data.get("path_length")
     if length is not None:
         if "path" not in model.roles:

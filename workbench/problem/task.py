@@ -37,7 +37,7 @@ from ..inputs.reading import read_yaml
 from ..inputs.validation import check_keys, did_you_mean, number, positive_number, vector
 
 TOP_KEYS = ("name", "description", "model", "horizon", "start", "goal", "initial_control",
-            "tolerance", "rank_tolerance", "constraints", "objective", "solver",
+            "tolerance", "rank_tolerance", "constraints", "scene", "objective", "solver",
             "planner_settings")
 URDF_OPTIONS = tuple(dict.fromkeys(PLANAR_URDF_OPTIONS + SPATIAL_OPTIONS))
 DEFAULT_TOLERANCE = 1e-8
@@ -194,7 +194,8 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
             raise ProblemError(f"planner_settings.{solver}: the settings of {solver} are given "
                                f"in solver.settings already; keep one of them")
         per_planner[solver] = settings
-    cons = constraint_files.from_dict(data.get("constraints"), model)
+    cons = constraint_files.from_dict(data.get("constraints"), model, scene=data.get("scene"),
+                                      base_dir=base_dir)
     objective = objective_from(data.get("objective"), model, horizon)
     return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
                    model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data),

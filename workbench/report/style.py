@@ -100,13 +100,25 @@ ZONE_STYLE = {"facecolor": "0.85", "edgecolor": "0.35", "hatch": "///", "linewid
 
 
 def keep_out_zones(ax, problem, of, angle: float = 0.0) -> None:
-    """The problem's keep-out circles around the point ``of`` = (x name, y name), their
-    centres turned by ``angle`` about the origin (zones of a base frame, drawn in the
-    inertial frame of a base at that attitude)."""
-    from matplotlib.patches import Circle
-    c_, s_ = np.cos(angle), np.sin(angle)
+    """The problem's keep-out circles around the point ``of`` = (x name, y name) and the
+    obstacles of its planar scene (each once, named), turned by ``angle`` about the origin
+    (zones of a base frame, drawn in the inertial frame of a base at that attitude)."""
+    from matplotlib.patches import Circle, Polygon
+    turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    drawn = set()
     for c in problem.constraints.path:
         if c.circle is not None and tuple(c.circle[3]) == tuple(of):
             cx, cy, r, _ = c.circle
-            ax.add_patch(Circle((c_ * cx - s_ * cy, s_ * cx + c_ * cy), r, **ZONE_STYLE,
-                                label=f"keep out: {c.name}"))
+            ax.add_patch(Circle(turn @ [cx, cy], r, **ZONE_STYLE, label=f"keep out: {c.name}"))
+        obstacle = c.obstacle
+        if obstacle is None or obstacle.name in drawn or obstacle.kind == "sphere":
+            continue
+        label = None if drawn else "obstacles (scene)"
+        drawn.add(obstacle.name)
+        points = obstacle.points @ turn.T
+        patch = (Circle(points[0], obstacle.radius, **ZONE_STYLE, label=label)
+                 if obstacle.kind == "circle" else
+                 Polygon(points, closed=True, **ZONE_STYLE, label=label))
+        ax.add_patch(patch)
+        ax.annotate(obstacle.name, points.mean(axis=0), ha="center", va="center",
+                    fontsize=7, color="0.25", zorder=6)

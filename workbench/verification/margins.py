@@ -11,6 +11,10 @@ from the sample before it.  The points where a planner enforced its constraints 
 RK4 sub-steps, collocation points) play no part: a margin is the minimum of g over the
 whole motion to the search's precision, with the time where it is attained.
 
+A scene's clearances are checked in their exact form (the distance between the body's and
+the obstacle's true shapes, :func:`workbench.problem.geometry.exact_clearance`), not the
+conservative smooth one planners enforce.
+
 A constraint that evaluates to NaN anywhere (a formula that overflows, a state outside the
 model's domain) has margin NaN and the time of the first NaN; :func:`violations` counts it
 as violated, and says so.
@@ -40,7 +44,7 @@ def _constraint_function(constraints, model) -> tuple[ca.Function, list[bool]]:
     if key not in _FUNCTIONS:
         if len(_FUNCTIONS) > 64:
             _FUNCTIONS.clear()
-        g = constraints.g(model, model.q, model.u)
+        g = constraints.g(model, model.q, model.u, exact=True)    # a scene's true geometry
         fn = ca.Function("g", [model.q, model.u], [g])
         on_q = [bool(ca.depends_on(g[i], model.q)) for i in range(g.numel())]
         _FUNCTIONS[key] = (fn, on_q, constraints, model)      # keyed objects kept alive

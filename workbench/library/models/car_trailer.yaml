@@ -19,3 +19,8 @@ roles: {path: [x, y], orientation: theta0}
 drawing:
   tractor: {points: [[x, y], [x + 0.3*cos(theta0), y + 0.3*sin(theta0)]]}
   trailer: {points: [[x, y], [x_t, y_t]]}
+bodies:                            # what a scene keeps out: tractor and trailer outlines
+  tractor: {box: {center: [x + 0.15*cos(theta0), y + 0.15*sin(theta0)], heading: theta0,
+                  length: 0.5, width: 0.3}}
+  trailer: {box: {center: [x - (d + 0.1)/2*cos(theta1), y - (d + 0.1)/2*sin(theta1)],
+                  heading: theta1, length: d + 0.1, width: 0.3}}

@@ -18,6 +18,9 @@ drawing:
   body: {points: [[x, y], [x + L*cos(theta), y + L*sin(theta)]]}
   wheel: {points: [[x + L*cos(theta) - 0.08*cos(theta + delta), y + L*sin(theta) - 0.08*sin(theta + delta)],
                    [x + L*cos(theta) + 0.08*cos(theta + delta), y + L*sin(theta) + 0.08*sin(theta + delta)]]}
+bodies:                            # what a scene keeps out: the car's outline, 0.15 m overhangs
+  car: {box: {center: [x + L/2*cos(theta), y + L/2*sin(theta)], heading: theta,
+              length: L + 0.3, width: 0.4}}
 feedbacks:
   chained_4:                       # Murray & Sastry, valid where cos(theta) cos(delta) != 0
     coordinates: {x1: x, x2: tan(delta)/(L*cos(theta)^3), x3: tan(theta), x4: y}

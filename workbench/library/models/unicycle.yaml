@@ -12,6 +12,8 @@ drawing:
                   [x - 0.1*cos(theta) - 0.08*sin(theta), y - 0.1*sin(theta) + 0.08*cos(theta)],
                   [x - 0.1*cos(theta) + 0.08*sin(theta), y - 0.1*sin(theta) - 0.08*cos(theta)]],
          closed: true}
+bodies:                            # what a scene keeps out: a disc around the drawn triangle
+  base: {circle: {center: [x, y], radius: 0.16}}
 feedbacks:
   chained_3:                       # the classical one, valid where cos(theta) != 0
     coordinates: {x1: x, x2: tan(theta), x3: y}
