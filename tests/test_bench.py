@@ -18,8 +18,10 @@ def test_the_plain_opti_script_is_ipopts_transcription(src_paper):
 
 
 def test_startup_is_measured_against_import_casadi():
-    ratio = benchmark.startup(ROOT / "problems" / "src_paper.yaml", repeat=1)
-    assert ratio > 1.0                  # a solve does more than import CasADi
+    ratios = benchmark.startup(ROOT / "problems" / "src_paper.yaml", repeat=1)
+    assert ratios["startup/import casadi"] > 1.0     # a solve does more than import CasADi
+    assert ratios["startup/import casadi, 1 BLAS thread"] > 1.0
+    assert ratios["import workbench.solve/import casadi"] > 0.0
 
 
 def test_ratios_need_both_tasks(tmp_path, capsys):

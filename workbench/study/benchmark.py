@@ -116,34 +116,58 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     print(f"    {'ipopt/plain Opti per iteration':<38} {per_it / t_p:6.2f}   "
           f"({1e3 * per_it:.2f} ms x {r_ci.iterations} it / {1e3 * t_p:.2f} ms x "
           f"{plain[-1][1]} it, energy {plain[-1][2]:.9g})")
-    out["startup/import casadi"] = startup(paper, repeat)
+    out.update(startup(paper, repeat))
     print("    compiled/plain                         not built (no compiled functions yet)")
     return out
 
 
-def startup(problem: Path, repeat: int = 3) -> float:
-    """CPU (user + system) of ``nhplan solve PROBLEM`` over ``python -c 'import casadi'``,
-    medians of fresh interpreters; bytecode cached in a temporary folder (as after an
-    install), whatever PYTHONDONTWRITEBYTECODE says."""
+def startup(problem: Path, repeat: int = 3) -> dict:
+    """CPU (user + system) of ``nhplan solve PROBLEM`` over that of ``python -c 'import
+    casadi'``, and of the imports alone, medians of ``repeat`` fresh interpreters each;
+    bytecode cached in a temporary folder (as after an install), whatever
+    PYTHONDONTWRITEBYTECODE says.
+
+    Both commands run in a fresh shell's environment: no thread count set (``*_NUM_THREADS``,
+    one the command line set for this process removed), so ``import casadi`` starts OpenBLAS's
+    threads as a user's does, and ``nhplan`` picks one thread itself (``cli._one_blas_thread``).
+    The same ratio with one thread for both is printed beside it: what is left is nhplan's
+    own work (reading and checking the problem, build, plan, verification, which a solve
+    cannot skip), apart from the imports, whose ratio is printed for the command line alone
+    (``import workbench.cli``) and for the solve path's modules (``import workbench.solve``).
+    """
     with tempfile.TemporaryDirectory() as cache:
-        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env = {k: v for k, v in os.environ.items()
+               if k != "PYTHONDONTWRITEBYTECODE" and not k.endswith("_NUM_THREADS")}
         base = [sys.executable, "-X", f"pycache_prefix={cache}"]
 
-        def cpu(args):
+        def cpu(args, extra=None):
             before = os.times()
-            subprocess.run(base + args, env=env, stdout=subprocess.DEVNULL,
+            subprocess.run(base + args, env={**env, **(extra or {})}, stdout=subprocess.DEVNULL,
                            stderr=subprocess.DEVNULL, check=False)
             after = os.times()
             return (after.children_user - before.children_user
                     + after.children_system - before.children_system)
 
+        def median(args, extra=None):
+            return statistics.median(cpu(args, extra) for _ in range(max(1, repeat)))
+
         solve_cmd = ["-m", "workbench", "solve", str(problem)]
         cpu(solve_cmd)                                       # fills the bytecode cache
-        bare = statistics.median(cpu(["-c", "import casadi"]) for _ in range(max(3, repeat)))
-        full = statistics.median(cpu(solve_cmd) for _ in range(max(3, repeat)))
-    print(f"    {'startup/import casadi':<38} {full / bare:6.2f}   (nhplan solve "
-          f"{problem.name}: {full:.2f} s CPU / import casadi {bare:.2f} s)")
-    return full / bare
+        one = {"OPENBLAS_NUM_THREADS": "1"}
+        bare, full = median(["-c", "import casadi"]), median(solve_cmd)
+        bare_one, full_one = median(["-c", "import casadi"], one), median(solve_cmd, one)
+        cli = median(["-c", "import workbench.cli"])
+        path = median(["-c", "import workbench.solve"])
+    out = {"startup/import casadi": full / bare,
+           "startup/import casadi, 1 BLAS thread": full_one / bare_one,
+           "import workbench.cli/import casadi": cli / bare,
+           "import workbench.solve/import casadi": path / bare}
+    notes = [f"nhplan solve {problem.name}: {full:.2f} s CPU / import casadi {bare:.2f} s",
+             f"{full_one:.2f} s / {bare_one:.2f} s", f"{cli:.2f} s / {bare:.2f} s",
+             f"{path:.2f} s / {bare:.2f} s"]
+    for (key, ratio), note in zip(out.items(), notes):
+        print(f"    {key:<38} {ratio:6.2f}   ({note})")
+    return out
 
 
 def plain_opti(problem, N: int = 100, M: int = 4, margin: float = 1e-4):

@@ -1,0 +1,85 @@
+"""Startup (issue 22): what a command imports, checked in ``sys.modules`` of a fresh
+interpreter, not timed (a time depends on the machine's load; a module set does not).
+
+``import workbench.cli`` loads neither numpy nor CasADi (the public names of ``workbench``
+are imported on first use); the solve path and a whole ``nhplan solve --out`` load none of
+the heavy optional libraries (SymPy, matplotlib, SciPy, pandas, Dask); the command line
+runs OpenBLAS on one thread unless the user chose, with the same result to the last digit.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+from conftest import SRC_PAPER
+
+HEAVY = ("sympy", "matplotlib", "scipy", "pandas", "dask", "distributed", "yourdfpy", "tqdm",
+         "markdown")
+
+
+def loaded_after(code: str, env: dict | None = None) -> dict:
+    """The modules (of HEAVY, numpy and casadi) a fresh interpreter has loaded after ``code``,
+    and what ``code`` printed last (one JSON value, or null)."""
+    probe = (f"{code}\nimport json, sys\n"
+             f"print(json.dumps(sorted(m for m in {(*HEAVY, 'numpy', 'casadi')!r} "
+             f"if m in sys.modules)))")
+    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         env={**os.environ, **(env or {})}, cwd=SRC_PAPER.parents[1])
+    assert run.returncode == 0, run.stderr
+    return set(json.loads(run.stdout.splitlines()[-1]))
+
+
+def test_the_command_line_module_imports_neither_numpy_nor_casadi():
+    assert loaded_after("import workbench.cli") == set()
+    assert loaded_after("import workbench") == set()
+
+
+def test_the_solve_path_imports_no_heavy_library():
+    loaded = loaded_after("import workbench.solve, workbench.results, workbench.planners")
+    assert loaded == {"numpy", "casadi"}
+
+
+def test_a_solve_without_figures_imports_no_heavy_library(tmp_path):
+    out = tmp_path / "run"
+    loaded = loaded_after(f"from workbench.cli import main\n"
+                          f"assert main(['solve', {str(SRC_PAPER)!r}, '--out', {str(out)!r}, "
+                          f"'--quiet']) == 0")
+    assert loaded == {"numpy", "casadi"}
+    written = json.loads((out / "result.json").read_text())
+    assert written["versions"]["matplotlib"]      # its version is read without importing it
+
+
+def test_the_public_names_resolve_on_first_use():
+    code = ("import sys, types\nimport workbench.solve\nimport workbench\n"
+            "from workbench import *\n"
+            "assert callable(solve) and workbench.solve is solve, workbench.solve\n"
+            "assert isinstance(controls, types.ModuleType) and controls.__name__ == "
+            "'workbench.dynamics.controls'\n"
+            "assert {'ipopt', 'lji', 'sinusoid'} <= set(PLANNERS) and callable(plot_states)\n"
+            "assert set(workbench.__all__) <= set(dir(workbench))\n"
+            "try:\n    workbench.no_such_name\nexcept AttributeError as e:\n"
+            "    assert 'no_such_name' in str(e)\nelse:\n    raise AssertionError\n")
+    assert "matplotlib" in loaded_after(code)       # the plot helpers, asked for by *
+
+
+THREADS = ("from workbench.cli import main\nimport os\nmain(['solve', {problem!r}, '--out', "
+           "{out!r}, '--quiet'])\nprint(os.environ.get('OPENBLAS_NUM_THREADS'))")
+
+
+def _solve_threads(tmp_path, name: str, env: dict) -> tuple[str, str]:
+    out = tmp_path / name
+    code = THREADS.format(problem=str(SRC_PAPER), out=str(out))
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={k: v for k, v in {**os.environ, **env}.items()
+                              if not k.endswith("_NUM_THREADS") or k in env},
+                         cwd=SRC_PAPER.parents[1])
+    assert run.returncode == 0, run.stderr
+    return run.stdout.splitlines()[-1], (out / "trajectories.csv").read_text()
+
+
+def test_the_command_line_picks_one_blas_thread_unless_told_and_the_result_is_the_same(tmp_path):
+    threads, one = _solve_threads(tmp_path, "default", {})
+    assert threads == "1"
+    threads, two = _solve_threads(tmp_path, "two", {"OPENBLAS_NUM_THREADS": "2"})
+    assert threads == "2" and one == two                          # the user's choice kept
