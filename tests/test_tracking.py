@@ -132,3 +132,58 @@ def test_the_receding_horizon_replans_and_reaches_the_goal_on_the_nominal_plant(
     run = tracker.run(pert, 0, closed=True)
     assert tracker.replans == 3 and tracker.replan_failures == 0
     assert run.error < 1e-5 < tracker.run(pert, 0, closed=False).error
+
+
+def _rerun_by_scipy(problem, run, parameters):
+    """The plant (the model with the drawn parameters) under the commands nhplan's loop sent,
+    integrated by scipy's DOP853: an end state independent of nhplan's integrators."""
+    plant = problem.model.with_parameters(parameters).dynamics
+    x = np.asarray(problem.q0, float)
+    for t0, t1, plan, start, v in run.commands:
+        def rate(t, q, plan=plan, start=start, v=v):
+            return np.array(plant(q, np.asarray(plan(t - start), float).ravel() + v)).ravel()
+        x = solve_ivp(rate, (t0, t1), x, method="DOP853", rtol=1e-11, atol=1e-13).y[:, -1]
+    return x
+
+
+def test_the_estimate_recovers_the_drawn_masses(paper):
+    """Noise-free measurements: the least-squares estimate from the one-sample predictions
+    ends at the drawn masses (to 1e-3 of each mass; the draws move them by up to 5 %)."""
+    problem, control, _ = paper
+    tracker = Tracker(problem, control, 10.0, **WEIGHTS, estimate=("M", "m1", "m2"))
+    pert = load_perturbation(MASSES, problem.model)
+    run = tracker.run(pert, 0, closed=True)
+    drawn = pert.draw(0, problem.model).parameters
+    for name, value in drawn.items():
+        assert abs(run.estimated[name] - value) < 1e-3 * value
+        assert abs(problem.model.parameter_values[name] - value) > 1e-3 * value or name == "M"
+
+
+def test_estimating_the_masses_and_replanning_lowers_the_p95_end_error_100_times(paper):
+    """The issue's figure on the paper's task: +-5 % on the masses, the closed loop estimating
+    them and re-planning on the estimated model (certainty equivalence, the LJI, once at
+    half time) lowers the p95 end error more than 100 times (on 100 draws see the README);
+    a closed-loop run re-simulated by scipy under the commands sent ends where nhplan's loop
+    says."""
+    problem, control, _ = paper
+    tracker = Tracker(problem, control, 10.0, **WEIGHTS, estimate=("M", "m1", "m2"),
+                      replan_every=100, replanner="lji")
+    pert = load_perturbation(MASSES, problem.model)
+    study = monte_carlo(tracker, pert, draws=5)
+    table = study["table"]
+    assert table["closed"]["p95"] * 100 < table["open"]["p95"]
+    assert tracker.replans == 5 and tracker.replan_failures == 0
+    for k in (3,):
+        run = tracker.run(pert, k, closed=True, record=True)
+        end = _rerun_by_scipy(problem, run, pert.draw(k, problem.model).parameters)
+        np.testing.assert_allclose(run.end, end, atol=1e-6)   # CVODES at 1e-10 per piece
+        assert np.linalg.norm(end - problem.qd) < 1e-5
+
+
+def test_estimate_names_are_checked(paper, capsys):
+    problem, control, _ = paper
+    with pytest.raises(InputError, match=r"^--estimate: m3 is not a parameter of"):
+        Tracker(problem, control, 10.0, estimate=("m3",))
+    assert main(["track", str(ROOT / "problems" / "src_paper.yaml"), "--plan", "absent.json",
+                 "--estimate", "q1,m1"]) == 2
+    assert "--estimate: q1: not parameters of src_manipulator" in capsys.readouterr().err

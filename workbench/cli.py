@@ -31,7 +31,9 @@ def _print_summary(result) -> None:
     times = ", ".join(f"{k} {v:.3f} s" for k, v in result.times.items())
     rows = [("status", result.status + ("" if result.success else f" - {result.message}"))]
     if err is not None:
-        rows.append(("verified error", f"{err:.3e}  (|q(T) - qd| by cvodes re-simulation; "
+        what = "|q(T) - qd|" if result.problem.goal.kind == "state" else \
+            f"to the pose goal {result.problem.goal.describe()}"
+        rows.append(("verified error", f"{err:.3e}  ({what} by cvodes re-simulation; "
                                        f"tolerance {m['tolerance']:g})"))
         rows.append(("control energy", f"{m['control_energy']:.6e}  (int_0^T |u|^2 dt)"))
         if not result.problem.objective.is_default:
@@ -278,6 +280,7 @@ def cmd_track(args) -> int:
     problem = load_problem(args.problem)
     model = problem.model
     perturbation = load_perturbation(args.perturb, model) if args.perturb else Perturbation()
+    estimate = _estimated(args.estimate, model, perturbation)
     if args.plan and problem.free_horizon is not None:   # the plan's own, chosen T
         from .results import load_result
         control, source = load_result(args.plan).control, args.plan
@@ -301,11 +304,12 @@ def cmd_track(args) -> int:
         planner_class(args.replan)                      # an unknown name fails here
     tracker = Tracker(problem, control, args.rate, args.q * np.eye(n), args.r * np.eye(m),
                       args.qf * np.eye(n), replan_every=args.replan_every if args.replan else 0,
-                      replanner=args.replan)
+                      replanner=args.replan, estimate=estimate)
     draws = args.draws or perturbation.draws
     print(f"nhplan track {args.problem}: {source}, {draws} draws of "
           f"{args.perturb or 'no perturbation'}, TV-LQR at {args.rate:g} Hz (Q = {args.q:g} I, "
-          f"R = {args.r:g} I, Q_f = {args.qf:g} I)")
+          f"R = {args.r:g} I, Q_f = {args.qf:g} I)" + (
+              f", estimating {', '.join(estimate)}" if estimate else ""))
     study = monte_carlo(tracker, perturbation, draws)
     print(f"  {'':<7}{'median':>11}{'p95':>11}{'max':>11}{'within tol':>12}{'added energy':>14}")
     for mode in ("open", "closed"):
@@ -327,9 +331,12 @@ def cmd_track(args) -> int:
         from .report.plots import save_figures
         data = {"problem": str(args.problem), "plan": source, "draws": draws,
                 "rate": args.rate, "weights": {"Q": args.q, "R": args.r, "Q_f": args.qf},
+                "estimate": list(estimate), "replan": args.replan,
+                "replan_every": args.replan_every if args.replan else 0,
                 "table": study["table"], "p95_ratio": ratio,
                 "sensitivity": {k: v.tolist() for k, v in sensitivity.items()},
-                "end_errors": {mode: [r.error for r in study[mode]] for mode in ("open", "closed")}}
+                "end_errors": {mode: [r.error for r in study[mode]] for mode in ("open", "closed")},
+                "estimated": [r.estimated for r in study["closed"]] if estimate else []}
         with output_errors(), staged_folder(args.out, "track.json") as folder:
             save_figures({"funnel": tracking.funnel(tracker, study),
                           "end_errors": tracking.end_errors(study, problem.tolerance)},
@@ -337,6 +344,28 @@ def cmd_track(args) -> int:
             write_atomic(folder / "track.json", json.dumps(data, indent=2) + "\n")
         print(f"  wrote {args.out} (track.json, figures/funnel.png, figures/end_errors.png)")
     return EXIT_OK
+
+
+def _estimated(given: str | None, model, perturbation) -> tuple[str, ...]:
+    """--estimate: parameter names (comma-separated), ``perturbed`` (those the perturbation
+    file draws) or ``all``; none without it."""
+    if not given:
+        return ()
+    if given == "all":
+        return tuple(model.parameter_values)
+    if given == "perturbed":
+        if not perturbation.parameters:
+            raise InputError("--estimate perturbed: the perturbation file draws no parameter; "
+                             "name the parameters to estimate")
+        return tuple(perturbation.parameters)
+    names = tuple(name.strip() for name in given.split(",") if name.strip())
+    unknown = [name for name in names if name not in model.parameter_values]
+    if unknown or not names:
+        named = ", ".join(unknown) or repr(given)
+        raise InputError(f"--estimate: {named}: not parameters of "
+                         f"{model.name}; give some of "
+                         f"{', '.join(model.parameter_values) or '(none)'}, perturbed or all")
+    return names
 
 
 def cmd_settings(args) -> int:
@@ -631,6 +660,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--replan", help="receding horizon: re-plan with this planner from the "
                    "measured state (default: none)")
     p.add_argument("--replan-every", type=int, default=20, help="samples between re-plans")
+    p.add_argument("--estimate", help="estimate these parameters' errors from the measured "
+                   "states (comma-separated names, 'perturbed' or 'all'): a feedforward on the "
+                   "estimate, and re-plans on the estimated model")
     p.add_argument("--out", help="write track.json and the funnel and error figures here")
     p.set_defaults(run=cmd_track)
     p = sub.add_parser("settings", help="print a planner's settings template")

@@ -11,64 +11,51 @@ being inputs of one integrator per model and plan.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import lru_cache
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
 from ..dynamics.controls import Control, refine
 from ..inputs.errors import InputError
-from .lqr import tracking_gains
+from .estimation import Estimator
+from .lqr import Gains, tracking_gains
+from .plant import BIG, plant_segment
 from .perturbation import Perturbation
 
-BIG = 1e30
-
-
-@lru_cache(maxsize=16)
-def _plant_segment(model, control_fn: ca.Function, tol: float):
-    """[q; E] over one segment, s in [0, 1], t = t0 + s h, u = clip(u*(t) + v, -s, s),
-    E' = |u|^2; inputs t0, h, the plan's segment parameters, v, the limits, the model's
-    parameters."""
-    n, m = model.n, model.m
-    x = ca.SX.sym("x", n + 1)
-    s, t0, h = ca.SX.sym("s"), ca.SX.sym("t0"), ca.SX.sym("h")
-    pu = ca.SX.sym("pu", control_fn.size1_in(1))
-    v, limit = ca.SX.sym("v", m), ca.SX.sym("limit", m)
-    u = ca.fmin(ca.fmax(control_fn(t0 + s * h, pu) + v, -limit), limit)
-    rhs = model.f_sym + ca.mtimes(model.G_sym, model.u)
-    rhs = ca.substitute(ca.substitute(rhs, model.u, u), model.q, x[:n])
-    dae = {"x": x, "t": s, "p": ca.vertcat(t0, h, pu, v, limit, model.params),
-           "ode": h * ca.vertcat(rhs, ca.sumsqr(u))}
-    return ca.integrator("plant", "cvodes", dae, 0.0, 1.0,
-                         {"abstol": tol, "reltol": tol, "max_num_steps": 100000,
-                          "disable_internal_warnings": True})
 
 
 @dataclass
 class Run:
-    """One execution: the end state, its error to the goal, the control energy, and the
-    states at the sample times (for funnels)."""
+    """One execution: the end state, its error to the goal, the control energy, the states
+    at the sample times (for funnels), and the parameters the closed loop estimated (name
+    -> value at T; empty without an estimate)."""
     end: np.ndarray
     error: float
     energy: float
     t: np.ndarray
     q: np.ndarray
+    estimated: dict = field(default_factory=dict)
+    commands: list = field(default_factory=list)
 
 
 @dataclass
 class _Plan:
-    """The plan the controller follows from ``start`` on: its control (local time), the
-    gains and nominal states of the samples from ``first`` on."""
+    """The plan the controller follows from ``start`` on: its control (local time) and the
+    gains along it of the samples from ``first`` on."""
     control: Control
     start: float
     first: int
-    K: np.ndarray
-    q_nominal: np.ndarray
+    gains: Gains
+    offset: np.ndarray
 
 
 class Tracker:
     """The plan, its gains and the plant's integrator, shared by every draw.
+
+    With ``estimate`` (parameter names), the closed loop also estimates the error of those
+    parameters from the measured states (:mod:`.estimation`) and adds the feedforward
+    -Kp dp_hat that cancels its effect to first order (:func:`.lqr.tracking_gains`).
 
     With ``replan_every`` = k > 0 and a ``replanner`` (a planner name), the closed loop also
     re-plans every k samples from the measured state to the goal on the nominal model (the
@@ -77,7 +64,8 @@ class Tracker:
     """
 
     def __init__(self, problem, control: Control, rate: float, Q=None, R=None, Qf=None,
-                 tol: float = 1e-10, replan_every: int = 0, replanner: str | None = None):
+                 tol: float = 1e-10, replan_every: int = 0, replanner: str | None = None,
+                 estimate: tuple[str, ...] = ()):
         if not (rate > 0 and problem.T * rate <= 100000):
             raise InputError(f"--rate: give the controller's sample rate in Hz, > 0 and at "
                              f"most {100000 / problem.T:g} (100 000 samples over the horizon)")
@@ -85,17 +73,27 @@ class Tracker:
             raise InputError("--replan-every: a whole number >= 0, with --replan PLANNER")
         self.problem, self.tol = problem, tol
         self.weights = (Q, R, Qf)
+        unknown = [name for name in estimate if name not in problem.model.parameter_values]
+        if unknown:
+            raise InputError(f"--estimate: {', '.join(unknown)} is not a parameter of "
+                             f"{problem.model.name}; give some of "
+                             f"{', '.join(problem.model.parameter_values) or '(none)'}")
+        self.estimate = tuple(estimate)
         count = max(1, int(round(problem.T * rate)))
         self.times = np.linspace(0.0, problem.T, count + 1)[:-1]
         self.period = problem.T / count
-        self.K, self.q_nominal, self.P0 = tracking_gains(problem, control, self.times, Q, R, Qf,
-                                                         tol)
+        self.gains = tracking_gains(problem, control, self.times, Q, R, Qf, tol, self.estimate)
+        self.K, self.q_nominal, self.P0 = self.gains.K, self.gains.q_nominal, self.gains.P0
         self.control = control
         self.replan_every, self.replanner = replan_every, replanner
         self.replans = self.replan_failures = 0
 
-    def run(self, perturbation: Perturbation, k: int | None, closed: bool) -> Run:
-        """Draw k of the perturbation (None: the nominal plant), open or closed loop."""
+    def run(self, perturbation: Perturbation, k: int | None, closed: bool,
+            record: bool = False) -> Run:
+        """Draw k of the perturbation (None: the nominal plant), open or closed loop; with
+        ``record``, the run's ``commands`` list what the plant was sent, piece by piece:
+        (t0, t1, plan control, its start time, held correction), u = plan(t - start) + v
+        before the actuators' limits (for an independent re-simulation)."""
         pb, model = self.problem, self.problem.model
         if perturbation.delay >= self.period:
             raise InputError(f"delay: {perturbation.delay:g} s is not below the sample period "
@@ -111,17 +109,20 @@ class Tracker:
         d = perturbation.delay
         count = len(self.times)
         step = self.replan_every if (closed and self.replan_every) else count
-        plan = _Plan(self.control, 0.0, 0, self.K, self.q_nominal)
+        plan = _Plan(self.control, 0.0, 0, self.gains, np.zeros(len(self.estimate)))
         x = np.concatenate([pb.q0 + offset, [0.0]])
         v_now = v_next = np.zeros(model.m)
-        states = []
+        states, commands = [], []
+        estimate = Estimator(model, self.estimate, self.gains.scale, self.tol)
+        estimating = closed and bool(self.estimate)
+        command = np.zeros(model.m)
         for a in range(0, count, step):
             b = min(a + step, count)
             t_end = pb.T if b == count else self.times[b]
             local = self.times[a:b] - plan.start
             acts = np.r_[local, local + d] if d > 0 else local
             fine = refine(plan.control, np.r_[acts, t_end - plan.start])
-            F = _plant_segment(model, fine.function, self.tol)
+            F = plant_segment(model, fine.function, self.tol)
             sample = a
             for j in range(fine.segments):
                 t0, t1 = fine.breakpoints[j], fine.breakpoints[j + 1]
@@ -131,8 +132,12 @@ class Tracker:
                     states.append(x[:model.n].copy())
                     v_next = np.zeros(model.m)
                     if closed:
-                        i = sample - plan.first
-                        v_next = -plan.K[i] @ (x[:model.n] - plan.q_nominal[i])
+                        i, gains = sample - plan.first, plan.gains
+                        if estimating:
+                            estimate.measure(x[:model.n])
+                        v_next = (-gains.K[i] @ (x[:model.n] - gains.q_nominal[i])
+                                  - gains.Kp[i] @ (estimate.value - plan.offset))
+                        command = v_next
                     if rng is not None and perturbation.control_noise is not None:
                         v_next = v_next + perturbation.control_noise.draw(rng, size=model.m)
                     if d == 0:
@@ -140,17 +145,28 @@ class Tracker:
                     sample += 1
                 elif d > 0 and sample > a and abs(t0 - (local[sample - a - 1] + d)) < 1e-12:
                     v_now = v_next
+                if estimating:
+                    estimate.predict(fine.function, t0, t1 - t0, fine.params[j], command)
                 p = np.concatenate([[t0, t1 - t0], fine.params[j], v_now, limit, params])
                 x = np.array(F(x0=x, p=p)["xf"]).ravel()
+                if record:
+                    commands.append((t0 + plan.start, t1 + plan.start, plan.control,
+                                     plan.start, v_now.copy()))
             if b < count and step < count:
-                plan = self._replan(x[:model.n], b, plan) or plan
+                plan = self._replan(x[:model.n], b, plan, estimate.value) or plan
         end = x[:model.n]
-        return Run(end, float(model.goal_error(end, pb.qd)), float(x[-1]), self.times,
-                   np.array(states))
+        believed = estimate.parameters() if estimating else None
+        return Run(end, pb.goal.on(model).error(end), float(x[-1]), self.times,
+                   np.array(states), {} if believed is None else
+                   {name: float(believed[i]) for name, i in zip(self.estimate,
+                                                                estimate.chosen)},
+                   commands)
 
-    def _replan(self, x: np.ndarray, b: int, plan: _Plan) -> _Plan | None:
-        """A plan from the measured state x at sample b to the goal, on the nominal model;
-        None (keep the current plan) where the planner gives no verified plan."""
+    def _replan(self, x: np.ndarray, b: int, plan: _Plan, estimate: np.ndarray) -> _Plan | None:
+        """A plan from the measured state x at sample b to the goal, on the model with the
+        estimated parameters (certainty equivalence; the nominal model without
+        ``estimate``); None (keep the current plan) where the planner gives no verified
+        plan."""
         from dataclasses import replace
         from ..dynamics import controls
         from ..solve import solve
@@ -158,14 +174,19 @@ class Tracker:
         rest = self.times[b:] - t_b
         mid = self.times[b:] + 0.5 * self.period - plan.start
         warm = controls.piecewise_constant(np.r_[rest, pb.T - t_b], plan.control(mid))
-        sub = replace(pb, q0=np.asarray(x, float), T=pb.T - t_b, initial_control=warm)
+        model, scale = pb.model, self.gains.scale
+        model = model.with_parameters({name: model.parameter_values[name] + d
+                                       for name, d in zip(self.estimate, estimate * scale)})
+        sub = replace(pb, model=model, q0=np.asarray(x, float), T=pb.T - t_b,
+                      initial_control=warm)
         self.replans += 1
         result = solve(sub, self.replanner, yardstick=False)
         if not result.success:
             self.replan_failures += 1
             return None
-        K, q_nominal, _ = tracking_gains(sub, result.control, rest, *self.weights, self.tol)
-        return _Plan(result.control, t_b, b, K, q_nominal)
+        gains = tracking_gains(sub, result.control, rest, *self.weights, self.tol,
+                               self.estimate, scale)
+        return _Plan(result.control, t_b, b, gains, estimate.copy())
 
 
 def monte_carlo(tracker: Tracker, perturbation: Perturbation, draws: int | None = None) -> dict:
