@@ -3,8 +3,9 @@ interpreter, not timed (a time depends on the machine's load; a module set does 
 
 ``import workbench.cli`` loads neither numpy nor CasADi (the public names of ``workbench``
 are imported on first use); the solve path and a whole ``nhplan solve --out`` load none of
-the heavy optional libraries (SymPy, matplotlib, SciPy, pandas, Dask); the command line
-runs OpenBLAS on one thread unless the user chose, with the same result to the last digit.
+the heavy optional libraries (SymPy, matplotlib, SciPy, pandas, Dask), and listing the model
+library loads no SymPy; the command line runs OpenBLAS on one thread unless the user chose,
+with the same result to the last digit.
 """
 
 import json
@@ -48,6 +49,14 @@ def test_a_solve_without_figures_imports_no_heavy_library(tmp_path):
     assert loaded == {"numpy", "casadi"}
     written = json.loads((out / "result.json").read_text())
     assert written["versions"]["matplotlib"]      # its version is read without importing it
+
+
+def test_listing_the_model_library_does_not_import_sympy():
+    loaded = loaded_after("import contextlib, io\nfrom workbench.cli import main\n"
+                          "with contextlib.redirect_stdout(io.StringIO()) as shown:\n"
+                          "    assert main(['models']) == 0\n"
+                          "assert 'src_manipulator:' in shown.getvalue()")
+    assert "sympy" not in loaded and "matplotlib" not in loaded
 
 
 def test_the_public_names_resolve_on_first_use():

@@ -398,10 +398,11 @@ def _model_from_argument(text: str, urdf_options: dict | None = None):
 
 
 def cmd_models(args) -> int:
-    from .analysis.describe import describe, listing
     if args.model is None:
+        from .analysis.listing import listing          # without SymPy
         print(listing())
     else:
+        from .analysis.describe import describe
         options = {"end_effector": args.end_effector} if args.end_effector else None
         print(describe(_model_from_argument(args.model, options), args.all, args.model))
     return EXIT_OK

@@ -1,4 +1,5 @@
-"""``nhplan models``: the model library, and one model's equations in readable form.
+"""``nhplan models NAME``: one model's equations in readable form (the library's listing is
+:mod:`workbench.analysis.listing`).
 
 The equations are the model's own CasADi expressions, converted to SymPy
 (:mod:`workbench.analysis.symbolic`) with the named coefficients (e.g. D, E, F of (20)) kept
@@ -15,21 +16,8 @@ import time
 import sympy as sp
 
 from .equivalence import sympy_symbols
-from ..models import ControlAffineSystem, build_model, library
+from ..models import ControlAffineSystem
 from .symbolic import to_sympy
-
-
-def listing() -> str:
-    """One block per library model: name, description, states, controls, parameters."""
-    lines = []
-    for name in library():
-        m = build_model(name)
-        params = ", ".join(f"{k} = {v:g}" for k, v in m.parameter_values.items()) or "none"
-        lines += [f"{name}: {m.description}",
-                  f"    states ({m.n}): {', '.join(m.state_names)}",
-                  f"    controls ({m.m}): {', '.join(m.control_names)}",
-                  f"    parameters: {params}"]
-    return "\n".join(lines)
 
 
 SIMPLE = 250
