@@ -207,7 +207,8 @@ def _parts(pos, joint_at, joints, tip, ee_link, edges, box_pose) -> dict:
             link = parents[link]
         chain = list(reversed(chain))
         first = np.array(ca.evalf(chain[0]), float).ravel()   # a fixed point of the base
-        points = [ca.DM(_mount(first, edges, box_pose))] + chain + \
+        mount = _mount(first, edges, box_pose)
+        points = ([] if np.allclose(mount, first) else [ca.DM(mount)]) + chain + \
             ([tip] if j.child == ee_link else [])
         parts[f"arm_{j.child}"] = (points, "chain")
     return parts

@@ -180,7 +180,7 @@ def gif(result, count: int = 60, fps: int = 15, size: tuple = SIZE, lims=None,
     with plt.rc_context(look):
         fig = plt.figure(figsize=(size[0] / DPI, size[1] / DPI), dpi=DPI)
     if robot3d.is_spatial(result.problem.model):
-        ax = fig.add_axes((0.0, 0.02, 0.78, 0.9), projection="3d")
+        ax = fig.add_axes((-0.02, -0.02, 0.8, 1.0), projection="3d")
         lims = lims or limits([result], [shots])
 
         def draw(k):

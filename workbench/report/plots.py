@@ -16,6 +16,7 @@ import numpy as np
 
 from .style import (BOUND_STYLE, _line, _panel_axes, _plotted, _results,  # noqa: E402
                     keep_out_zones)
+from ..models.spatial import rotation_between  # noqa: E402
 from . import robot3d  # noqa: E402
 from .robot import plot_robot, snapshots  # noqa: E402
 
@@ -54,6 +55,8 @@ def plot_orientation(results, ax=None):
     return ax
 
 
+GOAL_STYLE = {"color": "0.3", "linestyle": (0, (5, 3)), "linewidth": 1.2}
+"""The goal's rotation from the start, in the attitude plot."""
 AXIS_SHOWN = 1e-4
 """The rotation axis is not drawn where the angle is below this share of its largest value
 (at the start it is undefined, and near it numerically meaningless)."""
@@ -64,7 +67,6 @@ def attitude_change(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     trajectory of a model with a quaternion state: the angle in [0, pi] of the rotation
     from q(0) to q(t) and its unit axis (rows) in the start's base frame, NaN where the
     angle is below :data:`AXIS_SHOWN` of its largest."""
-    from ..models.spatial import rotation_between
     model, v = result.problem.model, result.verification
     q = v.q[:, list(model.quaternion)]
     turns = [rotation_between(q[0], qk) for qk in q]
@@ -86,8 +88,14 @@ def plot_attitude(results, ax=None) -> list:
                    "Base attitude: the rotation from its start (axis in the start's base "
                    "frame)", ax)
     axes[0].secondary_yaxis("right", functions=(np.degrees, np.radians)).set_ylabel("angle [deg]")
+    problem = results[0].problem
+    idx = list(problem.model.quaternion)
+    goal = rotation_between(problem.q0[idx], problem.qd[idx])
+    for a, level in zip(axes, [goal[0], *goal[1]] if goal[0] > 0 else [0.0]):
+        a.axhline(level, **GOAL_STYLE, label="goal")
     for a in axes[1:]:
         a.set_ylim(-1.1, 1.1)
+    axes[0].legend(loc="best")
     return axes
 
 

@@ -93,7 +93,8 @@ def setup(ax, model, lims, title=None, view=VIEW) -> None:
     ax.set_box_aspect((1, 1, 1), zoom=0.86)                  # the labels inside
     from matplotlib.ticker import MaxNLocator
     for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
-        axis.set_major_locator(MaxNLocator(5))
+        axis.set_major_locator(MaxNLocator(4))
+    ax.tick_params(labelsize="small")
     ax.view_init(elev=view[0], azim=view[1])
 
 
