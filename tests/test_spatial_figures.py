@@ -195,3 +195,28 @@ def test_compare_writes_the_attitude_and_the_3d_robot_for_spatial_models_only(re
     planar = plots.figures([_simulated(src_paper, 0.05)])
     assert "attitude" not in planar and planar["robot"].axes[0].name == "rectilinear"
 
+
+
+def test_keep_out_spheres_are_drawn_where_the_constraint_is():
+    """The sphere drawn is the one the constraint keeps the end effector out of: at random
+    states g(q) = |p_e(q) - c|^2 - r^2 with the drawn centre c and radius r; the 3-D axes
+    hold it whole."""
+    import casadi as ca
+    problem = load_problem(SPATIAL / "keep_out_arm3.yaml")
+    model = problem.model
+    (name, centre, radius), = robot3d.keep_out_spheres(problem, model.roles["point"])
+    constraint, = [c for c in problem.constraints.path if c.name == name]
+    g = ca.Function("g", [model.q], [constraint.expr])
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        att = rng.normal(size=4)
+        q = np.concatenate([att / np.linalg.norm(att), rng.uniform(-2, 2, model.m)])
+        out = _outputs(model, q)
+        tip = np.array([out["x_e"], out["y_e"], out["z_e"]])
+        assert float(g(q)) == pytest.approx(np.sum((tip - centre) ** 2) - radius ** 2,
+                                            abs=1e-12)
+    ax, = robot.plot_robot(_simulated(problem), count=2)
+    assert f"keep out: {name}" in {t.get_text() for t in ax.get_legend().get_texts()}
+    assert sum(isinstance(c, Poly3DCollection) for c in ax.collections) == 2   # box, sphere
+    for k, lim in enumerate((ax.get_xlim(), ax.get_ylim(), ax.get_zlim())):
+        assert lim[0] <= centre[k] - radius and centre[k] + radius <= lim[1]

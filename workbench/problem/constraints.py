@@ -55,6 +55,8 @@ class PathConstraint:
     circle: tuple | None = None
     exact: ca.SX | None = None
     obstacle: Any = None
+    sphere: tuple | None = None
+    """(c_x, c_y, c_z, r, (x, y, z names)) where it is a keep-out sphere."""
 
     @property
     def checked(self) -> ca.SX:
@@ -256,7 +258,9 @@ def _keep_out(spec, model, where: str, name: str, kind: str) -> PathConstraint:
     expr = sum((symbols[n] - c) ** 2 for n, c in zip(of, centre)) - r ** 2
     text = (f"({', '.join(of)}) outside the {kind} of radius {r:g} around "
             f"({', '.join(f'{c:g}' for c in centre)})")
-    return PathConstraint(name, expr, text, (*centre, r, tuple(of)) if dim == 2 else None)
+    shape = (*centre, r, tuple(of))
+    return PathConstraint(name, expr, text, shape if dim == 2 else None,
+                          sphere=shape if dim == 3 else None)
 
 
 __all__ = ["Constraints", "PathConstraint", "from_dict", "out_of_reach"]

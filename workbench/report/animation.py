@@ -87,7 +87,9 @@ def limits(results, shots: list[list[dict]]) -> tuple:
         pts += [p for p, _ in end["robot"]] + ([end["point"].reshape(-1, 1)]
                                               if end["point"] is not None else [])
     if robot3d.is_spatial(results[0].problem.model):
-        return robot3d.cube_limits(pts)
+        problem = results[0].problem
+        spheres = robot3d.keep_out_spheres(problem, _traced(problem.model))
+        return robot3d.cube_limits(pts + robot3d.sphere_extent(spheres))
     allp = np.hstack(pts)
     lo, hi = allp.min(axis=1), allp.max(axis=1)
     pad = 0.08 * max(hi - lo) + 1e-3
@@ -140,6 +142,7 @@ def _draw_3d(ax, result, shot, lims, title, legend=True, view=robot3d.VIEW) -> N
     style = _line(result, markevery=None)
     model = result.problem.model
     ax.clear()
+    robot3d.draw_spheres(ax, robot3d.keep_out_spheres(result.problem, _traced(model)))
     ends = _ends(result.problem)
     robot3d.draw(ax, model, result.problem.qd, color=GOAL["color"],
                  linewidth=GOAL["linewidth"], alpha=GOAL["alpha"], label="robot at goal",
@@ -217,7 +220,7 @@ def filmstrip_figure(result, count: int = 6, lims=None, view=robot3d.VIEW):
         fig = axes[0].figure
         robot3d.frame_legend(axes[0])
         handles, labels = axes[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncols=len(labels))
+        fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 4))
         fig.suptitle(f"{result.solver}: {result.problem.name} (inertial frame, centre of "
                      f"mass at the origin)")
         return fig

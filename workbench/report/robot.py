@@ -121,6 +121,7 @@ def _plot_robot_3d(shown, count, ax, view) -> list:
     points = [p for q in (problem.q0, problem.qd) for p, _ in robot3d.parts(model, q)]
     for a, r in zip(axes, shown):
         style = _line(r, markevery=None)
+    spheres = robot3d.keep_out_spheres(problem, model.roles.get("point"))
         v = r.verification
         index = np.linspace(0, len(v.t) - 1, count).round().astype(int)
         for k, i in enumerate(index):
@@ -134,7 +135,8 @@ def _plot_robot_3d(shown, count, ax, view) -> list:
                      alpha=GOAL["alpha"], label="goal", frame=False, faces=False)
         robot3d.frame_legend(a)
         a.legend(loc="upper left", fontsize=8)
-    lims = robot3d.cube_limits(points)
+        robot3d.draw_spheres(a, spheres)
+    lims = robot3d.cube_limits(points + robot3d.sphere_extent(spheres))
     for a, r in zip(axes, shown):
         robot3d.setup(a, model, lims, _line(r)["label"], view)
     axes[0].figure.suptitle(f"The robot at {count} instants (faint: t = 0, solid: t = T)\n"

@@ -68,6 +68,36 @@ def draw(ax, model, q, color="black", linewidth=2.0, alpha=1.0, label=None,
     return lines
 
 
+def keep_out_spheres(problem, of) -> list[tuple[str, np.ndarray, float]]:
+    """(name, centre, radius) of the problem's keep-out spheres around the point ``of``
+    (x, y, z names) and of the spheres of its scene."""
+    out = []
+    for c in problem.constraints.path:
+        if c.sphere is not None and tuple(c.sphere[4]) == tuple(of or ()):
+            out.append((c.name, np.array(c.sphere[:3], float), float(c.sphere[3])))
+        obstacle = c.obstacle
+        if obstacle is not None and obstacle.kind == "sphere" and \
+                obstacle.name not in [name for name, _, _ in out]:
+            out.append((obstacle.name, np.asarray(obstacle.points, float).reshape(3),
+                        float(obstacle.radius)))
+    return out
+
+
+def draw_spheres(ax, spheres) -> None:
+    """Keep-out spheres as translucent grey surfaces, one legend entry each."""
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 25), np.linspace(0, np.pi, 13))
+    for name, centre, r in spheres:
+        ax.plot_surface(centre[0] + r * np.cos(u) * np.sin(v), centre[1] + r * np.sin(u) *
+                        np.sin(v), centre[2] + r * np.cos(v), color="0.45", alpha=0.35,
+                        linewidth=0)
+        ax.plot([], [], "o", color="0.45", alpha=0.6, markersize=9, label=f"keep out: {name}")
+
+
+def sphere_extent(spheres) -> list[np.ndarray]:
+    """The corners of the spheres' bounding boxes, (3, 2) each, for the limits."""
+    return [np.column_stack([c - r, c + r]) for _, c, r in spheres]
+
+
 def frame_legend(ax) -> None:
     """Legend entries of the base frame's axes (no data)."""
     for a, name in enumerate("xyz"):
