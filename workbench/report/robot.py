@@ -119,9 +119,9 @@ def _plot_robot_3d(shown, count, ax, view) -> list:
     problem = shown[0].problem
     model = problem.model
     points = [p for q in (problem.q0, problem.qd) for p, _ in robot3d.parts(model, q)]
+    spheres = robot3d.keep_out_spheres(problem, model.roles.get("point"))
     for a, r in zip(axes, shown):
         style = _line(r, markevery=None)
-    spheres = robot3d.keep_out_spheres(problem, model.roles.get("point"))
         v = r.verification
         index = np.linspace(0, len(v.t) - 1, count).round().astype(int)
         for k, i in enumerate(index):
@@ -133,9 +133,9 @@ def _plot_robot_3d(shown, count, ax, view) -> list:
             points += [p for p, _ in robot3d.parts(model, v.q[i])]
         robot3d.draw(a, model, problem.qd, color=GOAL["color"], linewidth=GOAL["linewidth"],
                      alpha=GOAL["alpha"], label="goal", frame=False, faces=False)
+        robot3d.draw_spheres(a, spheres)
         robot3d.frame_legend(a)
         a.legend(loc="upper left", fontsize=8)
-        robot3d.draw_spheres(a, spheres)
     lims = robot3d.cube_limits(points + robot3d.sphere_extent(spheres))
     for a, r in zip(axes, shown):
         robot3d.setup(a, model, lims, _line(r)["label"], view)
