@@ -256,7 +256,7 @@ def test_a_version_1_run_database_is_read_and_upgraded_in_place(tmp_path):
         (row,) = db.runs()
         assert row["energy"] == 2.5 and row["objective"] is None
     conn = sqlite3.connect(path)
-    assert conn.execute("PRAGMA user_version").fetchone()[0] == rdb.SCHEMA_VERSION == 2
+    assert conn.execute("PRAGMA user_version").fetchone()[0] == rdb.SCHEMA_VERSION == 3
     assert [c[1] for c in conn.execute("PRAGMA table_info(runs)")][-2:] == ["objective",
                                                                              "final_time"]
     conn.close()

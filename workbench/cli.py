@@ -277,8 +277,16 @@ def cmd_track(args) -> int:
     _check_out(args.out)
     if args.draws is not None and not 1 <= args.draws <= 100000:
         raise InputError("--draws: a whole number from 1 to 100000")
-    problem = load_problem(args.problem)
+    from .inputs.reading import read_yaml, record_reads
+    if args.db:
+        _check_executors(args)
+    elif args.workers is not None or args.scheduler:
+        raise InputError("--workers/--scheduler: they run the draws of a study in a run "
+                         "database; give --db FILE too")
+    with record_reads() as reads:
+        problem = load_problem(args.problem)
     model = problem.model
+    raw = (read_yaml(Path(args.perturb)) or {}) if args.perturb else {}
     perturbation = load_perturbation(args.perturb, model) if args.perturb else Perturbation()
     estimate = _estimated(args.estimate, model, perturbation)
     if args.plan and problem.free_horizon is not None:   # the plan's own, chosen T
@@ -310,7 +318,14 @@ def cmd_track(args) -> int:
           f"{args.perturb or 'no perturbation'}, TV-LQR at {args.rate:g} Hz (Q = {args.q:g} I, "
           f"R = {args.r:g} I, Q_f = {args.qf:g} I)" + (
               f", estimating {', '.join(estimate)}" if estimate else ""))
-    study = monte_carlo(tracker, perturbation, draws)
+    if args.db:
+        from .study.tracking import run_study
+        name = f"{Path(args.problem).stem} / {Path(args.perturb).stem if args.perturb else '-'}"
+        study = run_study(tracker, str(Path(args.problem).resolve()), reads,
+                          control.to_dict(), raw, draws, args.db, name, args.workers,
+                          args.scheduler)
+    else:
+        study = monte_carlo(tracker, perturbation, draws)
     print(f"  {'':<7}{'median':>11}{'p95':>11}{'max':>11}{'within tol':>12}{'added energy':>14}")
     for mode in ("open", "closed"):
         row = study["table"][mode]
@@ -511,10 +526,8 @@ def cmd_suite(args) -> int:
     return EXIT_OK if solved == problems else EXIT_FAILED
 
 
-def cmd_sweep(args) -> int:
-    from .study.sweep.runner import run_sweep, summary_rows
-    from .study.sweep.spec import load_sweep
-    from .storage.run_database import RunDatabase
+def _check_executors(args) -> None:
+    """--workers and --scheduler (and the --db they write to), before any work."""
     if args.workers is not None and args.workers < 1:
         raise InputError("--workers: expected a whole number >= 1")
     if args.workers is not None and args.workers > 4 * (os.cpu_count() or 1):
@@ -527,7 +540,14 @@ def cmd_sweep(args) -> int:
     from .storage.run_database import check_database
     if args.scheduler is not None:
         check_scheduler(args.scheduler)
-    check_database(args.db)              # before the sweep's tasks are loaded
+    check_database(args.db)
+
+
+def cmd_sweep(args) -> int:
+    from .study.sweep.runner import run_sweep, summary_rows
+    from .study.sweep.spec import load_sweep
+    from .storage.run_database import RunDatabase
+    _check_executors(args)               # before the sweep's tasks are loaded
     sweep = load_sweep(args.sweep)
     counts = run_sweep(sweep, args.db, args.workers, args.scheduler,
                        progress=False if args.no_progress else None)
@@ -664,7 +684,14 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--estimate", help="estimate these parameters' errors from the measured "
                    "states (comma-separated names, 'perturbed' or 'all'): a feedforward on the "
                    "estimate, and re-plans on the estimated model")
-    p.add_argument("--out", help="write track.json and the funnel and error figures here")
+    p.add_argument("--db", help="a run database (SQLite): every draw a row, a study run again "
+                   "does only the draws it lacks")
+    p.add_argument("--workers", type=int, help="with --db: local processes (default: the "
+                   "core count)")
+    p.add_argument("--scheduler", help="with --db: run the draws on this Dask scheduler "
+                   "(tcp://HOST:PORT)")
+    p.add_argument("--out", help="write track.json, report.html and the funnel and error "
+                   "figures here")
     p.set_defaults(run=cmd_track)
     p = sub.add_parser("settings", help="print a planner's settings template")
     p.add_argument("planner", help=planners)

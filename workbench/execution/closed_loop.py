@@ -29,7 +29,8 @@ from .perturbation import Perturbation
 class Run:
     """One execution: the end state, its error to the goal, the control energy, the states
     at the sample times (for funnels), and the parameters the closed loop estimated (name
-    -> value at T; empty without an estimate)."""
+    -> value at T; empty without an estimate); a run whose plant the integrator could not
+    follow (it blew up) has ``diverged``, error and energy inf."""
     end: np.ndarray
     error: float
     energy: float
@@ -37,6 +38,7 @@ class Run:
     q: np.ndarray
     estimated: dict = field(default_factory=dict)
     commands: list = field(default_factory=list)
+    diverged: bool = False
 
 
 @dataclass
@@ -71,7 +73,7 @@ class Tracker:
                              f"most {100000 / problem.T:g} (100 000 samples over the horizon)")
         if replan_every < 0 or (replan_every and not replanner):
             raise InputError("--replan-every: a whole number >= 0, with --replan PLANNER")
-        self.problem, self.tol = problem, tol
+        self.problem, self.tol, self.rate = problem, tol, rate
         self.weights = (Q, R, Qf)
         unknown = [name for name in estimate if name not in problem.model.parameter_values]
         if unknown:
@@ -145,10 +147,14 @@ class Tracker:
                     sample += 1
                 elif d > 0 and sample > a and abs(t0 - (local[sample - a - 1] + d)) < 1e-12:
                     v_now = v_next
-                if estimating:
-                    estimate.predict(fine.function, t0, t1 - t0, fine.params[j], command)
                 p = np.concatenate([[t0, t1 - t0], fine.params[j], v_now, limit, params])
-                x = np.array(F(x0=x, p=p)["xf"]).ravel()
+                try:
+                    if estimating:
+                        estimate.predict(fine.function, t0, t1 - t0, fine.params[j], command)
+                    x = np.array(F(x0=x, p=p)["xf"]).ravel()
+                except RuntimeError:          # CVODES gave up: the plant left every bound
+                    return Run(np.full(model.n, np.nan), np.inf, np.inf, self.times,
+                               np.array(states), {}, commands, diverged=True)
                 if record:
                     commands.append((t0 + plan.start, t1 + plan.start, plan.control,
                                      plan.start, v_now.copy()))
@@ -192,23 +198,32 @@ class Tracker:
 def monte_carlo(tracker: Tracker, perturbation: Perturbation, draws: int | None = None) -> dict:
     """Every draw open and closed loop: the statistics of the end error and the added energy.
 
-    Returns a mapping with ``open`` and ``closed`` (lists of Run), and ``table``: per mode the
-    median, p95 and largest end error, the share of runs within the task's tolerance and the
-    median control energy added to the plan's."""
+    Returns a mapping with ``open`` and ``closed`` (lists of Run), and ``table``
+    (:func:`statistics`)."""
     count = perturbation.draws if draws is None else draws
-    nominal_energy = tracker.control.energy()
     out = {"open": [], "closed": []}
     for k in range(count):
         out["open"].append(tracker.run(perturbation, k, closed=False))
         out["closed"].append(tracker.run(perturbation, k, closed=True))
-    table = {}
-    for mode, runs in out.items():
-        errors = np.array([r.error for r in runs])
-        table[mode] = {"median": float(np.median(errors)),
-                       "p95": float(np.percentile(errors, 95)),
-                       "max": float(errors.max()),
-                       "within_tolerance": float(np.mean(errors <= tracker.problem.tolerance)),
-                       "added_energy": float(np.median([r.energy - nominal_energy
-                                                        for r in runs]))}
-    out["table"] = table
+    out["table"] = statistics(out, tracker.problem.tolerance, tracker.control.energy())
     return out
+
+
+def statistics(runs: dict, tolerance: float, nominal_energy: float) -> dict:
+    """Per loop (``open``, ``closed``: lists of Run): the median, p95 and largest end error,
+    the share of runs within ``tolerance`` and the median control energy added to the
+    plan's.  A run that diverged (error inf) counts as inf: the p95 is then the smallest
+    error at or above 95 % of the runs."""
+    table = {}
+    for mode, found in runs.items():
+        if mode not in ("open", "closed"):
+            continue
+        errors = np.array([r.error for r in found])
+        method = "linear" if np.all(np.isfinite(errors)) else "inverted_cdf"
+        table[mode] = {"median": float(np.percentile(errors, 50, method=method)),
+                       "p95": float(np.percentile(errors, 95, method=method)),
+                       "max": float(errors.max()),
+                       "within_tolerance": float(np.mean(errors <= tolerance)),
+                       "added_energy": float(np.percentile(
+                           [r.energy - nominal_energy for r in found], 50, method=method))}
+    return table

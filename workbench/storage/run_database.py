@@ -11,7 +11,13 @@ Tables:
   skips what is done, and does again what an edited file changes;
 * ``controls``: the verified-or-not control of each run that produced one, as the JSON
   of a result file's ``control``, so any run can be re-verified or used as a warm start
-  (``initial_control: {result: runs.sqlite#ID}``).
+  (``initial_control: {result: runs.sqlite#ID}``);
+* ``draws`` (version 3): one row per draw and loop of a Monte-Carlo execution study
+  (``nhplan track --db``): the study's key (the hash of the problem, the plan, the
+  perturbation and the controller), the draw, open or closed loop, the end error, the
+  control energy and the run's record (end state, states at the samples, the drawn and the
+  estimated parameters) as JSON; (study_key, draw, loop) is unique, so a study run again
+  does only the draws it does not hold.
 
 Every run is committed in one transaction with its control (WAL journal): a process
 killed at any moment leaves the database as it was after the last committed run.
@@ -69,6 +75,23 @@ CREATE TABLE IF NOT EXISTS controls (
     run_id INTEGER PRIMARY KEY REFERENCES runs (id), control TEXT NOT NULL
 );
 """
+SCHEMA_DRAWS = """
+CREATE TABLE IF NOT EXISTS draws (
+    id INTEGER PRIMARY KEY,
+    study_key TEXT NOT NULL,
+    study TEXT NOT NULL,             -- what the study ran: problem, perturbation
+    draw INTEGER NOT NULL,
+    loop TEXT NOT NULL,              -- open or closed
+    end_error REAL NOT NULL,
+    energy REAL NOT NULL,
+    record TEXT NOT NULL,            -- JSON: end, states, drawn, estimated
+    worker TEXT NOT NULL,
+    finished TEXT NOT NULL,
+    UNIQUE (study_key, draw, loop)
+);
+"""
+SCHEMA_V2 = SCHEMA
+SCHEMA = SCHEMA_V2 + SCHEMA_DRAWS
 
 COLUMNS = ("run_key", "sweep", "task", "repeat", "planner", "solver", "settings", "inputs",
            "problem_hash", "problem", "status", "success", "message", "endpoint_error",
@@ -87,18 +110,20 @@ REAL_COLUMNS = ("endpoint_error", "energy", "state_energy", "path_length", "min_
                 "build_time", "solve_time", "verify_time", "objective", "final_time")
 NONNEGATIVE = ("endpoint_error", "energy", "state_energy", "path_length", "build_time",
                "solve_time", "verify_time")
-SCHEMA_V1 = SCHEMA.replace(""",
+SCHEMA_V1 = SCHEMA_V2.replace(""",
     objective REAL,                  -- the problem's objective J (version 2)
     final_time REAL                  -- the plan's final time T (version 2)
 """, "\n")
 APPLICATION_ID = 0x6E68706C
 """``PRAGMA application_id`` of nhplan's run databases ("nhpl")."""
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 """``PRAGMA user_version`` of the schema above.  A database without either stamp is taken
 for one written before the stamps if its tables, columns, indexes are exactly nhplan's
 (and then stamped when a sweep writes to it).  A version-1 database (without the objective
-and final_time columns) is read as it is (those columns None) and upgraded in place when a
-sweep writes to it."""
+and final_time columns) or version-2 one (without the draws table) is read as it is (those
+columns None, no draws) and upgraded in place when a sweep or study writes to it."""
+DRAW_COLUMNS = ("study_key", "study", "draw", "loop", "end_error", "energy", "record",
+                "worker", "finished")
 MAX_RUN_ID = 2 ** 63 - 1
 TABLE_COLUMNS = ("id", "sweep", "task", "repeat", "planner", "solver", "status", "success",
                  "endpoint_error", "energy", "state_energy", "path_length", "objective",
@@ -108,11 +133,12 @@ TABLE_COLUMNS = ("id", "sweep", "task", "repeat", "planner", "solver", "status",
 FIX = "name a run database written by 'nhplan sweep', or a new file"
 
 
-def _reference_schema(version_1: bool = False) -> dict:
-    """The shape of nhplan's schema (of version 1's, without the columns 2 added)."""
+def _reference_schema(version: int = SCHEMA_VERSION) -> dict:
+    """The shape of nhplan's schema of ``version`` (1: without the columns 2 added; 2:
+    without the draws table of 3)."""
     conn = sqlite3.connect(":memory:")
     try:
-        conn.executescript(SCHEMA_V1 if version_1 else SCHEMA)
+        conn.executescript({1: SCHEMA_V1, 2: SCHEMA_V2}.get(version, SCHEMA))
         return _schema_of(conn)
     finally:
         conn.close()
@@ -224,13 +250,13 @@ class RunDatabase:
         if app not in (0, APPLICATION_ID):
             self._refuse(f"its application id is {app}, not nhplan's")
         self.version = 1 if version == 0 else version   # unstamped: written by version 1
-        if app == APPLICATION_ID and version not in (1, SCHEMA_VERSION):
+        if app == APPLICATION_ID and not 1 <= version <= SCHEMA_VERSION:
             self._refuse(f"schema version {version}; this nhplan reads versions 1 to "
                          f"{SCHEMA_VERSION}" + ("; a newer nhplan wrote it" if version >
                                                 SCHEMA_VERSION else ""))
         if app == 0 and version != 0:
             self._refuse(f"user_version {version} without nhplan's application id")
-        reference = _reference_schema(self.version == 1)
+        reference = _reference_schema(self.version)
         kinds = {k for k, _, _ in shape["objects"]}
         if kinds - {"table", "index"}:
             self._refuse(f"it has {' and '.join(sorted(kinds - {'table', 'index'}))}s, which "
@@ -254,11 +280,15 @@ class RunDatabase:
             with conn:
                 conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
                 conn.execute("PRAGMA user_version = 1")
-        if create and self.version == 1:                 # upgraded in place, in one step
+        if create and self.version < SCHEMA_VERSION:     # upgraded in place, in one step
             with conn:
                 conn.execute("BEGIN IMMEDIATE")
-                for column in ADDED_IN_2:
-                    conn.execute(f"ALTER TABLE runs ADD COLUMN {column} REAL")
+                if self.version == 1:
+                    for column in ADDED_IN_2:
+                        conn.execute(f"ALTER TABLE runs ADD COLUMN {column} REAL")
+                for statement in SCHEMA_DRAWS.split(";"):
+                    if statement.strip():
+                        conn.execute(statement)
                 conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
             self.version = SCHEMA_VERSION
 
@@ -300,6 +330,48 @@ class RunDatabase:
                 self.conn.execute("INSERT INTO controls (run_id, control) VALUES (?, ?)",
                                   (cur.lastrowid, json.dumps(control)))
         return cur.lastrowid
+
+    def finished_draws(self, study_key: str) -> set[tuple[int, str]]:
+        """(draw, loop) of every draw the database holds for the study."""
+        if self.version < 3:
+            return set()
+        return {(d, loop) for d, loop in self._query(
+            "SELECT draw, loop FROM draws WHERE study_key = ?", (study_key,))}
+
+    def insert_draws(self, rows: list[dict]) -> None:
+        """Draws of a study (the open and the closed loop of one draw), in one transaction."""
+        with self.conn:
+            self.conn.executemany(
+                f"INSERT INTO draws ({', '.join(DRAW_COLUMNS)}) VALUES "
+                f"({', '.join('?' * len(DRAW_COLUMNS))})",
+                [[json.dumps(row[c]) if c == "record" else row[c] for c in DRAW_COLUMNS]
+                 for row in rows])
+
+    def draws(self, study_key: str) -> list[dict]:
+        """Every draw of a study, by draw and loop, the record decoded; a row whose values
+        are not what nhplan writes is refused (:class:`InputError`)."""
+        if self.version < 3:
+            return []
+        out = []
+        for values in self._query(f"SELECT id, {', '.join(DRAW_COLUMNS)} FROM draws WHERE "
+                                  f"study_key = ? ORDER BY draw, loop", (study_key,)):
+            row = dict(zip(("id",) + DRAW_COLUMNS, values))
+            where = f"draw row {row['id']}"
+            for c in ("study_key", "study", "loop", "worker", "finished"):
+                if not isinstance(row[c], str):
+                    self._damaged(where, c, f"holds {_kind(row[c])}, not a text")
+            if isinstance(row["draw"], bool) or not isinstance(row["draw"], int) or \
+                    row["draw"] < 0 or row["loop"] not in ("open", "closed"):
+                self._damaged(where, "draw", "is not a whole number >= 0 with loop open or "
+                                             "closed")
+            for c in ("end_error", "energy"):
+                value = row[c]
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                        not math.isfinite(value) or value < 0:
+                    self._damaged(where, c, f"holds {_kind(value)}, not a finite number >= 0")
+            row["record"] = self._json(row["record"], where, "record", dict)
+            out.append(row)
+        return out
 
     def __repr__(self) -> str:
         if self.conn is None:

@@ -114,9 +114,9 @@ def run_job(job: dict) -> tuple[dict, dict | None]:
 
 
 # -- executors: each yields (row, control) as jobs finish -----------------------------
-def serial(todo: list[dict]) -> Iterator:
+def serial(todo: list[dict], fn: Callable = run_job) -> Iterator:
     for job in todo:
-        yield run_job(job)
+        yield fn(job)
 
 
 def _die_with_parent(parent: int) -> None:
@@ -145,25 +145,26 @@ def _die_with_parent(parent: int) -> None:
     threading.Thread(target=watch, name="nhplan-parent-watch", daemon=True).start()
 
 
-def local_pool(todo: list[dict], workers: int) -> Iterator:
-    """A process pool of ``workers`` (spawned: no CasADi state is forked); the workers die
-    with this process (:func:`_die_with_parent`)."""
+def local_pool(todo: list[dict], workers: int, fn: Callable = run_job) -> Iterator:
+    """``fn`` on every job in a process pool of ``workers`` (spawned: no CasADi state is
+    forked); the workers die with this process (:func:`_die_with_parent`)."""
     with ProcessPoolExecutor(workers, mp_context=get_context("spawn"),
                              initializer=_die_with_parent, initargs=(os.getpid(),)) as pool:
-        yield from _windowed(todo, lambda job: pool.submit(run_job, job),
+        yield from _windowed(todo, lambda job: pool.submit(fn, job),
                              lambda futures: wait(futures, return_when=FIRST_COMPLETED)[0],
                              lambda future: future.result(), 4 * workers)
 
 
-def run_jobs(chunk: list[dict]) -> list[tuple[dict, dict | None]]:
-    """:func:`run_job` on each job of a chunk (one Dask task: the scheduler's round trip
-    per task costs about as much as a fast plan)."""
-    return [run_job(job) for job in chunk]
+def run_jobs(chunk: list[dict], fn: Callable = run_job) -> list:
+    """``fn`` (:func:`run_job`) on each job of a chunk (one Dask task: the scheduler's round
+    trip per task costs about as much as a fast plan)."""
+    return [fn(job) for job in chunk]
 
 
-def dask_cluster(todo: list[dict], scheduler: str) -> Iterator:
-    """The workers of the Dask scheduler at ``scheduler`` (dask.distributed), jobs sent in
-    chunks of up to 8 (fewer when there are few jobs per worker)."""
+def dask_cluster(todo: list[dict], scheduler: str, fn: Callable = run_job) -> Iterator:
+    """``fn`` on every job on the workers of the Dask scheduler at ``scheduler``
+    (dask.distributed), jobs sent in chunks of up to 8 (fewer when there are few jobs per
+    worker)."""
     try:
         from distributed import Client, wait as dask_wait
     except ImportError:
@@ -179,7 +180,7 @@ def dask_cluster(todo: list[dict], scheduler: str) -> Iterator:
                              client.scheduler_info()["workers"].values()))
         size = max(1, min(8, len(todo) // (4 * workers)))
         chunks = [todo[i:i + size] for i in range(0, len(todo), size)]
-        for done in _windowed(chunks, lambda chunk: client.submit(run_jobs, chunk, pure=False),
+        for done in _windowed(chunks, lambda chunk: client.submit(run_jobs, chunk, fn, pure=False),
                               lambda futures: dask_wait(futures, return_when="FIRST_COMPLETED").done,
                               lambda future: future.result(), 3 * workers):
             yield from done
@@ -300,4 +301,5 @@ def summary_rows(rows: Iterable[dict]) -> list[dict]:
     return out
 
 
-__all__ = ["check_scheduler", "jobs", "run_job", "run_key", "run_sweep", "summary_rows"]
+__all__ = ["check_scheduler", "dask_cluster", "jobs", "local_pool", "run_job", "run_key",
+           "run_sweep", "serial", "summary_rows"]
