@@ -2,7 +2,7 @@ name: unicycle_clutter
 description: "unicycle: through four obstacles (two pillars, a crate, a wall)"
 model: unicycle
 scene: ../scenes/unicycle_clutter.yaml
-horizon: 6
+horizon: 8
 start: [0, 0, 0]
 goal: [3, 0, 0]
 constraints:

@@ -22,6 +22,7 @@ out by its path point (planar) or its point in space, as a point.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -203,6 +204,38 @@ def _hull(body: Mapping, model, where: str) -> Hull:
                 (ca.vertcat(ca.cos(h), ca.sin(h)), ca.vertcat(-ca.sin(h), ca.cos(h))))
 
 
+OUTLINE_POINTS = 24
+"""Points of a circle's outline in a drawing."""
+
+
+@lru_cache(maxsize=32)
+def outline_function(model) -> ca.Function | None:
+    """q -> the outline (2, k) of each planar body of the model (a box's corners, a circle
+    as a polygon, a capsule's segment), for drawings; None without planar bodies."""
+    outlines = []
+    for name, body in model.bodies.items():
+        hull = _hull({k: model.substitute_parameters(v) if isinstance(v, ca.SX) else v
+                      for k, v in body.items()}, model, name)
+        if hull.dimension != 2:
+            continue
+        if len(hull.points) == 1:
+            turns = np.linspace(0, 2 * np.pi, OUTLINE_POINTS, endpoint=False)
+            ring = np.vstack([np.cos(turns), np.sin(turns)])
+            outlines.append(ca.repmat(hull.points[0], 1, OUTLINE_POINTS) + hull.radius * ring)
+        else:
+            outlines.append(ca.horzcat(*hull.points))
+    return ca.Function("outlines", [model.q], outlines) if outlines else None
+
+
+def body_outlines(model, q) -> list[np.ndarray]:
+    """The outlines of :func:`outline_function` at ``q``."""
+    fn = outline_function(model) if model.bodies else None
+    if fn is None:
+        return []
+    out = fn(q)
+    return [np.array(o) for o in (out if isinstance(out, tuple) else [out])]
+
+
 def scene_constraints(scene: Scene, model, where: str = "scene") -> list[tuple]:
     """One (name, smooth g, exact g, obstacle) per pair of an obstacle and a body, name
     ``OBSTACLE/BODY``; g in the model's states."""
@@ -221,4 +254,5 @@ def scene_constraints(scene: Scene, model, where: str = "scene") -> list[tuple]:
     return out
 
 
-__all__ = ["Obstacle", "Scene", "body_hulls", "read_scene", "scene_constraints"]
+__all__ = ["Obstacle", "Scene", "body_hulls", "body_outlines", "read_scene",
+           "scene_constraints"]

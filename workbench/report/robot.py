@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from . import robot3d
+from ..problem.scene import body_outlines
 from .style import _line, _panel_axes, _plotted, _results, keep_out_zones
 
 
@@ -54,7 +55,8 @@ def polylines(model, q, inertial: bool = True) -> list[tuple[np.ndarray, bool]]:
     out = model.drawing_function(q)
     out = [out] if len(model.drawing) == 1 else list(out)
     by = angle(model, q) if inertial else 0.0
-    return [(turn(np.array(o), by), model.drawing[name][1]) for o, name in zip(out, model.drawing)]
+    drawn = [(turn(np.array(o), by), model.drawing[name][1]) for o, name in zip(out, model.drawing)]
+    return drawn + [(turn(o, by), o.shape[1] > 2) for o in body_outlines(model, q)]   # bodies
 
 
 def plane_labels(model) -> tuple[str, str]:
