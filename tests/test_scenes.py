@@ -330,3 +330,45 @@ def test_a_model_without_bodies_keeps_its_path_point_out():
     assert c.name == "o/x/y"
     g = ca.Function("g", [problem.model.q], [c.exact])
     assert float(g([5, 2, 7])) == pytest.approx(2.0, abs=1e-14)
+
+
+def test_a_spatial_scene_keeps_an_arms_end_effector_out_of_a_sphere():
+    """space_arm3 declares no bodies: a spatial scene's sphere keeps its point in space
+    out; the exact clearance is |p - c| - r where the keep-out sphere of the same centre
+    and radius gives |p - c|^2 - r^2 (the same zone, both written independently)."""
+    data = yaml.safe_load((ROOT / "problems" / "spatial" / "keep_out_arm3.yaml").read_text())
+    centre, r = [0.456, 0.006, -0.064], 0.1
+    data["scene"] = {"obstacles": [{"name": "antenna", "sphere": {"center": centre,
+                                                                   "radius": r}}]}
+    problem = problem_from_dict(data, base_dir=ROOT / "problems" / "spatial")
+    old, new = problem.constraints.path
+    assert new.name == "antenna/x_e/y_e/z_e"
+    model = problem.model
+    g = ca.Function("g", [model.q], [old.expr, new.exact, new.expr])
+    rng = np.random.default_rng(4)
+    joints = np.array([0, 0, 0, 0, 1, 1, 1])            # the arm's joints moved at random
+    for q in [problem.q0, problem.qd] + [problem.q0 + rng.normal(0, 0.5, 7) * joints
+                                          for _ in range(5)]:
+        squared, exact, smooth = (float(x) for x in g(q))
+        assert exact == pytest.approx(np.sqrt(squared + r ** 2) - r, abs=1e-12)
+        assert smooth == pytest.approx(squared, abs=1e-12)
+
+
+def test_capsule_links_in_space_against_a_sphere(tmp_path):
+    """A model file whose link is a capsule from the origin to (cos a, sin a, b) of radius
+    0.05, against a sphere of radius 0.2 at (2, 0, 0): at a = b = 0 the link's end is 1
+    from the centre (clearance 0.75); at a = pi/2 the nearest point is the origin (2 -
+    0.25)."""
+    (tmp_path / "link.yaml").write_text(
+        "name: link\nstates: [a, b]\ncontrols: [da, db]\n"
+        "affine: {G: {da: [1, 0], db: [0, 1]}}\n"
+        "bodies:\n  link: {capsule: {points: [[0, 0, 0], [cos(a), sin(a), b]], radius: 0.05}}\n")
+    problem = problem_from_dict({"model": {"file": "link.yaml"}, "horizon": 1, "start": [0, 0],
+                                 "goal": [1, 0], "scene": {"obstacles": [
+                                     {"name": "s", "sphere": {"center": [2, 0, 0], "radius": 0.2}}]}},
+                                base_dir=tmp_path)
+    (c,) = problem.constraints.path
+    g = ca.Function("g", [problem.model.q], [c.exact, c.expr])
+    assert float(g([0, 0])[0]) == pytest.approx(0.75, abs=1e-14)
+    assert float(g([np.pi / 2, 0])[0]) == pytest.approx(1.75, abs=1e-14)
+    assert float(g([np.pi / 2, 0])[1]) == pytest.approx(4 - 0.25 ** 2, abs=1e-14)
