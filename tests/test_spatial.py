@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import yaml
 from scipy.integrate import solve_ivp
 
 from workbench import ProblemError, Status, load_problem, problem_from_dict, solve
@@ -168,11 +169,40 @@ def test_ipopt_reorients_the_spacecraft_with_the_joints_back():
     assert not any("Gramian" in w for w in r.warnings)     # (12) on the attitude's tangent
 
 
-def test_the_lji_and_the_sinusoid_say_they_do_not_apply():
+def test_the_sinusoid_says_it_does_not_apply():
     pb = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
-    for name in ("lji", "lji_energy", "sinusoid"):
-        r = solve(pb, name)
-        assert r.status is Status.NOT_APPLICABLE and r.message
+    r = solve(pb, "sinusoid")
+    assert r.status is Status.NOT_APPLICABLE and "declares no feedback" in r.message
+
+
+def test_the_lji_reorients_the_spacecraft_in_the_lie_algebra():
+    """The LJI on the goal residual (joints, vec(qd* (x) q)): reorient_arm3 (its joint
+    limits as constraints) verified by the driver; an integration of the plan's joint rates
+    independent of nhplan's model reaches the goal attitude, the joints come back, the
+    quaternion stays unit, and each step's Gramian E W E^T had full rank n - 1."""
+    pb = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
+    r = solve(pb, "lji", {"N": 20, "verbose": False}, yardstick=False)
+    assert r.success and r.endpoint_error <= pb.tolerance, r.message
+    reached = pinocchio_attitude(ROBOTS / "space_arm3.urdf", pb.q0, r.control, pb.T)
+    angle, _ = rotation_between(pb.qd[:4], reached)
+    assert angle < 1e-6
+    q = r.verification.q
+    np.testing.assert_allclose(q[-1, 4:], pb.q0[4:], atol=1e-8)
+    assert np.abs(np.linalg.norm(q[:, :4], axis=1) - 1).max() < 1e-10
+    assert not any("Gramian" in w for w in r.warnings)
+
+
+def test_lji_energy_finds_ipopts_minimum_energy_reorientation():
+    """Without joint limits (the LJI's free homotopy and its null-space energy descent),
+    lji_energy's verified energy is ipopt's on the same task within 2 %."""
+    data = yaml.safe_load((ROOT / "problems" / "spatial" / "reorient_arm3.yaml").read_text())
+    pb = problem_from_dict({**data, "constraints": {"joint_limits": False}})
+    lji = solve(pb, "lji_energy", {"N": 20, "verbose": False}, yardstick=False)
+    ipopt = solve(pb, "ipopt", {"N": 25, "ipopt": {"hessian_approximation": "limited-memory"}},
+                  yardstick=False)
+    assert lji.success and ipopt.success, (lji.message, ipopt.message)
+    assert lji.verification.energy == pytest.approx(ipopt.verification.energy, rel=0.02)
+    assert np.abs(np.linalg.norm(lji.verification.q[:, :4], axis=1) - 1).max() < 1e-10
 
 
 def test_a_start_quaternion_off_the_unit_sphere_is_refused():

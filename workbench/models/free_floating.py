@@ -30,7 +30,8 @@ import casadi as ca
 import numpy as np
 
 from .base import ControlAffineSystem, parameter_symbols, symbols
-from .spatial import attitude_angle, axis_angle, quaternion_matrix, quaternion_rate, skew
+from .spatial import (attitude_angle, axis_angle, from_matrix, quaternion_matrix,
+                      quaternion_product, quaternion_rate, skew)
 
 QUATERNION = ("qw", "qx", "qy", "qz")
 
@@ -111,6 +112,7 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
 
     # kinematics in the base frame
     R = {base.name: ca.SX.eye(3)}
+    turn = {base.name: ca.DM([1, 0, 0, 0])}  # each link's attitude in the base, a quaternion
     pos = {base.name: ca.SX.zeros(3)}
     Jw = {base.name: ca.SX.zeros(3, k)}
     joint_at = {}
@@ -121,6 +123,9 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
         joint_at[j.child] = pos[j.parent] + ca.mtimes(Rp, ca.DM(j.origin[:3, 3]))
         pos[j.child] = joint_at[j.child]
         R[j.child] = ca.mtimes(ca.mtimes(Rp, R0), axis_angle(axis, theta[i]))
+        half = ca.vertcat(ca.cos(theta[i] / 2), ca.sin(theta[i] / 2) * axis)
+        turn[j.child] = quaternion_product(
+            quaternion_product(turn[j.parent], ca.DM(from_matrix(j.origin[:3, :3]))), half)
         Jw[j.child] = ca.horzcat(Jw[j.parent][:, :i], ca.mtimes(ca.mtimes(Rp, R0), axis),
                                  Jw[j.parent][:, i + 1:])
     total = sum(mass[n] for n in links)
@@ -144,10 +149,11 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
     # outputs in the inertial frame, the centre of mass at the origin
     frames = dict(frames or {})
     ee_link, ee_point = end_effector
+    ee_turn = ca.DM([1, 0, 0, 0])
     if ee_link in frames:
         host, pose = frames[ee_link]
         ee_point = pose[:3, :3] @ np.asarray(ee_point, float) + pose[:3, 3]
-        ee_link = host
+        ee_link, ee_turn = host, ca.DM(from_matrix(pose[:3, :3]))
     tip = pos[ee_link] + ca.mtimes(R[ee_link], ca.DM(np.asarray(ee_point, float)))
     r_base = -ca.mtimes(Ra, pbar)
     r_tip = ca.mtimes(Ra, tip - pbar)
@@ -170,7 +176,10 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
         parameter_values=values, description=description, outputs=outputs,
         signs={masses[n]: "positive" for n in massive}, units=units, angles=tuple(names),
         roles={"path": ("x_e", "z_e"), "orientation": "attitude",
-               "point": ("x_e", "y_e", "z_e")}, drawing=drawing, drawing_3d=drawing_3d,
+               "point": ("x_e", "y_e", "z_e"),
+               "tip_orientation": quaternion_product(att, quaternion_product(turn[ee_link],
+                                                                             ee_turn))},
+        drawing=drawing, drawing_3d=drawing_3d,
         source=source, quaternion=(0, 1, 2, 3))
 
 

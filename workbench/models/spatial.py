@@ -97,3 +97,23 @@ def from_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     q = np.array(ca.DM(quaternion_product(half([0, 0, 1], yaw), quaternion_product(
         half([0, 1, 0], pitch), half([1, 0, 0], roll))))).ravel()
     return q
+
+
+def from_matrix(R) -> np.ndarray:
+    """The unit quaternion (w, x, y, z), w >= 0, of a rotation matrix (Shepperd's method:
+    from the largest of the four squared components, so it is accurate for every angle)."""
+    R = np.asarray(R, float)
+    squares = np.array([1 + np.trace(R), 1 + R[0, 0] - R[1, 1] - R[2, 2],
+                        1 - R[0, 0] + R[1, 1] - R[2, 2], 1 - R[0, 0] - R[1, 1] + R[2, 2]])
+    k = int(np.argmax(squares))
+    s = 2 * np.sqrt(squares[k])
+    cross = (R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1])
+    if k == 0:
+        q = np.array([s / 4, cross[0] / s, cross[1] / s, cross[2] / s])
+    elif k == 1:
+        q = np.array([cross[0] / s, s / 4, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s])
+    elif k == 2:
+        q = np.array([cross[1] / s, (R[0, 1] + R[1, 0]) / s, s / 4, (R[1, 2] + R[2, 1]) / s])
+    else:
+        q = np.array([cross[2] / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4])
+    return q if q[0] >= 0 else -q

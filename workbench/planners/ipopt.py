@@ -295,11 +295,12 @@ class IpoptPlanner(Planner):
 
     @classmethod
     def build_key(cls, problem, settings):
-        """The NLP depends on the model, T, the settings and the constraints; start and goal
-        are bounds, given at each solve."""
+        """The NLP depends on the model, T, the settings, the constraints and what the goal
+        is made of (a state, the parts of a pose); the start and the goal's numbers are
+        bounds or parameters, given at each solve."""
         return (problem.model, problem.T, settings_key(settings),
                 settings_key(problem.echo.get("constraints")), problem.objective,
-                problem.free_horizon)
+                problem.free_horizon, problem.goal.structure)
 
     def build(self) -> None:
         s, model, pb = self.settings, self.problem.model, self.problem
@@ -348,9 +349,9 @@ class IpoptPlanner(Planner):
         if self.free:
             w = ca.vertcat(w, T)
         nlp = {"x": w, "f": cost, "g": g}
-        if model.quaternion is not None:     # the goal up to the quaternion's sign
-            goal = ca.MX.sym("qd", n)
-            end = model.goal_residual(X[:, -1], goal)
+        if not pb.goal.identity:     # the goal's residual: up to the quaternion's sign, a pose
+            goal = ca.MX.sym("goal", pb.goal.parameters.size)
+            end = pb.goal.residual_function(X[:, -1], goal)
             nlp.update(g=ca.vertcat(g, end), p=goal)
             self.lbg = np.concatenate([self.lbg, np.zeros(end.numel())])
             self.ubg = np.concatenate([self.ubg, np.zeros(end.numel())])
@@ -466,7 +467,7 @@ class IpoptPlanner(Planner):
         xlo = np.full((n, N + 1), -np.inf)
         xhi = np.full((n, N + 1), np.inf)
         xlo[:, 0] = xhi[:, 0] = pb.q0
-        if model.quaternion is None:         # else the goal residual's rows hold it
+        if pb.goal.identity:                 # else the goal residual's rows hold it
             xlo[:, -1] = xhi[:, -1] = pb.qd
         ulo = np.full((m * (d + 1), N), -np.inf)
         uhi = np.full((m * (d + 1), N), np.inf)
@@ -564,7 +565,7 @@ class IpoptPlanner(Planner):
                  f"{self.lbg.size} constraints; {back} iterating from {origin}")
         lbg = self.lbg.copy()
         lbg[self._state_rows] = self.margin
-        extra = {} if pb.model.quaternion is None else {"p": pb.qd}
+        extra = {} if pb.goal.identity else {"p": pb.goal.parameters}
         x0, lbx, ubx, ubg = self.initial_guess(control), self.lbx, self.ubx, self.ubg
         if self.fatrop:              # stage by stage (the gap rows' bounds are zero)
             x0, lbx, ubx = (_scatter(v, self._order) for v in (x0, lbx, ubx))
@@ -593,7 +594,7 @@ class IpoptPlanner(Planner):
         self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations from {origin}, "
                  f"objective {float(sol['f']):.6e}" + (f", T = {T:.6g}" if self.free else ""))
         return PlanOutcome(status, message, control, int(stats.get("iter_count", 0)), history,
-                           float(model.goal_error(x_end, pb.qd)), {"initial_guess": origin},
+                           pb.goal.error(x_end), {"initial_guess": origin},
                            T if self.free else None)
 
     def _fatrop_status(self, stats: dict, violation: float):

@@ -25,6 +25,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from . import constraints as constraint_files
+from .goal import Goal, is_pose_goal, pose_goal, state_goal
 from .objective import Horizon, Objective, horizon_from, objective_from
 from ..dynamics import controls
 from ..dynamics.control_files import default_initial_control, from_description
@@ -53,9 +54,13 @@ class Problem:
     model : ControlAffineSystem
     T : float
     q0, qd : ndarray, shape (n,)
+        The start and the goal state; for a pose goal, qd is one state that meets it, the
+        nearest to the start (:mod:`workbench.problem.goal`).
+    goal : Goal
+        What q(T) must meet: its residual, Jacobian and the error the tolerance bounds.
     initial_control : Control
     tolerance : float
-        A plan is accepted when the verified |q(T) - qd| (Euclidean) is at most this.
+        A plan is accepted when the verified ``goal.error(q(T))`` is at most this.
     rank_tolerance : float
         Relative singular-value threshold for the Gram-matrix rank verdict.
     solver : str
@@ -90,6 +95,13 @@ class Problem:
     constraints: constraint_files.Constraints = field(default_factory=constraint_files.Constraints)
     objective: Objective = field(default_factory=Objective)
     free_horizon: Horizon | None = None
+    goal: Goal | None = None
+
+    def __post_init__(self):
+        if self.goal is None:                    # a Problem built in Python: a state goal
+            object.__setattr__(self, "goal", state_goal(self.model, self.qd))
+        elif self.goal.model is not self.model:  # dataclasses.replace with another model
+            object.__setattr__(self, "goal", self.goal.on(self.model))
 
     @property
     def horizon(self) -> Horizon:
@@ -176,9 +188,18 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     horizon = horizon_from(data["horizon"])
     T = horizon.initial
     q0 = np.array(vector(data["start"], model.n, "start", f"({', '.join(model.state_names)})"))
-    qd = np.array(vector(data["goal"], model.n, "goal", f"({', '.join(model.state_names)})"))
     if model.quaternion is not None:
-        q0, qd = _unit_attitude(q0, model, "start"), _unit_attitude(qd, model, "goal")
+        q0 = _unit_attitude(q0, model, "start")
+    if is_pose_goal(data["goal"]):
+        goal = pose_goal(data["goal"], model, q0)
+    else:
+        qd = np.array(vector(data["goal"], model.n, "goal",
+                             f"({', '.join(model.state_names)}), or for a spatial robot a "
+                             f"mapping (end_effector, attitude, joints)"))
+        if model.quaternion is not None:
+            qd = _unit_attitude(qd, model, "goal")
+        goal = state_goal(model, qd)
+    qd = goal.state
     for key, q in (("start", q0), ("goal", qd)):      # before anything simulates from them
         reason = outside_domain(model, q)
         if reason:
@@ -199,7 +220,7 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     objective = objective_from(data.get("objective"), model, horizon)
     return Problem(str(data.get("name", default_name)), str(data.get("description", "")),
                    model, T, q0, qd, u0, tol, rank_tol, solver, per_planner, dict(data),
-                   base_dir, cons, objective, horizon if horizon.free else None)
+                   base_dir, cons, objective, horizon if horizon.free else None, goal)
 
 
 def _short(v: np.ndarray) -> str:

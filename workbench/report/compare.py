@@ -71,8 +71,10 @@ def columns(model, constrained=False, problem=None) -> list[tuple[str, str]]:
     """(key, label) of the table's columns; the orientation and path columns appear for
     models that declare those roles, labelled with the model's own names; the objective
     and the chosen T where ``problem`` states another objective or a free horizon."""
+    pose = problem is not None and problem.goal.kind == "pose"
     cols = [("planner", "planner"), ("status", "status"),
-            ("verified_endpoint_error", "verified |q(T) − qd|"),
+            ("verified_endpoint_error", "verified error to the pose" if pose
+             else "verified |q(T) − qd|"),
             ("control_energy", "control energy ∫|u|² dt"),
             ("state_energy", "state energy ∫|q̇|² dt")]
     if problem is not None and not problem.objective.is_default:

@@ -34,7 +34,8 @@ def plan_warnings(result) -> list[str]:
     if v is None:
         return []
     model, out = pb.model, []
-    for name in model.angles:
+    fixed = model.angles if pb.goal.kind == "state" else tuple(pb.goal.parts.get("joints", ()))
+    for name in fixed:                  # the angles the goal fixes (a pose leaves joints free)
         i = model.state_index(name)
         travel = float(np.sum(np.abs(np.diff(v.q[:, i]))))
         apart = abs(pb.qd[i] - pb.q0[i])
@@ -67,9 +68,14 @@ def plan_warnings(result) -> list[str]:
 
 
 def gramian_condition(result) -> float:
-    """Condition number of the Gramian (12) along the plan, from the re-simulation."""
-    v = result.verification
-    W = tangent_gramian(result.problem.model, v.gramian, qT=v.q[-1])
+    """Condition number of the Gramian (12) along the plan, from the re-simulation, on the
+    variations that move the goal's residual."""
+    v, goal = result.verification, result.problem.goal
+    if goal.kind == "state":
+        W = tangent_gramian(result.problem.model, v.gramian, qT=v.q[-1])
+    else:                                    # E W E^T, E the pose residual's Jacobian
+        E = goal.tangent(v.q[-1])
+        W = E @ v.gramian @ E.T
     s = np.linalg.svd(W, compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else np.inf
 

@@ -91,7 +91,7 @@ def verify(problem: "Problem", control: Control, samples: int | None = None) -> 
     q = x[:, :n]
     W = x[-1, n + 2:].reshape(n, n, order="F")
     u = control(t)
-    err = float(model.goal_error(q[-1], problem.qd))
+    err = problem.goal.error(q[-1])
     length = float(x[-1, model.n + 1]) if "path" in model.roles else None
     cons = problem.constraints
     found = constraint_margins(cons, model, control, t, q, samples, cons.tolerance)

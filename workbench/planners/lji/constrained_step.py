@@ -159,7 +159,7 @@ class ConstrainedStep:
         floor = self.margin - (1.0 - gamma) * np.maximum(0.0, self.margin - g)
         reach = np.sqrt(np.einsum("ru,u,ru->r", G, 1.0 / self.w, G)) * radius
         keep = g - floor <= reach
-        n, nz = self.model.n, self.nu
+        n, nz = len(e), self.nu          # the end point's rows: n, or a goal residual's
         lbx, ubx = np.full(nz, -np.inf), np.full(nz, np.inf)
         general = np.ones(len(g), dtype=bool)
         if self.box:             # the control rows as bounds on z (the last rows of g, G)

@@ -6,7 +6,12 @@ that reaches xi(T) = w while minimising the Lagrange objective (15)
 
     1/2 int [xi; v]^T [[Q, S], [S^T, R]] [xi; v] dt
 
-in the variational system (6)-(7).  Two formulations:
+in the variational system (6)-(7).  With a goal residual r (a pose, an attitude
+quaternion: :mod:`workbench.problem.goal`) the end-point condition is E xi(T) = w instead,
+E = dr/dq at q(T) (n_r x n) and w in the residual's Lie-algebra coordinates, so the
+Jacobian E dq(T)/du has full rank n_r at a regular control where dq(T)/du itself has
+rank n - 1 on the quaternion's sphere; E = None is E = I, the same numbers as before.
+Two formulations:
 
 * :class:`DiscreteInverse`: the exact minimiser of the discretised objective (node
   quadrature) subject to the discrete variational equations, from the sparse
@@ -60,6 +65,12 @@ def _omega(Q, S, R):
     return np.concatenate([top, bottom], axis=-2)
 
 
+def residual_rows(J: np.ndarray, E: np.ndarray | None) -> np.ndarray:
+    """The discrete Jacobian in residual coordinates, E J (shape (n_r, N, d m)); J itself
+    for E = None."""
+    return J if E is None else np.einsum("ra,akc->rkc", E, J)
+
+
 def discrete_gram(cs: CollocatedSystem, J: np.ndarray) -> np.ndarray:
     """Gram matrix of the discrete Jacobian, J W^-1 J^T with W the node quadrature;
     it converges to (12) as N grows."""
@@ -73,19 +84,22 @@ class DiscreteKKT:
     """The banded KKT system of the discrete inverse; its pattern is built once per grid.
 
     Unknowns per interval k: V_k (d m), lambda_{k+1} (n), xi_{k+1} (n); then the terminal
-    multiplier nu (n).  Stationarity and the discrete variational equations give
+    multiplier nu (n_r rows of the end-point condition, n without a residual).
+    Stationarity and the discrete variational equations give
 
         W_k [xi_k; V_k] - [Ax_k^T; Bu_k^T] lambda_{k+1} + [lambda_k; 0] = 0,
-        xi_{k+1} = Ax_k xi_k + Bu_k V_k,   xi_0 = 0,   xi_N - mu nu = w,
+        xi_{k+1} = Ax_k xi_k + Bu_k V_k,   xi_0 = 0,   E xi_N - mu nu = w,
+        lambda_N = E^T nu,
 
     with W_k the node-quadrature weight of (15) on interval k and mu the damping (the
     Levenberg-Marquardt form of a damped inverse; mu = 0 is the exact inverse).
     """
 
-    def __init__(self, N: int, n: int, dm: int):
+    def __init__(self, N: int, n: int, dm: int, rows: int | None = None):
         self.N, self.n, self.dm = N, n, dm
+        self.rows = n if rows is None else rows
         self.blk = dm + 2 * n
-        self.size = N * self.blk + n
+        self.size = N * self.blk + self.rows
         k = np.arange(N)
         v, lam, xi_next = k * self.blk, k * self.blk + dm, k * self.blk + dm + n
         xi = xi_next[:-1]                       # xi_k for k = 1..N-1 sits in block k-1
@@ -98,8 +112,8 @@ class DiscreteKKT:
             (xi, xi, (n, n), False),                    # W_xx, k >= 1
             (v[1:], xi, (dm, n), True),                 # W_vx, k >= 1
             (xi, lam[1:], (n, n), True),                # -Ax^T, k >= 1
-            (xi_next[-1:], nu, (n, n), True),           # I
-            (nu, nu, (n, n), False),                    # -mu I
+            (xi_next[-1:], nu, (n, self.rows), True),   # E^T (I)
+            (nu, nu, (self.rows, self.rows), False),    # -mu I
         ]
         rows, cols = [], []
         for r0, c0, (a, b), mirror in self.blocks:
@@ -118,18 +132,19 @@ class DiscreteKKT:
         self.linsol.sfact(probe)             # the symbolic analysis depends on the pattern only
 
     def solve(self, W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, w: np.ndarray,
-              damping: float) -> np.ndarray:
-        n = self.n
+              damping: float, E: np.ndarray | None = None) -> np.ndarray:
+        n, k = self.n, self.rows
+        terminal = np.eye(n) if E is None else np.asarray(E, float).T       # (n, n_r)
         eye = np.broadcast_to(np.eye(n), (self.N, n, n))
         values = [W[:, n:, n:], -np.swapaxes(Bu, 1, 2), eye, W[1:, :n, :n], W[1:, n:, :n],
-                  -np.swapaxes(Ax[1:], 1, 2), np.eye(n)[None], -damping * np.eye(n)[None]]
+                  -np.swapaxes(Ax[1:], 1, 2), terminal[None], -damping * np.eye(k)[None]]
         parts = []
         for (_, _, _, mirror), M in zip(self.blocks, values):
             parts += [M.ravel()] * (2 if mirror else 1)
         nz = np.concatenate(parts)[self.order]
         K = ca.DM(self.sparsity, nz)
         rhs = np.zeros(self.size)
-        rhs[-n:] = w
+        rhs[-k:] = w
         self.linsol.nfact(K)
         return np.array(self.linsol.solve(K, ca.DM(rhs))).ravel()
 
@@ -139,13 +154,18 @@ class DiscreteInverse:
 
     def __init__(self, cs: CollocatedSystem):
         self.cs = cs
-        self.kkt = DiscreteKKT(cs.N, cs.model.n, cs.scheme.degree * cs.model.m)
+        self.kkts = {}                       # rows of the end-point condition -> KKT
 
-    def __call__(self, lin: dict, Qn, Sn, Rn, w: np.ndarray, damping: float = 0.0) -> Variation:
-        return _discrete(self.cs, self.kkt, lin, Qn, Sn, Rn, w, damping)
+    def __call__(self, lin: dict, Qn, Sn, Rn, w: np.ndarray, damping: float = 0.0,
+                 E: np.ndarray | None = None) -> Variation:
+        rows = None if E is None else E.shape[0]
+        if rows not in self.kkts:
+            cs = self.cs
+            self.kkts[rows] = DiscreteKKT(cs.N, cs.model.n, cs.scheme.degree * cs.model.m, rows)
+        return _discrete(self.cs, self.kkts[rows], lin, Qn, Sn, Rn, w, damping, E)
 
 
-def _discrete(cs, kkt, lin, Qn, Sn, Rn, w, damping) -> Variation:
+def _discrete(cs, kkt, lin, Qn, Sn, Rn, w, damping, E=None) -> Variation:
     N, d, n, m = cs.N, cs.scheme.degree, cs.model.n, cs.model.m
     dm = d * m
     Om = _omega(Qn, Sn, Rn)                                        # (N, d, n+m, n+m)
@@ -156,13 +176,13 @@ def _discrete(cs, kkt, lin, Qn, Sn, Rn, w, damping) -> Variation:
         L[:, j, n:, n + j * m:n + (j + 1) * m] = np.eye(m)
     Lt = np.swapaxes(L, -1, -2)
     W = np.einsum("j,kjab->kab", cs.h * cs.scheme.weights, Lt @ Om @ L)
-    z = kkt.solve(W, lin["Ax"], lin["Bu"], w, damping)
+    z = kkt.solve(W, lin["Ax"], lin["Bu"], w, damping, E)
     sol = z[:N * kkt.blk].reshape(N, kkt.blk)
     V = sol[:, :dm]
     xi = np.vstack([np.zeros(n), sol[:-1, dm + n:]])               # xi_0..xi_{N-1}
     y = np.concatenate([xi, V], axis=1)
     objective = 0.5 * float(np.einsum("ka,kab,kb->", y, W, y))
-    J = cs.jacobian_rows(lin)
+    J = residual_rows(cs.jacobian_rows(lin), E)
     s = np.linalg.svd(discrete_gram(cs, J), compute_uv=False)
     return Variation(V.reshape(N, d, m), objective, s, _condition(s))
 
@@ -173,11 +193,16 @@ class PmpInverse:
     def __init__(self, cs: CollocatedSystem):
         self.cs = cs
 
-    def __call__(self, lin: dict, Qn, Sn, Rn, w: np.ndarray, damping: float = 0.0) -> Variation:
-        return _pmp(self.cs, lin, Qn, Sn, Rn, w, damping)
+    def __call__(self, lin: dict, Qn, Sn, Rn, w: np.ndarray, damping: float = 0.0,
+                 E: np.ndarray | None = None) -> Variation:
+        return _pmp(self.cs, lin, Qn, Sn, Rn, w, damping, E)
 
 
-def _pmp(cs, lin, Qn, Sn, Rn, w, damping) -> Variation:
+def _pmp(cs, lin, Qn, Sn, Rn, w, damping, E=None) -> Variation:
+    """(16) with psi0 from phi12(T) psi0 = w (a goal residual, E, is refused by the
+    planner's settings check: on the quaternion's sphere phi12(T) has rank n - 1)."""
+    if E is not None:
+        raise ValueError("the pmp formulation takes state goals of models without a quaternion")
     N, d, n = cs.N, cs.scheme.degree, cs.model.n
     A, B = lin["A"], lin["B"]
     Rinv = np.linalg.inv(Rn)

@@ -42,7 +42,7 @@ import numpy as np
 from .collocation import CollocatedSystem, scheme
 from .constrained_step import ConstrainedStep
 from ...inputs.errors import ProblemError
-from .inverses import FORMULATIONS, INVERSES, weights
+from .inverses import FORMULATIONS, INVERSES, residual_rows, weights
 from ...dynamics import controls
 from ...dynamics.control_files import from_description
 from ...verification.verify import violations
@@ -146,10 +146,6 @@ class LJIPlanner(Planner):
 
     @classmethod
     def applies(cls, problem) -> str | None:
-        if problem.model.quaternion is not None:
-            return ("the LJI drives the end point in coordinates, and an attitude quaternion's "
-                    "four lie on the unit sphere, where the Jacobian's Gramian (12) has rank "
-                    "n - 1; plan spatial robots with ipopt")
         if problem.constraints.path_length is not None:
             return ("the LJI does not honour a path-length budget (an integral constraint); "
                     "plan with ipopt")
@@ -158,6 +154,10 @@ class LJIPlanner(Planner):
     @classmethod
     def check_settings(cls, settings: dict, problem, where: str) -> None:
         cls._initial_control(settings, problem, where)
+        if settings["formulation"] == "pmp" and not problem.goal.identity:
+            raise ProblemError(f"{where}.formulation: pmp solves phi12(T) psi0 = w in the "
+                               f"state's coordinates, and this goal is a residual (an attitude "
+                               f"quaternion or a pose); use formulation: discrete")
         if settings["inverse"] == "custom":
             _check_custom(settings, problem.model.n, problem.model.m, where)
         elif any(settings[k] is not None for k in ("Q", "S", "R")):
@@ -193,20 +193,35 @@ class LJIPlanner(Planner):
             self._grids[N] = (cs, FORMULATIONS[s["formulation"]](cs))
         return self._grids[N]
 
-    def _variation(self, lin, e):
+    def _variation(self, lin, e, E=None):
+        """The control variation of (18) that moves the end point's residual by e (E its
+        Jacobian dr/dq at q(T), None for r = q - qd)."""
         Q, S, R = weights(self.settings["inverse"], lin["A"], lin["B"], self.custom)
-        return self.inverse(lin, Q, S, R, e, self.settings["damping"])
+        return self.inverse(lin, Q, S, R, e, self.settings["damping"], E)
 
-    def _null_part(self, lin, U):
+    def _end(self, x_end):
+        """The end point's error e and the residual's Jacobian E at q(T): e = q(T) - qd and
+        E = None for a state goal of a model without quaternion (the paper's (13)); else
+        e = r(q(T)), the goal residual in Lie-algebra coordinates, and E = dr/dq."""
+        goal = self.problem.goal
+        if goal.identity:
+            return x_end - self.problem.qd, None
+        return goal.residual(x_end), goal.jacobian(x_end)
+
+    def _reference(self) -> float:
+        """|r(q0)|: how far the start is from the goal (|qd - q0| for a state goal)."""
+        return float(np.linalg.norm(self._end(self.problem.q0)[0]))
+
+    def _null_part(self, lin, U, E=None):
         """P U = U - J+ J U, J+ the minimum-norm right inverse of the discrete Jacobian in
         the energy metric (the moore-penrose inverse on the node quadrature, R = diag(r)
         of the objective for the energy variant).  For the control itself, P u is the
         gradient of int u^T R u / 2 along the end-point constraint, in that metric."""
-        J = self.cs.jacobian_rows(lin)
+        J = residual_rows(self.cs.jacobian_rows(lin), E)
         JU = np.einsum("akc,kc->a", J, U.reshape(self.cs.N, -1))
         Q, S, R = weights("moore-penrose", lin["A"], lin["B"])
         R = R * self.cs.r[:, None]                     # the metric of int u^T R u dt
-        return U - self.inverse(lin, Q, S, R, JU, 0.0).V
+        return U - self.inverse(lin, Q, S, R, JU, 0.0, E).V
 
     def _norm(self, U) -> float:
         return float(np.sqrt(self.cs.energy(U)))
@@ -215,7 +230,7 @@ class LJIPlanner(Planner):
         """<a, b> in the energy metric (the node quadrature of int a^T R b dt)."""
         return self.cs.inner(a, b)
 
-    def _descent(self, lin, gradient):
+    def _descent(self, lin, gradient, E=None):
         """The quasi-Newton direction in the null space: L-BFGS (two-loop recursion, energy
         metric) on the pairs of the last steps, projected by P; plain P u without pairs."""
         q, alphas = gradient.copy(), []
@@ -229,7 +244,7 @@ class LJIPlanner(Planner):
         for (s_k, y_k), a in zip(self._pairs, reversed(alphas)):
             b = self._inner(y_k, q) / self._inner(y_k, s_k)
             q = q + (a - b) * s_k
-        return self._null_part(lin, q) if self._pairs else q
+        return self._null_part(lin, q, E) if self._pairs else q
 
     def _remember(self, U, gradient) -> None:
         """Store (s, y) = (change of u, change of the reduced gradient) when curvature > 0."""
@@ -277,9 +292,9 @@ class LJIPlanner(Planner):
         s, pb, cs = self.settings, self.problem, self.cs
         self._pairs, self._last = [], None          # quasi-Newton memory, per grid
         x, Z = cs.simulate(pb.q0, U)
-        e = x[-1] - pb.qd
+        e, E = self._end(x[-1])
         err0 = max(float(np.linalg.norm(e)), 1e-300)
-        reference = float(np.linalg.norm(pb.qd - pb.q0)) / np.sqrt(pb.T)
+        reference = self._reference() / np.sqrt(pb.T)
         status, message = Status.MAX_ITERATIONS, (
             f"|e| still above tol = {s['tol']:g} after {s['max_iter']} steps; raise max_iter")
         while True:
@@ -290,7 +305,7 @@ class LJIPlanner(Planner):
                 return (Status.DIVERGED, f"the end-point error grew to {err:.3e}; use a smaller "
                         f"step, or another initial control", U, used, err)
             lin = cs.linearise(x, Z, U)
-            null = self._null_part(lin, U) if s["energy_step"] else None
+            null = self._null_part(lin, U, E) if s["energy_step"] else None
             # the last POLISH steps of the budget only drive the error down
             descending = null is not None and used < s["max_iter"] - POLISH
             if null is not None:
@@ -310,7 +325,7 @@ class LJIPlanner(Planner):
             if used >= s["max_iter"]:
                 history.append(row)
                 return status, message, U, used, err
-            var = self._variation(lin, e)
+            var = self._variation(lin, e, E)
             row.update(objective=var.objective, condition=var.condition)
             if s["damping"] == 0 and var.singular_values[-1] <= pb.rank_tolerance * var.singular_values[0]:
                 history.append(row)
@@ -330,7 +345,7 @@ class LJIPlanner(Planner):
             while True:
                 U_new = U - step * var.V
                 x_new, Z_new = cs.simulate(pb.q0, U_new)
-                e_new = x_new[-1] - pb.qd
+                e_new, E_new = self._end(x_new[-1])
                 better = np.linalg.norm(e_new) < err
                 if not s["adaptive"] or better or step < 1e-6 or err <= s["tol"]:
                     break
@@ -342,15 +357,15 @@ class LJIPlanner(Planner):
                 return (Status.STALLED, f"no step down to {step:.1e} reduces |e| = {err:.3e}; "
                         f"try another initial_control or damping", U, used + 1, err)
             if descending:
-                U_new, x_new, Z_new, e_new, row["energy_step"] = self._energy_step(
-                    U_new, x_new, Z_new, e_new, self._descent(lin, null), err, lin)
+                U_new, x_new, Z_new, e_new, E_new, row["energy_step"] = self._energy_step(
+                    U_new, x_new, Z_new, e_new, E_new, self._descent(lin, null, E), err, lin, E)
             history.append(row)
             extra = (f"  {row['stationarity']:.2e} (eta {row.get('energy_step', 0):.3g})"
                      if null is not None else "")
             log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e} {var.objective:>24.6e} "
                 f"{var.condition:>13.3e} {step:>6.3g}{extra}")
             used += 1
-            U, x, Z, e = U_new, x_new, Z_new, e_new
+            U, x, Z, e, E = U_new, x_new, Z_new, e_new, E_new
 
     def _plan_constrained(self, log) -> PlanOutcome:
         """The constrained homotopy (:meth:`_constrained`) from the initial control and then,
@@ -427,7 +442,7 @@ class LJIPlanner(Planner):
         order of the average rate |qd - q0| / T, kept inside 90 % of the control bounds."""
         pb = self.problem
         rng = np.random.default_rng(seed)
-        scale = 2 * max(float(np.linalg.norm(pb.qd - pb.q0)) / pb.T, 0.01)
+        scale = 2 * max(self._reference() / pb.T, 0.01)
         limit = np.full(pb.model.m, np.inf)
         for name, (lo, hi) in pb.constraints.controls.items():
             limit[pb.model.control_names.index(name)] = 0.9 * min(abs(lo), abs(hi))
@@ -450,11 +465,11 @@ class LJIPlanner(Planner):
         stepper = ConstrainedStep(cs, pb.constraints, pb.model, margin)
         x, Z = cs.simulate(pb.q0, U)
         gamma = 1.0
-        reference = float(np.linalg.norm(pb.qd - pb.q0)) / np.sqrt(pb.T)
+        reference = self._reference() / np.sqrt(pb.T)
         viol = stepper.violation(U, x, Z)
         descended = False
         while True:
-            e = x[-1] - pb.qd
+            e, E = self._end(x[-1])
             err = float(np.linalg.norm(e))
             row = {"iteration": used, "N": cs.N, "error": err, "control_energy": cs.energy(U),
                    "violation": viol, "gamma": gamma}
@@ -480,13 +495,13 @@ class LJIPlanner(Planner):
                         f"{used} steps; raise max_iter", U, used, err)
             radius = s["trust"] * max(self._norm(U), reference)
             lin = cs.linearise(x, Z, U)
-            J, (g, G) = cs.jacobian_rows(lin), stepper.rows(U, x, Z, lin)
+            J, (g, G) = residual_rows(cs.jacobian_rows(lin), E), stepper.rows(U, x, Z, lin)
             while True:
                 dU, ok, rows, _ = stepper(g, G, J, e, gamma, radius)
                 if ok:
                     U_new = U + dU.reshape(U.shape)
                     x_new, Z_new = cs.simulate(pb.q0, U_new)
-                    err_new = float(np.linalg.norm(x_new[-1] - pb.qd))
+                    err_new = float(np.linalg.norm(self._end(x_new[-1])[0]))
                     viol_new = stepper.violation(U_new, x_new, Z_new)
                     if err_new + 10 * viol_new < err + 10 * viol:
                         break
@@ -513,13 +528,13 @@ class LJIPlanner(Planner):
         Returns the control, the steps used and a note on how the descent ended."""
         s, pb, cs = self.settings, self.problem, self.cs
         mu, start_energy = 1.0, cs.energy(U)
-        reference = float(np.linalg.norm(pb.qd - pb.q0)) / np.sqrt(pb.T)
+        reference = self._reference() / np.sqrt(pb.T)
         note = f"the energy descent ran out of steps (max_iter = {s['max_iter']})"
         while used < s["max_iter"] - POLISH:
-            e = x[-1] - pb.qd
+            e, E = self._end(x[-1])
             err, viol, energy = float(np.linalg.norm(e)), stepper.violation(U, x, Z), cs.energy(U)
             lin = cs.linearise(x, Z, U)
-            J, (g, G) = cs.jacobian_rows(lin), stepper.rows(U, x, Z, lin)
+            J, (g, G) = residual_rows(cs.jacobian_rows(lin), E), stepper.rows(U, x, Z, lin)
             radius = s["trust"] * max(self._norm(U), reference)
             dU, ok, rows, lam = stepper(g, G, J, e, 1.0, radius, U=U)
             if not ok:
@@ -539,7 +554,7 @@ class LJIPlanner(Planner):
             while alpha >= 1 / 64:
                 U_new = U + alpha * dU
                 x_new, Z_new = cs.simulate(pb.q0, U_new)
-                err_new = float(np.linalg.norm(x_new[-1] - pb.qd))
+                err_new = float(np.linalg.norm(self._end(x_new[-1])[0]))
                 viol_new = stepper.violation(U_new, x_new, Z_new)
                 if cs.energy(U_new) + mu * (err_new + viol_new) < merit:
                     break
@@ -556,7 +571,7 @@ class LJIPlanner(Planner):
                 f"energy step {alpha:.3g}")
         return U, used, (f"{note}; energy {start_energy:.6g} -> {cs.energy(U):.6g}")
 
-    def _energy_step(self, U, x, Z, e, null, err_before, lin):
+    def _energy_step(self, U, x, Z, e, E_end, null, err_before, lin, E):
         """U - eta d (d the descent direction, P u without curvature pairs) followed by a second-order correction (one step of (18) with the
         current Jacobian, which returns to the end-point constraint), eta halved from
         ``energy_step`` until the energy falls and |e| stays below the middle of the
@@ -564,20 +579,20 @@ class LJIPlanner(Planner):
         Newton-like step removes it quadratically."""
         s, pb, cs = self.settings, self.problem, self.cs
         err_after = float(np.linalg.norm(e))
-        newton_region = 1e-3 * max(1.0, float(np.linalg.norm(pb.qd - pb.q0)))
+        newton_region = 1e-3 * max(1.0, self._reference())
         allowed = max(0.5 * (err_before + err_after), newton_region)
         energy = cs.energy(U)
         eta = s["energy_step"]
         while eta >= 1 / 64:
             U_new = U - eta * null
             x_new, _ = cs.simulate(pb.q0, U_new)
-            U_new = U_new - self._variation(lin, x_new[-1] - pb.qd).V
+            U_new = U_new - self._variation(lin, self._end(x_new[-1])[0], E).V
             x_new, Z_new = cs.simulate(pb.q0, U_new)
-            e_new = x_new[-1] - pb.qd
+            e_new, E_new = self._end(x_new[-1])
             if cs.energy(U_new) < energy and np.linalg.norm(e_new) <= allowed:
-                return U_new, x_new, Z_new, e_new, eta
+                return U_new, x_new, Z_new, e_new, E_new, eta
             eta /= 2
-        return U, x, Z, e, 0.0
+        return U, x, Z, e, E_end, 0.0
 
 
 @register("lji_energy")
