@@ -363,9 +363,9 @@ def test_capsule_links_in_space_against_a_sphere(tmp_path):
         "name: link\nstates: [a, b]\ncontrols: [da, db]\n"
         "affine: {G: {da: [1, 0], db: [0, 1]}}\n"
         "bodies:\n  link: {capsule: {points: [[0, 0, 0], [cos(a), sin(a), b]], radius: 0.05}}\n")
+    sphere = {"name": "s", "sphere": {"center": [2, 0, 0], "radius": 0.2}}
     problem = problem_from_dict({"model": {"file": "link.yaml"}, "horizon": 1, "start": [0, 0],
-                                 "goal": [1, 0], "scene": {"obstacles": [
-                                     {"name": "s", "sphere": {"center": [2, 0, 0], "radius": 0.2}}]}},
+                                 "goal": [1, 0], "scene": {"obstacles": [sphere]}},
                                 base_dir=tmp_path)
     (c,) = problem.constraints.path
     g = ca.Function("g", [problem.model.q], [c.exact, c.expr])

@@ -62,7 +62,8 @@ from .feedback_files import declared_feedback
 from .formulas import Scope
 
 TOP_KEYS = ("name", "description", "states", "controls", "parameters", "named", "lagrangian",
-            "pfaffian", "affine", "domain", "limits", "outputs", "roles", "drawing", "bodies", "feedbacks")
+            "pfaffian", "affine", "domain", "limits", "outputs", "roles", "drawing", "bodies",
+            "feedbacks")
 DYNAMICS = ("lagrangian", "pfaffian", "affine")
 SIGNS = ("positive", "nonzero", "real")
 ROLES = ("path", "orientation")

@@ -165,9 +165,10 @@ def body_hulls(model, dimension: int, where: str) -> dict[str, Hull]:
         role = "path" if dimension == 2 else "point"
         names = model.roles.get(role)
         if names is None:
+            what = "path point" if dimension == 2 else "point in space"
             raise ProblemError(f"{where}: model {model.name} declares neither bodies (a model "
-                               f"file's bodies:) nor a {'path point' if dimension == 2 else 'point in space'} "
-                               f"(roles.{role}) to keep out of the obstacles")
+                               f"file's bodies:) nor a {what} (roles.{role}) to keep out of "
+                               f"the obstacles")
         symbols = {n: model.q[i] for i, n in enumerate(model.state_names)}
         symbols.update(model.outputs)
         point = ca.vertcat(*[model.substitute_parameters(ca.SX(symbols[n])) for n in names])
@@ -179,9 +180,10 @@ def body_hulls(model, dimension: int, where: str) -> dict[str, Hull]:
         size = {"circle": 2, "sphere": 3, "box": 2}.get(body["kind"])
         size = size or body["points"].shape[0]
         if size != dimension:
-            raise ProblemError(f"{where}: the model's body {name} is "
-                               f"{'planar' if size == 2 else 'in space'}, the scene's "
-                               f"obstacles are not; use a {'planar' if dimension == 2 else 'spatial'} scene")
+            kinds = {2: "planar", 3: "in space"}
+            raise ProblemError(f"{where}: the model's body {name} is {kinds[size]}, the "
+                               f"scene's obstacles are not; give "
+                               f"{'circles or polygons' if size == 2 else 'spheres'}")
         out[name] = _hull(body, model, f"{where}: the model's body {name}")
     return out
 
