@@ -121,6 +121,12 @@ def test_track_on_the_command_line(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "closed loop lowers the p95 end error" in printed and "sensitivity" in printed
     assert (out / "track.json").is_file() and (out / "figures" / "funnel.png").is_file()
+    import json
+    table = json.loads((out / "track.json").read_text())["table"]
+    page = (out / "report.html").read_text()
+    for loop in ("open", "closed"):      # the page shows the numbers the study stored
+        assert f"<td>{loop}</td><td>{table[loop]['median']:.3e}</td>" in page
+    assert page.count("data:image/png;base64,") == 2
 
 
 def test_the_receding_horizon_replans_and_reaches_the_goal_on_the_nominal_plant(paper):

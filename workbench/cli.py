@@ -266,14 +266,12 @@ def cmd_simulate(args) -> int:
 
 def cmd_track(args) -> int:
     """The plan on a perturbed plant, open and closed loop (sampled TV-LQR), Monte-Carlo."""
-    import json
     import numpy as np
     from .dynamics.control_files import from_result
     from .execution.closed_loop import Tracker, monte_carlo
     from .execution.lqr import parameter_sensitivity
     from .execution.perturbation import Perturbation, load_perturbation
     from .solve import load_problem, solve
-    from .storage.writing import output_errors, staged_folder, write_atomic
     _check_out(args.out)
     if args.draws is not None and not 1 <= args.draws <= 100000:
         raise InputError("--draws: a whole number from 1 to 100000")
@@ -332,33 +330,61 @@ def cmd_track(args) -> int:
         print(f"  {mode:<7}{row['median']:>11.3e}{row['p95']:>11.3e}{row['max']:>11.3e}"
               f"{100 * row['within_tolerance']:>11.0f}%{row['added_energy']:>14.3e}")
     ratio = study["table"]["open"]["p95"] / max(study["table"]["closed"]["p95"], 1e-300)
+    replans = [sum(r.replans[i] for r in study["closed"]) for i in (0, 1)]
+    diverged = {mode: sum(r.diverged for r in study[mode]) for mode in ("open", "closed")}
     print(f"  closed loop lowers the p95 end error {ratio:.1f} times" + (
-        f"; {tracker.replans} re-plans with {args.replan}, {tracker.replan_failures} without a "
-        f"verified plan (the current one kept)" if args.replan else ""))
+        f"; {replans[0]} re-plans with {args.replan}, {replans[1]} without a verified plan "
+        f"(the current one kept)" if args.replan else "") + "".join(
+        f"; {count} {mode}-loop runs diverged (error inf)" for mode, count in diverged.items()
+        if count))
     sensitivity = parameter_sensitivity(problem, control)
-    ranked = sorted(sensitivity.items(), key=lambda kv: -np.linalg.norm(kv[1]) *
-                    abs(model.parameter_values[kv[0]]))
+    ranked = sorted(((k, float(np.linalg.norm(v) * abs(model.parameter_values[k])))
+                     for k, v in sensitivity.items()), key=lambda kv: -kv[1])
     print("  sensitivity |dq(T)/dp| * |p| (the end point's change for a 100 % change of p): " +
-          ", ".join(f"{k} {np.linalg.norm(v) * abs(model.parameter_values[k]):.3g}"
-                    for k, v in ranked[:6]))
+          ", ".join(f"{k} {v:.3g}" for k, v in ranked[:6]))
     if args.out:
-        from .report import tracking
-        from .report.plots import save_figures
         data = {"problem": str(args.problem), "plan": source, "draws": draws,
                 "rate": args.rate, "weights": {"Q": args.q, "R": args.r, "Q_f": args.qf},
                 "estimate": list(estimate), "replan": args.replan,
                 "replan_every": args.replan_every if args.replan else 0,
-                "table": study["table"], "p95_ratio": ratio,
+                "table": study["table"], "p95_ratio": ratio, "replans": replans,
+                "diverged": diverged,
                 "sensitivity": {k: v.tolist() for k, v in sensitivity.items()},
                 "end_errors": {mode: [r.error for r in study[mode]] for mode in ("open", "closed")},
                 "estimated": [r.estimated for r in study["closed"]] if estimate else []}
-        with output_errors(), staged_folder(args.out, "track.json") as folder:
-            save_figures({"funnel": tracking.funnel(tracker, study),
-                          "end_errors": tracking.end_errors(study, problem.tolerance)},
-                         folder / "figures", ("png", "svg"))
-            write_atomic(folder / "track.json", json.dumps(data, indent=2) + "\n")
-        print(f"  wrote {args.out} (track.json, figures/funnel.png, figures/end_errors.png)")
+        _write_track(args, tracker, study, data, ranked, source)
     return EXIT_OK
+
+
+def _write_track(args, tracker, study: dict, data: dict, ranked: list, source: str) -> None:
+    """track --out: track.json, the funnel and the end-error histograms (PNG, SVG) and
+    report.html, written whole or not at all."""
+    import json
+    import sys
+    from .report import tracking
+    from .report.plots import save_figures
+    from .storage.writing import output_errors, staged_folder, write_atomic
+    with output_errors(), staged_folder(args.out, "track.json") as folder:
+        saved = save_figures({"funnel": tracking.funnel(tracker, study),
+                              "end_errors": tracking.end_errors(study,
+                                                                tracker.problem.tolerance)},
+                             folder / "figures", ("png", "svg"))
+        write_atomic(folder / "track.json", json.dumps(data, indent=2, allow_nan=True) + "\n")
+        lines = [f"{data['draws']} draws of {args.perturb or 'no perturbation'} on "
+                 f"{args.problem}, executing {source}: open loop, and closed loop under the "
+                 f"sampled TV-LQR at {args.rate:g} Hz (Q = {args.q:g} I, R = {args.r:g} I, "
+                 f"Q_f = {args.qf:g} I)"
+                 + (f", estimating {', '.join(data['estimate'])}" if data["estimate"] else "")
+                 + (f", re-planning with {args.replan} every {args.replan_every} samples"
+                    if args.replan else "") + ".",
+                 f"The closed loop lowers the p95 end error {data['p95_ratio']:.1f} times. "
+                 f"Every run is integrated by CVODES on the perturbed plant."]
+        pngs = {stem: paths["png"] for stem, paths in saved.items()}
+        command = "nhplan " + " ".join(sys.argv[1:]) if sys.argv[1:] else "nhplan track"
+        write_atomic(folder / "report.html", tracking.html_page(
+            str(args.problem), lines, data["table"], ranked, pngs, command))
+    print(f"  wrote {args.out} (track.json, report.html, figures/funnel.png, "
+          f"figures/end_errors.png)")
 
 
 def _estimated(given: str | None, model, perturbation) -> tuple[str, ...]:

@@ -30,7 +30,8 @@ class Run:
     """One execution: the end state, its error to the goal, the control energy, the states
     at the sample times (for funnels), and the parameters the closed loop estimated (name
     -> value at T; empty without an estimate); a run whose plant the integrator could not
-    follow (it blew up) has ``diverged``, error and energy inf."""
+    follow (it blew up) has ``diverged``, error and energy inf; ``replans``: the re-plans it
+    made and how many of them gave no verified plan."""
     end: np.ndarray
     error: float
     energy: float
@@ -39,6 +40,7 @@ class Run:
     estimated: dict = field(default_factory=dict)
     commands: list = field(default_factory=list)
     diverged: bool = False
+    replans: tuple[int, int] = (0, 0)
 
 
 @dataclass
@@ -115,6 +117,7 @@ class Tracker:
         x = np.concatenate([pb.q0 + offset, [0.0]])
         v_now = v_next = np.zeros(model.m)
         states, commands = [], []
+        before = (self.replans, self.replan_failures)
         estimate = Estimator(model, self.estimate, self.gains.scale, self.tol)
         estimating = closed and bool(self.estimate)
         command = np.zeros(model.m)
@@ -154,7 +157,7 @@ class Tracker:
                     x = np.array(F(x0=x, p=p)["xf"]).ravel()
                 except RuntimeError:          # CVODES gave up: the plant left every bound
                     return Run(np.full(model.n, np.nan), np.inf, np.inf, self.times,
-                               np.array(states), {}, commands, diverged=True)
+                               np.array(states), {}, commands, True, self._since(before))
                 if record:
                     commands.append((t0 + plan.start, t1 + plan.start, plan.control,
                                      plan.start, v_now.copy()))
@@ -166,7 +169,10 @@ class Tracker:
                    np.array(states), {} if believed is None else
                    {name: float(believed[i]) for name, i in zip(self.estimate,
                                                                 estimate.chosen)},
-                   commands)
+                   commands, False, self._since(before))
+
+    def _since(self, before: tuple[int, int]) -> tuple[int, int]:
+        return self.replans - before[0], self.replan_failures - before[1]
 
     def _replan(self, x: np.ndarray, b: int, plan: _Plan, estimate: np.ndarray) -> _Plan | None:
         """A plan from the measured state x at sample b to the goal, on the model with the

@@ -69,7 +69,7 @@ def run_draw(job: dict) -> list[dict]:
                      "loop": loop, "end_error": run.error, "energy": run.energy,
                      "record": {"end": run.end.tolist(), "states": run.q.tolist(),
                                 "drawn": drawn, "estimated": run.estimated,
-                                "diverged": run.diverged},
+                                "diverged": run.diverged, "replans": list(run.replans)},
                      "worker": f"{socket.gethostname()}:{os.getpid()}",
                      "finished": datetime.now(timezone.utc).isoformat(timespec="seconds")})
     return rows
@@ -82,7 +82,8 @@ def run_from_row(row: dict, times: np.ndarray) -> Run:
         np.full(len(record["end"]), np.nan)
     return Run(end, float(row["end_error"]), float(row["energy"]), times,
                np.array(record["states"], dtype=float), dict(record.get("estimated") or {}),
-               diverged=bool(record.get("diverged")))
+               diverged=bool(record.get("diverged")),
+               replans=tuple(int(k) for k in record.get("replans", (0, 0))))
 
 
 def run_study(tracker: Tracker, problem_file: str, reads: dict[str, str], control: dict,
