@@ -3,9 +3,12 @@
 Frames are drawn from the model's declared ``drawing`` at instants of the verified
 trajectory, in the inertial frame (:mod:`.robot`), with the trace of the ``path`` point,
 the start and the goal, and the problem's keep-out zones; a model with a path point but no
-drawing is shown as that point.  :func:`frames` is the one place the content of a frame is
-computed, for the GIF, the filmstrip and the tests.  The plans of one report share their
-axis limits (:func:`limits`), so that their animations can be compared side by side.
+drawing is shown as that point.  A model with a 3-D drawing (a spatial robot,
+:mod:`.robot3d`) is drawn in 3-D, with the trace of its ``point`` in space and its keep-out
+spheres, seen from ``view`` = (elevation, azimuth).  :func:`frames` is the one place the
+content of a frame is computed, for the GIF, the filmstrip and the tests.  The plans of
+one report share their axis limits (:func:`limits`), so that their animations can be
+compared side by side.
 """
 
 from __future__ import annotations

@@ -5,6 +5,8 @@ A drawing that does not move with the model's ``orientation`` state (the SRC's a
 URDF robots': arm links in the base frame, phi nowhere in it) is in the base frame; it is
 turned by that state about the origin, so that the base rotation shows.  A drawing that
 depends on it (the unicycle's body at heading theta) already is in the inertial frame.
+A model with a 3-D drawing (``drawing_3d``, spatial robots) is drawn in 3-D by
+:mod:`.robot3d`, its parts already in the inertial frame.
 """
 
 from __future__ import annotations
