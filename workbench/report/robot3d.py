@@ -2,9 +2,9 @@
 matplotlib's 3-D axes (``mpl_toolkits.mplot3d``), with equal scales on x, y and z.
 
 A part's kind says how it is drawn: ``chain`` a polyline through the joints (joints as
-dots, the end of an end effector's chain as a ring), ``box`` a translucent box with its
-12 edges, ``frame`` three short axes (x red, y green, z blue).  Nothing here names a
-robot: a model that declares a ``drawing_3d`` is drawn by it.
+dots), ``box`` a translucent box with its 12 edges, ``frame`` three short axes (x red,
+y green, z blue).  Keep-out spheres are grey balls.  Nothing here names a robot: a model
+that declares a ``drawing_3d`` is drawn by it.
 """
 
 from __future__ import annotations
