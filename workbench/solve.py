@@ -209,12 +209,13 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     result = PlanResult(status, message, problem, name, checked, outcome.control, verification,
                         outcome.iterations, times, outcome.history,
                         outcome.planner_endpoint_error, outcome.extra)
+    result.warnings = list(outcome.extra.get("warnings", []))   # the planner's own (fallbacks)
     if status.success:                   # the quality checks count as verification time
         t0 = time.perf_counter()
         if yardstick and cls.yardstick_settings is None and problem.objective.is_default \
                 and problem.free_horizon is None:     # not against a coarse run of itself
             result.yardstick = energy_yardstick(problem, cache)
-        result.warnings = plan_warnings(result)
+        result.warnings += plan_warnings(result)
         times["verify"] += time.perf_counter() - t0
     return result
 

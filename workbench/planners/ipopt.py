@@ -43,7 +43,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..dynamics import controls
+from ..dynamics import compiled, controls
 from ..dynamics.control_files import from_result
 from ..inputs.errors import ProblemError
 from ..inputs.validation import (Field, Schema, boolean, choice, int_between,
@@ -178,6 +178,11 @@ SCHEMA = Schema(
     Field("M", int_between(1, 1000), 4, "RK4 steps per interval"),
     Field("expand", boolean, False, "expand the NLP to SX before solving: faster iterations, "
           "much slower build (0.6 s at N = 100); false keeps CasADi's mapped MX graph"),
+    Field("compiled", boolean, False, "evaluate the NLP's functions as C compiled by the "
+          "system's compiler, cached on disk by content ($NHPLAN_CACHE, else "
+          "~/.cache/nhplan/compiled): the same iterates, faster solves, a compile of seconds "
+          "once per model and settings (see nhplan bench); plain evaluation with a warning "
+          "where it cannot compile"),
     Field("solver", choice(["ipopt", "fatrop"]), "ipopt", "the NLP solver: ipopt, or fatrop "
           "(structure-exploiting, stage by stage; faster per iteration where the NLP is "
           "expanded, see nhplan bench; no path-length budget, no time_limit)"),
@@ -365,7 +370,7 @@ class IpoptPlanner(Planner):
             sign = np.where(gap, -1.0, 1.0)[self._rows]
             nlp["g"] = nlp["g"][self._rows.tolist()] * ca.DM(sign)
             self._sign = sign
-            self.solver = ca.nlpsol("ms", "fatrop", nlp, {
+            self._create_solver("fatrop", nlp, {
                 "fatrop": {**DEFAULT_FATROP_OPTIONS, **s["fatrop"]},
                 "structure_detection": "auto",
                 "equality": (self.lbg == self.ubg)[self._rows].tolist(),
@@ -373,9 +378,22 @@ class IpoptPlanner(Planner):
             return
         opts = dict(DEFAULT_IPOPT_OPTIONS, max_wall_time=s["time_limit"])
         opts.update(s["ipopt"])
-        self.solver = ca.nlpsol("ms", "ipopt", nlp, {
+        self._create_solver("ipopt", nlp, {
             "ipopt": opts, "print_time": False, "show_eval_warnings": False,
             "expand": expand})
+
+    def _create_solver(self, plugin: str, nlp: dict, options: dict) -> None:
+        """The NLP solver; with ``compiled``, its functions from a cached compiled library
+        (:mod:`workbench.dynamics.compiled`; plain evaluation and a warning where there is
+        none), noted in every outcome's ``extra``."""
+        self.solver = ca.nlpsol("ms", plugin, nlp, options)
+        self._compiled = {}
+        if self.settings["compiled"]:
+            self.solver, note = compiled.nlp_solver(self.solver, "ms", plugin, options)
+            self._compiled = {"compiled": note}
+            if note.get("warning"):
+                self.log(f"ipopt: {note['warning']}")
+                self._compiled["warnings"] = [note["warning"]]
 
     def _constraints(self, X, U, sub, gaps, h):
         """The NLP's constraint rows: continuity (= 0), then the problem's constraints
@@ -594,7 +612,7 @@ class IpoptPlanner(Planner):
         self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations from {origin}, "
                  f"objective {float(sol['f']):.6e}" + (f", T = {T:.6g}" if self.free else ""))
         return PlanOutcome(status, message, control, int(stats.get("iter_count", 0)), history,
-                           pb.goal.error(x_end), {"initial_guess": origin},
+                           pb.goal.error(x_end), {"initial_guess": origin, **self._compiled},
                            T if self.free else None)
 
     def _fatrop_status(self, stats: dict, violation: float):
