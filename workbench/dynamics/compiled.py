@@ -10,10 +10,10 @@ objective, constraints, their gradient, Jacobian and Hessian of the Lagrangian) 
 The cache (:func:`shared_library`): one file ``NAME-KEY.so`` per key, KEY the SHA-256 of the
 generated C source, the compiler command and flags and CasADi's version, so the compile is
 paid once per model and settings, by any process; beside it ``NAME-KEY.so.sha256`` holds the
-digest of the library's bytes, and a library whose bytes do not match it (a truncated or
-corrupt file) is compiled again rather than loaded.  The compiler writes to a temporary
-name and the file is renamed into place, so two processes compiling the same library (sweep
-workers) never see half a file.  The folder is ``$NHPLAN_CACHE``, else
+digest of the key and the library's bytes, and a library that does not match it (a truncated
+or corrupt file, another key's library) is compiled again rather than loaded.  The compiler
+writes to a temporary name and the file is renamed into place, so two processes compiling
+the same library (sweep workers) never see half a file.  The folder is ``$NHPLAN_CACHE``, else
 ``~/.cache/nhplan/compiled``; a folder that cannot be written, a missing compiler or a
 failed compile give plain evaluation and a warning, never an error.
 """
@@ -100,15 +100,17 @@ def content_key(source: str, command: list[str]) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def _digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+def library_digest(path: Path, key: str) -> str:
+    """SHA-256 of the key and the library's bytes: binds the bytes to the name, so neither
+    a damaged file nor another key's library renamed into place passes."""
+    return hashlib.sha256(key.encode("ascii") + path.read_bytes()).hexdigest()
 
 
-def _cached(library: Path) -> bool:
-    """The library exists and its bytes match the digest stored beside it."""
+def _cached(library: Path, key: str) -> bool:
+    """The library exists and its key and bytes match the digest stored beside it."""
     stamp = library.with_name(library.name + ".sha256")
     try:
-        return library.is_file() and stamp.read_text().strip() == _digest(library)
+        return library.is_file() and stamp.read_text().strip() == library_digest(library, key)
     except OSError:
         return False
 
@@ -139,7 +141,7 @@ def shared_library(function: ca.Function, name: str = "nhplan", flags=FLAGS,
         return Library(None, key, False, time.perf_counter() - t0,
                        f"compiled functions: {why}; evaluated plainly instead")
 
-    if _cached(library):
+    if _cached(library, key):
         return Library(library, key, False, time.perf_counter() - t0)
     try:
         folder.mkdir(parents=True, exist_ok=True)
@@ -163,7 +165,8 @@ def shared_library(function: ca.Function, name: str = "nhplan", flags=FLAGS,
             return plain(f"{' '.join(command)} failed: {last}")
         partial_path = Path(partial)
         os.chmod(partial_path, 0o644)
-        write_atomic(library.with_name(library.name + ".sha256"), _digest(partial_path) + "\n")
+        write_atomic(library.with_name(library.name + ".sha256"),
+                     library_digest(partial_path, key) + "\n")
         os.replace(partial_path, library)
     except OSError as exc:
         return plain(f"the cache folder {folder} cannot be written ({exc.strerror or exc}); "
