@@ -12,7 +12,8 @@ its settings.  Example (``problems/src_paper.yaml``)::
     solver: {name: ipopt, settings: {N: 100}}
 
 YAML is read with ``yaml.safe_load`` and numbers may be formulas (``pi/8``), parsed
-by :mod:`workbench.inputs.expressions`.  The start and the goal must lie in the model's
+by :mod:`workbench.inputs.expressions`.  A spatial robot's goal may instead be a mapping,
+``{end_effector: {position, orientation}, attitude, joints}`` (:mod:`.goal`).  The start and the goal must lie in the model's
 domain (:func:`workbench.models.base.outside_domain`).
 """
 
@@ -193,9 +194,9 @@ def problem_from_dict(data: Any, base_dir: str | Path = ".", default_name: str =
     if is_pose_goal(data["goal"]):
         goal = pose_goal(data["goal"], model, q0)
     else:
+        pose = "" if model.quaternion is None else ", or a mapping (end_effector, attitude, joints)"
         qd = np.array(vector(data["goal"], model.n, "goal",
-                             f"({', '.join(model.state_names)}), or for a spatial robot a "
-                             f"mapping (end_effector, attitude, joints)"))
+                             f"({', '.join(model.state_names)}){pose}"))
         if model.quaternion is not None:
             qd = _unit_attitude(qd, model, "goal")
         goal = state_goal(model, qd)

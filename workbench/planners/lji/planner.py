@@ -6,6 +6,14 @@ end-point map of :mod:`workbench.planners.lji.collocation`, with J# a Lagrangian
 from :mod:`workbench.planners.lji.inverses`.  The error then decays as e <- (1 - step) e up to
 second-order terms, the discrete picture of (11).
 
+The end-point error e is the goal's residual r(q(T)) (:mod:`workbench.problem.goal`):
+H(u) - qd for a state goal of a model without quaternion (the paper's (13), the same
+numbers), else the joints' difference and the vector part of qd* (x) q -- Lie-algebra
+coordinates of the attitude error -- or a pose's position and orientation residual.  The
+Jacobian is then E dq(T)/du with E = dr/dq at q(T), of full rank n_r at a regular control
+(dq(T)/du itself has rank n - 1 on the quaternion's sphere), and the inverse meets
+E xi(T) = w (:mod:`workbench.planners.lji.inverses`).
+
 Three safeguards and one variant, all settings:
 
 * a trust region: a step that changes u by more than ``trust`` times
