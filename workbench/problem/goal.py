@@ -18,9 +18,10 @@ closed-loop execution:
   of the rotations between reached and wanted orientation (metres and radians added as
   numbers, as the state goal adds joints and attitude).
 
-A pose goal has no single goal state; its ``state`` is one state that meets it, the
-nearest to the start (|q - q0| least, found by IPOPT on the residual): the initial
-control aims at it, and reports draw it and write it as ``goal``.
+A pose goal has no single goal state; its ``state`` is one state that meets it, near the
+start (Levenberg-Marquardt on the residual from q0, then |q - q0| least on the goal set by
+IPOPT): the initial control aims at it, and reports draw it and write it as ``goal``.
+A pose no configuration meets (the steps stall short of it) is refused.
 """
 
 from __future__ import annotations
@@ -129,8 +130,9 @@ class Goal:
         """One line: the goal state, or the parts of a pose goal."""
         if self.kind == "state":
             return "[" + ", ".join(f"{x:.4g}" for x in self.state) + "]"
+
         def flat(prefix, value):
-            if isinstance(value, Mapping) and not (prefix.endswith("joints")):
+            if isinstance(value, Mapping) and not prefix.endswith("joints"):
                 return [part for k, v in value.items()
                         for part in flat(f"{prefix}.{k}" if prefix else k, v)]
             return [f"{prefix} {value}"]

@@ -115,7 +115,9 @@ class Problem:
         cons = ", ".join(self.constraints.names()) if self.constraints else "none"
         cons = cons if len(cons) <= 60 else cons[:57] + "..."
         return (f"Problem({self.name!r}, model={self.model.name!r} (n={self.model.n}, "
-                f"m={self.model.m}), {T}, q0={_short(self.q0)}, qd={_short(self.qd)}, "
+                f"m={self.model.m}), {T}, q0={_short(self.q0)}, "
+                + (f"qd={_short(self.qd)}, " if self.goal.kind == "state" else
+                   f"goal={self.goal.describe()!r}, ") +
                 f"objective={self.objective.describe(self.model.control_names)!r}, "
                 f"constraints: {cons}, solver={self.solver!r})")
 
