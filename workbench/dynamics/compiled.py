@@ -34,11 +34,19 @@ import casadi as ca
 from ..storage.writing import write_atomic
 
 OPTIMISATION = "-O1"
-"""The compiler's optimisation level.  Measured on src_paper (N = 100, IPOPT, this 2-core
-machine): -O0 compiles in 1.5 s, -O1 in 3.1-3.4 s, -O2 in 5.2 s; the solve takes 0.16 s
-plain and 0.04-0.07 s compiled at any level.  -O1 is the middle: the compile is paid once per
-model and settings, and the run-time gain of -O2 is within the machine's noise for a few
-hundred milliseconds of solve."""
+"""The compiler's optimisation level, chosen by measuring (CPU seconds of gcc 12 on this
+2-core machine; IPOPT's solve from the library, plain evaluation in brackets):
+
+=================================  ===========  ===========  ===========
+problem                            -O0          -O1          -O2
+=================================  ===========  ===========  ===========
+src_paper, N = 100 (0.15 s plain)  0.5 / 0.05   1.0 / 0.02   1.7 / 0.01
+reorient_arm3, N = 50 (30 s plain) 12.8 / 5.9   45.8 / 2.2   78.5 / 1.5
+=================================  ===========  ===========  ===========
+
+(compile / solve).  The compile is paid once per model and settings, by every later run and
+process (the cache); -O1 solves 2.7 times faster than -O0 on the large model for 3.6 times
+the compile, -O2 only 1.5 times faster again for 1.7 times the compile."""
 
 FLAGS = (OPTIMISATION, "-fPIC", "-shared")
 

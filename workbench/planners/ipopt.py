@@ -43,7 +43,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from ..dynamics import compiled, controls
+from ..dynamics import controls
 from ..dynamics.control_files import from_result
 from ..inputs.errors import ProblemError
 from ..inputs.validation import (Field, Schema, boolean, choice, int_between,
@@ -389,6 +389,7 @@ class IpoptPlanner(Planner):
         self.solver = ca.nlpsol("ms", plugin, nlp, options)
         self._compiled = {}
         if self.settings["compiled"]:
+            from ..dynamics import compiled          # only where asked: startup
             self.solver, note = compiled.nlp_solver(self.solver, "ms", plugin, options)
             self._compiled = {"compiled": note}
             if note.get("warning"):

@@ -79,8 +79,9 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     """The ratios of issue 22, each from runs in this one call (medians of ``repeat``; the
     constrained LJI, a minute or more, once): fatrop/ipopt solve time on src_paper and
     src_constrained, lji_energy/ipopt on src_paper, the constrained LJI/ipopt on
-    src_constrained, ipopt/plain Opti script per iteration on src_constrained, and the CPU
-    of ``nhplan solve src_paper.yaml`` over that of ``python -c 'import casadi'``."""
+    src_constrained, ipopt/plain Opti script per iteration on src_constrained, the CPU
+    of ``nhplan solve src_paper.yaml`` over that of ``python -c 'import casadi'``, and
+    compiled/plain (:func:`compiled_ratios`)."""
     paper, constrained = folder / "src_paper.yaml", folder / "src_constrained.yaml"
     if not (paper.exists() and constrained.exists()):
         print(f"  ratios: need src_paper.yaml and src_constrained.yaml in {folder}; skipped")
@@ -117,7 +118,55 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
           f"({1e3 * per_it:.2f} ms x {r_ci.iterations} it / {1e3 * t_p:.2f} ms x "
           f"{plain[-1][1]} it, energy {plain[-1][2]:.9g})")
     out.update(startup(paper, repeat))
-    print("    compiled/plain                         not built (no compiled functions yet)")
+    out.update(compiled_ratios(folder, repeat))
+    return out
+
+
+def compiled_ratios(folder: Path, repeat: int = 3) -> dict:
+    """compiled/plain: ipopt's solve time with compiled functions (cache warm) over the plain
+    solve time, medians of ``repeat`` on src_paper and of one run on
+    spatial/reorient_arm3 (30 s plain); the one-time compile cost apart, measured in a fresh
+    cache folder (the first compiled build's generation, hashing and compile, less a warm
+    build's generation and hashing, which every build pays).  Each line says whether both
+    runs took the same iterations and how far apart the energies are."""
+    cases = [("src_paper", folder / "src_paper.yaml", repeat),
+             ("reorient_arm3", folder / "spatial" / "reorient_arm3.yaml", 1)]
+    out = {}
+    saved = os.environ.get("NHPLAN_CACHE")
+    with tempfile.TemporaryDirectory(prefix="nhplan-bench-compiled-") as cache:
+        os.environ["NHPLAN_CACHE"] = cache
+        try:
+            for label, path, times in cases:
+                if not path.exists():
+                    print(f"    compiled/plain {label}: {path} not found; skipped")
+                    continue
+                problem = load_problem(path)
+                base = dict(problem.settings.get("ipopt", {}))
+                cold = solve(problem, "ipopt", {**base, "compiled": True}, yardstick=False)
+                t_c, r_c = _median_solve(problem, "ipopt", {**base, "compiled": True}, times)
+                t_p, r_p = _median_solve(problem, "ipopt", {**base, "compiled": False}, times)
+                first, warm = cold.extra.get("compiled", {}), r_c.extra.get("compiled", {})
+                key = f"compiled/plain {label}"
+                if not warm.get("compiled") or not first.get("built"):
+                    print(f"    {key:<38} not built: {warm.get('warning') or first.get('warning')}")
+                    continue
+                out[key] = t_c / t_p
+                out[f"compile once {label} [s]"] = first["seconds"] - warm["seconds"]
+                same = "same" if r_c.iterations == r_p.iterations else "DIFFERENT"
+                gap = "-" if r_c.energy is None or r_p.energy is None else \
+                    f"{abs(r_c.energy - r_p.energy) / abs(r_p.energy):.0e}"
+                print(f"    {key:<38} {t_c / t_p:6.2f}   ({t_c:.3f} s / {t_p:.3f} s, "
+                      f"{r_c.iterations} / {r_p.iterations} it ({same}), energies "
+                      f"{gap} apart, {r_c.status.value} / {r_p.status.value})")
+                once = out[f"compile once {label} [s]"]
+                print(f"    {'  compile once, ' + label:<38} {once:6.1f} s (then every build: "
+                      f"{warm['seconds']:.2f} s to generate and hash the C; build "
+                      f"{r_c.times['build']:.2f} s / {r_p.times['build']:.2f} s plain)")
+        finally:
+            if saved is None:
+                os.environ.pop("NHPLAN_CACHE", None)
+            else:
+                os.environ["NHPLAN_CACHE"] = saved
     return out
 
 
