@@ -372,3 +372,64 @@ def test_capsule_links_in_space_against_a_sphere(tmp_path):
     assert float(g([0, 0])[0]) == pytest.approx(0.75, abs=1e-14)
     assert float(g([np.pi / 2, 0])[0]) == pytest.approx(1.75, abs=1e-14)
     assert float(g([np.pi / 2, 0])[1]) == pytest.approx(4 - 0.25 ** 2, abs=1e-14)
+
+
+def test_capsule_against_capsule_matches_shapely_and_is_conservative():
+    """Self-collision's pair form: 300 random capsules against a fixed one; the exact
+    clearance is Shapely's distance between the segments minus the radii where they do not
+    cross, at most minus the radii where they do; the smooth form is never positive where
+    the exact one is not, and below it."""
+    p = ca.SX.sym("p", 5)
+    fixed = _hull([[0, 0], [1, 0.3]], 0.05)
+    moving = Hull((p[:2], p[:2] + p[2:4]), p[4])
+    fn = ca.Function("pair", [p], [exact_clearance(moving, fixed), smooth_clearance(moving, fixed)])
+    rng = np.random.default_rng(5)
+    crossing = 0
+    for _ in range(300):
+        a, d, r = rng.uniform(-0.5, 1.5, 2), rng.uniform(-0.8, 0.8, 2), rng.uniform(0, 0.1)
+        exact, smooth = (float(x) for x in fn([*a, *d, r]))
+        segment, other = LineString([a, a + d]), LineString([[0, 0], [1, 0.3]])
+        if segment.intersects(other):
+            crossing += 1
+            assert exact <= 1e-12 - r - 0.05
+        else:
+            assert exact == pytest.approx(segment.distance(other) - r - 0.05, abs=1e-12)
+        assert smooth <= exact + 1e-12
+    assert crossing > 20
+
+
+def test_self_collision_of_an_arms_links(tmp_path):
+    """A planar three-link arm (links of length 1 as capsules of radius 0.05): folded at
+    theta = (0, pi/2, pi/2) its third link runs parallel to the first at distance 1
+    (clearance 0.9 = 1 - 2 * 0.05); other foldings below, one through the first link."""
+    (tmp_path / "arm.yaml").write_text(
+        "name: arm\nstates: [t1, t2, t3]\ncontrols: [dt1, dt2, dt3]\n"
+        "affine: {G: {dt1: [1, 0, 0], dt2: [0, 1, 0], dt3: [0, 0, 1]}}\n"
+        "named: {x1: cos(t1), y1: sin(t1), x2: x1 + cos(t1 + t2), y2: y1 + sin(t1 + t2),\n"
+        "        x3: x2 + cos(t1 + t2 + t3), y3: y2 + sin(t1 + t2 + t3)}\n"
+        "bodies:\n"
+        "  link1: {capsule: {points: [[0, 0], [x1, y1]], radius: 0.05}}\n"
+        "  link2: {capsule: {points: [[x1, y1], [x2, y2]], radius: 0.05}}\n"
+        "  link3: {capsule: {points: [[x2, y2], [x3, y3]], radius: 0.05}}\n")
+    problem = problem_from_dict({"model": {"file": "arm.yaml"}, "horizon": 1,
+                                 "start": [0, 1, 1], "goal": [0, 1, 1.2],
+                                 "scene": {"obstacles": [],
+                                           "self_collision": [["link1", "link3"]]}},
+                                base_dir=tmp_path)
+    (c,) = problem.constraints.path
+    assert c.name == "link1/link3" and c.obstacle is None
+    g = ca.Function("g", [problem.model.q], [c.exact, c.expr])
+    exact, smooth = (float(x) for x in g([0, np.pi / 2, np.pi / 2]))
+    assert exact == pytest.approx(0.9, abs=1e-12) and 0 < smooth <= exact
+    # theta = (0, 3 pi/4, pi/2): link3 from (1 - s, s), s = 1/sqrt 2, towards the origin's
+    # side; its line passes 1 - s from the origin, the first link's end
+    exact, smooth = (float(x) for x in g([0, 3 * np.pi / 4, np.pi / 2]))
+    assert exact == pytest.approx(1 - 1 / np.sqrt(2) - 0.1, abs=1e-12) and smooth <= exact
+    # theta3 = 3 pi/4: link3 points straight down from (1 - s, s), through the first link
+    exact, smooth = (float(x) for x in g([0, 3 * np.pi / 4, 3 * np.pi / 4]))
+    assert exact < -0.1 and smooth < 0
+    with pytest.raises(ProblemError, match="has no body 'link4'"):
+        problem_from_dict({"model": {"file": "arm.yaml"}, "horizon": 1, "start": [0, 1, 1],
+                           "goal": [0, 1, 1.2], "scene": {"obstacles": [], "self_collision":
+                                                          [["link1", "link4"]]}},
+                          base_dir=tmp_path)

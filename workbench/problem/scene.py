@@ -9,11 +9,14 @@ A scene file (``problems/scenes/NAME.yaml``), named by a problem as ``scene:
       - {name: bollard, circle: {center: [1.5, 0.6], radius: 0.1}}
       - {name: lamp, sphere: {center: [0.3, 0.2, 0.9], radius: 0.1}}          # arms in space
     bodies: [car]                 # optional: the model's bodies to keep out (default all)
+    self_collision: [[link1, link3]]    # optional, planar: pairs of bodies kept apart
 
 Planar scenes have circles and convex polygons, spatial ones spheres.  Every pair (obstacle,
 body) becomes one path constraint ``OBSTACLE/BODY`` of the task: its smooth, conservative
 clearance (:func:`.geometry.smooth_clearance`) is what planners enforce, its exact clearance
 (:func:`.geometry.exact_clearance`) what verification checks along the re-simulated motion.
+``self_collision`` adds ``BODY/BODY`` for each pair of the model's planar bodies it
+names (an arm's links as capsules), the same two forms (obstacles may then be empty).
 The bodies are the model file's ``bodies:`` (circles, capsules, boxes, spheres as formulas of
 the states, :func:`workbench.models.files.collision_bodies`); a model without bodies is kept
 out by its path point (planar) or its point in space, as a point.
@@ -34,7 +37,7 @@ from ..inputs.errors import ProblemError
 from ..inputs.reading import read_yaml
 from ..inputs.validation import check_keys, positive_number, vector
 
-SCENE_KEYS = ("name", "description", "obstacles", "bodies")
+SCENE_KEYS = ("name", "description", "obstacles", "bodies", "self_collision")
 OBSTACLES = {"circle": 2, "polygon": 2, "sphere": 3}      # kind -> its dimension
 MAX_OBSTACLES = 200
 
@@ -68,10 +71,11 @@ class Scene:
     name: str
     obstacles: tuple[Obstacle, ...]
     bodies: tuple[str, ...] | None = None
+    self_collision: tuple[tuple[str, str], ...] = ()
 
     @property
     def dimension(self) -> int:
-        return OBSTACLES[self.obstacles[0].kind]
+        return OBSTACLES[self.obstacles[0].kind] if self.obstacles else 2
 
 
 def read_scene(value: Any, base_dir: Path, where: str = "scene") -> Scene:
@@ -88,8 +92,9 @@ def read_scene(value: Any, base_dir: Path, where: str = "scene") -> Scene:
     else:
         data, label = value, where
     check_keys(data, SCENE_KEYS, label, required=("obstacles",))
+    pairs = _pairs(data.get("self_collision"), f"{label}: self_collision")
     items = data["obstacles"]
-    if not isinstance(items, list) or not items:
+    if not isinstance(items, list) or not (items or pairs):
         raise ProblemError(f"{label}: obstacles: expected a list of obstacles, e.g. "
                            f"- {{name: rock, circle: {{center: [1, 0], radius: 0.2}}}}")
     if len(items) > MAX_OBSTACLES:
@@ -110,7 +115,18 @@ def read_scene(value: Any, base_dir: Path, where: str = "scene") -> Scene:
                                not all(isinstance(b, str) for b in bodies)):
         raise ProblemError(f"{label}: bodies: expected a list of the model's body names")
     return Scene(str(data.get("name", Path(label).stem)), obstacles,
-                 None if bodies is None else tuple(bodies))
+                 None if bodies is None else tuple(bodies), pairs)
+
+
+def _pairs(value: Any, where: str) -> tuple:
+    if value is None:
+        return ()
+    if not isinstance(value, list) or not all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(b, str) for b in p)
+            and p[0] != p[1] for p in value):
+        raise ProblemError(f"{where}: expected a list of pairs of two different body names, "
+                           f"e.g. [[link1, link3]]")
+    return tuple(tuple(p) for p in value)
 
 
 def _obstacle(spec: Any, where: str, index: int) -> Obstacle:
@@ -239,16 +255,24 @@ def body_outlines(model, q) -> list[np.ndarray]:
 
 
 def scene_constraints(scene: Scene, model, where: str = "scene") -> list[tuple]:
-    """One (name, smooth g, exact g, obstacle) per pair of an obstacle and a body, name
-    ``OBSTACLE/BODY``; g in the model's states."""
+    """One (name, smooth g, exact g, obstacle) per pair of bodies kept apart (``BODY/BODY``,
+    obstacle None), then per pair of an obstacle and a body (``OBSTACLE/BODY``); g in the
+    model's states."""
     hulls = body_hulls(model, scene.dimension, where)
+    out = []
+    for a, b in scene.self_collision:
+        for name in (a, b):
+            if name not in model.bodies:
+                raise ProblemError(f"{where}: self_collision: the model {model.name} has no "
+                                   f"body {name!r} (it has: {', '.join(model.bodies) or 'none'})")
+        out.append((f"{a}/{b}", ca.SX(smooth_clearance(hulls[a], hulls[b])),
+                    ca.SX(exact_clearance(hulls[a], hulls[b])), None))
     if scene.bodies is not None:
         for b in scene.bodies:
             if b not in hulls:
                 raise ProblemError(f"{where}: bodies: the model {model.name} has no body "
                                    f"{b!r} (it has: {', '.join(hulls)})")
         hulls = {b: hulls[b] for b in scene.bodies}
-    out = []
     for obstacle in scene.obstacles:
         for body, hull in hulls.items():
             out.append((f"{obstacle.name}/{body}", ca.SX(smooth_clearance(hull, obstacle.hull)),
