@@ -47,3 +47,56 @@ def test_the_portfolio_names_unknown_members():
     problem = load_problem(ROOT / "problems" / "src_paper.yaml")
     with pytest.raises(ProblemError, match=r"solver.settings.planners: 'ipopd' is not another planner"):
         solve(problem, "best", {"planners": ["ipopd"]})
+
+
+SETTINGS = {"planners": ["lji", "ipopt", "sinusoid"], "starts": 2, "seed": 3}
+
+
+def _table(result):
+    return [(row["planner"], row["start"], row["status"]) for row in result.extra["portfolio"]]
+
+
+def _energies(result):
+    return [row["energy"] or 0.0 for row in result.extra["portfolio"]]
+
+
+def test_attempts_on_a_pool_and_on_dask_give_the_plan_of_one_process(best):
+    """The attempts spread over a local pool of 2 and over a Dask LocalCluster on loopback:
+    the same table, in the order of the attempts, and the same chosen plan (each worker
+    rebuilds the problem from its file's mapping and verifies its attempts; another
+    process's BLAS may round differently, so numbers agree to 1e-9, not bit for bit)."""
+    from distributed import LocalCluster
+    problem, r = best
+    pooled = solve(problem, "best", {**SETTINGS, "workers": 2})
+    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                      dashboard_address=None, processes=True) as cluster:
+        on_dask = solve(problem, "best", {**SETTINGS, "scheduler": cluster.scheduler_address})
+    for other in (pooled, on_dask):
+        assert other.success and _table(other) == _table(r)
+        np.testing.assert_allclose(_energies(other), _energies(r), rtol=1e-9)
+        assert other.extra["chosen"] == r.extra["chosen"]
+        np.testing.assert_allclose(other.control(np.linspace(0, problem.T, 7)),
+                                   r.control(np.linspace(0, problem.T, 7)), rtol=1e-8)
+        assert other.energy == pytest.approx(r.energy, rel=1e-9)
+
+
+def test_a_problem_changed_in_code_runs_its_attempts_here(best):
+    """A worker rebuilds the problem from its file's mapping, which a goal changed in code
+    does not match: the attempts then run in this process, on the changed problem."""
+    from dataclasses import replace
+    problem, _ = best
+    moved = replace(problem, qd=problem.qd + np.array([0.05, 0.0, 0.0]))
+    here = solve(moved, "best", {**SETTINGS, "workers": 2})
+    assert here.success
+    assert np.linalg.norm(verify(moved, here.control).endpoint - moved.qd) <= moved.tolerance
+
+
+def test_a_sinusoid_plan_seeds_the_iterative_planners(best):
+    problem, _ = best
+    r = solve(problem, "best", {"planners": ["ipopt"], "starts": 0, "seeded_by": ["sinusoid"]})
+    seeds = [row["seed"] for row in r.extra["portfolio"]]
+    assert seeds == ["initial", "sinusoid"] and r.success
+    energies = [row["energy"] for row in r.extra["portfolio"]]
+    assert r.energy == pytest.approx(min(energies), rel=1e-12)
+    with pytest.raises(ProblemError, match=r"workers: the Dask scheduler decides"):
+        solve(problem, "best", {"workers": 2, "scheduler": "tcp://127.0.0.1:1"})

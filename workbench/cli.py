@@ -562,7 +562,7 @@ def _check_executors(args) -> None:
     if args.workers is not None and args.scheduler:
         raise InputError("--workers: the Dask scheduler decides the workers; give one of "
                          "--workers and --scheduler")
-    from .study.sweep.runner import check_scheduler
+    from .workers import check_scheduler
     from .storage.run_database import check_database
     if args.scheduler is not None:
         check_scheduler(args.scheduler)

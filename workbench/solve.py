@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from collections import OrderedDict
 from dataclasses import replace
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -18,6 +19,7 @@ import numpy as np
 from .inputs.errors import InputError, ProblemError
 from .inputs.validation import did_you_mean
 from .planners import PLANNERS, planner_class
+from .planners.base import Attempt
 from .problem import Problem
 from .problem.constraints import out_of_reach
 from .problem.task import problem_from_dict as read_problem_dict, read_problem
@@ -147,11 +149,7 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
         return PlanResult(Status.INFEASIBLE, unreachable, problem, name, checked, None, None,
                           0, {}, [], None, {})
     verifier = _Verifier(problem)
-    def consult(other, initial_control=None):
-        task = problem if initial_control is None else replace(problem,
-                                                               initial_control=initial_control)
-        return solve(task, solver=other, cache=cache, yardstick=False)
-    hooks = (log, consult, verifier)
+    hooks = (log, _Consultant(problem, cache), verifier)
     times = {}
     t0 = time.perf_counter()
     try:
@@ -218,6 +216,101 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
         result.warnings += plan_warnings(result)
         times["verify"] += time.perf_counter() - t0
     return result
+
+
+class _Consultant:
+    """How a planner consults others (:meth:`~workbench.planners.base.Planner.consult`,
+    :meth:`~workbench.planners.base.Planner.consult_many`): each attempt runs through this
+    driver, so it is verified like any plan; many attempts can run on a local process pool
+    or a Dask cluster, each worker rebuilding the problem from its file's mapping."""
+
+    def __init__(self, problem: Problem, cache: BuildCache | None):
+        self.problem, self.cache = problem, cache
+
+    def __call__(self, other: str, initial_control=None) -> PlanResult:
+        task = self.problem if initial_control is None else replace(
+            self.problem, initial_control=initial_control)
+        return solve(task, solver=other, cache=self.cache, yardstick=False)
+
+    def many(self, attempts: list, workers: int = 1, scheduler: str | None = None,
+             deadline: float | None = None) -> list:
+        if (workers > 1 or scheduler) and len(attempts) > 1 and self._rebuilt_alike():
+            return self._elsewhere(attempts, workers, scheduler, deadline)
+        out = []
+        for name, start in attempts:
+            if deadline is not None and time.perf_counter() > deadline:
+                out.append(None)
+                continue
+            t0 = time.perf_counter()
+            out.append(_attempt(self(name, start), time.perf_counter() - t0))
+        return out
+
+    def _rebuilt_alike(self) -> bool:
+        """Whether a worker rebuilding the problem from its mapping (``echo``) gets this
+        problem: not so for one changed in code (a start, a goal or a model replaced), which
+        then runs its attempts in this process."""
+        pb = self.problem
+        try:
+            again = problem_from_dict(dict(pb.echo), pb.base_dir, pb.name)
+        except (InputError, OSError):
+            return False
+        return (again.model.name == pb.model.name and np.array_equal(again.q0, pb.q0)
+                and np.array_equal(again.qd, pb.qd) and again.T == pb.T
+                and dict(again.model.parameter_values) == dict(pb.model.parameter_values)
+                and again.tolerance == pb.tolerance and again.settings == pb.settings)
+
+    def _elsewhere(self, attempts, workers, scheduler, deadline) -> list:
+        from .workers import dask_cluster, local_pool
+        pb = self.problem
+        jobs = [{"index": i, "problem": dict(pb.echo), "base_dir": str(Path(pb.base_dir)
+                                                                          .resolve()),
+                 "name": pb.name, "planner": name, "T": pb.T,
+                 "control": (start if start is not None else pb.initial_control).to_dict()}
+                for i, (name, start) in enumerate(attempts)]
+        found = [None] * len(jobs)
+        results = (dask_cluster(jobs, scheduler, run_attempt) if scheduler else
+                   local_pool(jobs, min(workers, len(jobs)), run_attempt))
+        for row in results:
+            found[row["index"]] = _attempt_from_row(row)
+            if deadline is not None and time.perf_counter() > deadline:
+                results.close()          # the attempts in flight finish; no more start
+                break
+        return found
+
+
+_ATTEMPTS = BuildCache(16)
+
+
+def run_attempt(job: dict) -> dict:
+    """One attempt of :meth:`_Consultant.many` on a worker: the problem rebuilt from its
+    mapping, on the job's T, from the job's initial control, planned and verified by this
+    driver; plain data back (:func:`_attempt_from_row`)."""
+    from .dynamics.controls import from_dict
+    problem = replace(problem_from_dict(job["problem"], job["base_dir"], job["name"]),
+                      T=job["T"], initial_control=from_dict(job["control"]))
+    t0 = time.perf_counter()
+    r = solve(problem, job["planner"], cache=_ATTEMPTS, yardstick=False)
+    a = _attempt(r, time.perf_counter() - t0)
+    return {"index": job["index"], "planner": a.planner, "status": a.status.value,
+            "message": a.message, "control": None if a.control is None else a.control.to_dict(),
+            "iterations": a.iterations, "energy": a.energy, "objective": a.objective,
+            "endpoint_error": a.endpoint_error, "planner_endpoint_error":
+                a.planner_endpoint_error, "T": a.T, "seconds": a.seconds}
+
+
+def _attempt(r: PlanResult, seconds: float) -> Attempt:
+    ok = r.success
+    return Attempt(r.solver, r.status, r.message, r.control, r.iterations,
+                   r.energy if ok else None, r.verification.objective if ok else None,
+                   r.endpoint_error, r.planner_endpoint_error, float(r.problem.T), seconds)
+
+
+def _attempt_from_row(row: dict) -> Attempt:
+    from .dynamics.controls import from_dict
+    return Attempt(row["planner"], Status(row["status"]), row["message"],
+                   None if row["control"] is None else from_dict(row["control"]),
+                   row["iterations"], row["energy"], row["objective"], row["endpoint_error"],
+                   row["planner_endpoint_error"], row["T"], row["seconds"])
 
 
 YARDSTICK_REACH = 1e-3

@@ -78,6 +78,29 @@ class PlanOutcome:
         return self.status.success
 
 
+@dataclass
+class Attempt:
+    """What one consulted attempt found, verified by the driver (:meth:`Planner.consult_many`):
+    the planner, its status and message, the control (None if it gave none), iterations,
+    the verified energy, objective and end-point error (None unless verified), the planner's
+    own end-point error, the final time T of its plan and the seconds it took."""
+    planner: str
+    status: Status
+    message: str
+    control: Control | None
+    iterations: int
+    energy: float | None
+    objective: float | None
+    endpoint_error: float | None
+    planner_endpoint_error: float | None
+    T: float
+    seconds: float
+
+    @property
+    def success(self) -> bool:
+        return self.status.success
+
+
 class Planner:
     """Base class of planners; see the module docstring for the contract."""
 
@@ -124,6 +147,17 @@ class Planner:
             raise RuntimeError("this planner was built without a driver to consult")
         return self._consult(planner) if initial_control is None else \
             self._consult(planner, initial_control)
+
+    def consult_many(self, attempts: list, workers: int = 1, scheduler: str | None = None,
+                     deadline: float | None = None) -> list:
+        """Several attempts [(planner, initial control or None), ...] on the same problem,
+        run by the driver in this process, on a local pool of ``workers`` processes or on
+        the Dask scheduler at ``scheduler``; the :class:`Attempt` of each, in the order
+        given (None for attempts not started before ``deadline``, a
+        ``time.perf_counter()`` value)."""
+        if self._consult is None:
+            raise RuntimeError("this planner was built without a driver to consult")
+        return self._consult.many(attempts, workers, scheduler, deadline)
 
     def consult_applies(self, planner: str) -> str | None:
         """Why another planner does not apply to this problem (None: it does)."""

@@ -99,7 +99,8 @@ class Problem:
     goal: Goal | None = None
 
     def __post_init__(self):
-        if self.goal is None:                    # a Problem built in Python: a state goal
+        if self.goal is None or (self.goal.kind == "state" and not np.array_equal(
+                self.goal.state, self.qd)):      # built in Python, or replace(qd=...)
             object.__setattr__(self, "goal", state_goal(self.model, self.qd))
         elif self.goal.model is not self.model:  # dataclasses.replace with another model
             object.__setattr__(self, "goal", self.goal.on(self.model))

@@ -25,7 +25,7 @@ from ..dynamics import controls
 from ..execution.closed_loop import Run, Tracker, statistics
 from ..execution.perturbation import perturbation_from_dict
 from ..storage.run_database import RunDatabase, check_database
-from .sweep.runner import check_scheduler, dask_cluster, local_pool, serial
+from ..workers import check_scheduler, dask_cluster, local_pool, serial
 from .sweep.spec import content_hash
 
 _TRACKERS: dict[str, Tracker] = {}
