@@ -171,3 +171,20 @@ def test_cache_folder_from_the_environment(monkeypatch, tmp_path):
     assert compiled.cache_folder() == tmp_path
     monkeypatch.delenv("NHPLAN_CACHE")
     assert compiled.cache_folder() == Path.home() / ".cache" / "nhplan" / "compiled"
+
+
+def _compile_in_a_child(folder: str) -> tuple[str, bool]:
+    library = compiled.shared_library(small_nlp()[0], "small", folder=Path(folder))
+    return str(library.path), library.compiled
+
+
+def test_two_processes_compiling_one_library_leave_one_whole_file(tmp_path):
+    import multiprocessing
+    with multiprocessing.get_context("fork").Pool(2) as pool:
+        results = pool.map(_compile_in_a_child, [str(tmp_path)] * 2)
+    paths = {path for path, _ in results}
+    assert len(paths) == 1 and any(built for _, built in results)
+    library = Path(paths.pop())
+    assert sorted(p.name for p in tmp_path.iterdir()) == [library.name, library.name + ".sha256"]
+    again = compiled.shared_library(small_nlp()[0], "small", folder=tmp_path)
+    assert not again.compiled and again.path == library           # the digest matches
