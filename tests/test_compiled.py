@@ -188,3 +188,17 @@ def test_two_processes_compiling_one_library_leave_one_whole_file(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [library.name, library.name + ".sha256"]
     again = compiled.shared_library(small_nlp()[0], "small", folder=tmp_path)
     assert not again.compiled and again.path == library           # the digest matches
+
+
+def test_a_failed_compile_falls_back_with_the_compilers_error(tmp_path, monkeypatch):
+    monkeypatch.setattr(compiled, "generated_source", lambda function, name: "not C;\n")
+    library = compiled.shared_library(small_nlp()[0], "small", folder=tmp_path)
+    assert library.path is None and "failed" in library.warning and "error" in library.warning
+    assert list(tmp_path.iterdir()) == []                    # no partial file left
+
+
+def test_compiled_cvodes_intervals_are_refused_at_load():
+    from workbench.inputs.errors import ProblemError
+    problem = load_problem(UNICYCLE)
+    with pytest.raises(ProblemError, match=r"solver.settings.compiled: .*integrator: rk4"):
+        solve(problem, "ipopt", {"integrator": "cvodes", "compiled": True})

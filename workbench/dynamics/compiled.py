@@ -169,8 +169,9 @@ def shared_library(function: ca.Function, name: str = "nhplan", flags=FLAGS,
                 return plain(f"the compiler {command[0]!r} cannot be run ({exc.strerror or exc}); "
                              f"install a C compiler or set CC")
         if run.returncode != 0:
-            last = (run.stderr.strip().splitlines() or ["no message"])[-1][:200]
-            return plain(f"{' '.join(command)} failed: {last}")
+            lines = run.stderr.strip().splitlines() or ["no message"]
+            first = next((line for line in lines if "error" in line), lines[-1]).strip()
+            return plain(f"{' '.join(command)} failed: {first[:200]}")
         partial_path = Path(partial)
         os.chmod(partial_path, 0o644)
         write_atomic(library.with_name(library.name + ".sha256"),

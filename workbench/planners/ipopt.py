@@ -282,6 +282,9 @@ class IpoptPlanner(Planner):
         if settings["solver"] == "fatrop" and problem.horizon.free:
             raise ProblemError(f"{where}.solver: fatrop takes the NLP stage by stage, and a "
                                f"free final time is shared by every stage; use solver: ipopt")
+        if settings["compiled"] and settings["integrator"] == "cvodes":
+            raise ProblemError(f"{where}.compiled: CasADi generates no C for its CVODES "
+                               f"integrator; use integrator: rk4 or compiled: false")
         model = problem.model
         others = list(settings["retry_from"])
         guess = settings["initial_guess"]
