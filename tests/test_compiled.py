@@ -202,3 +202,13 @@ def test_compiled_cvodes_intervals_are_refused_at_load():
     problem = load_problem(UNICYCLE)
     with pytest.raises(ProblemError, match=r"solver.settings.compiled: .*integrator: rk4"):
         solve(problem, "ipopt", {"integrator": "cvodes", "compiled": True})
+
+
+def test_a_killed_compiles_temporary_file_is_removed_a_day_later(tmp_path):
+    old, fresh = tmp_path / ".small-x.so.abc.tmp", tmp_path / ".small-y.so.def.tmp"
+    for partial in (old, fresh):
+        partial.write_bytes(b"half a library")
+    a_day_ago = old.stat().st_mtime - compiled.STALE_SECONDS - 10
+    os.utime(old, (a_day_ago, a_day_ago))
+    compiled.shared_library(small_nlp()[0], "small", folder=tmp_path)
+    assert not old.exists() and fresh.exists()      # a compile still running keeps its file

@@ -123,6 +123,21 @@ def _cached(library: Path, key: str) -> bool:
         return False
 
 
+STALE_SECONDS = 86400.0
+"""A temporary file older than this was left by a killed compile."""
+
+
+def _remove_stale(folder: Path) -> None:
+    """Remove the temporary files of compiles killed half way (a day old or more)."""
+    now = time.time()
+    for partial in folder.glob(".*.so.*.tmp"):
+        try:
+            if now - partial.stat().st_mtime > STALE_SECONDS:
+                partial.unlink()
+        except OSError:
+            pass
+
+
 def shared_library(function: ca.Function, name: str = "nhplan", flags=FLAGS,
                    folder: Path | None = None) -> Library:
     """``function``'s code as a shared library from the cache, compiled on a miss.
@@ -153,6 +168,7 @@ def shared_library(function: ca.Function, name: str = "nhplan", flags=FLAGS,
         return Library(library, key, False, time.perf_counter() - t0)
     try:
         folder.mkdir(parents=True, exist_ok=True)
+        _remove_stale(folder)
         fd, partial = tempfile.mkstemp(dir=folder, prefix=f".{library.name}.", suffix=".tmp")
         os.close(fd)
     except OSError as exc:
