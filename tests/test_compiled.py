@@ -212,3 +212,13 @@ def test_a_killed_compiles_temporary_file_is_removed_a_day_later(tmp_path):
     os.utime(old, (a_day_ago, a_day_ago))
     compiled.shared_library(small_nlp()[0], "small", folder=tmp_path)
     assert not old.exists() and fresh.exists()      # a compile still running keeps its file
+
+
+def test_a_plain_function_compiles_to_a_library_that_evaluates_it(tmp_path):
+    x = ca.SX.sym("x", 3)
+    function = ca.Function("twist", [x], [ca.vertcat(ca.sin(x[0]) * x[1], ca.exp(x[2]))])
+    library = compiled.shared_library(function, "twist", folder=tmp_path)
+    loaded = ca.external("twist", str(library.path))
+    point = np.array([0.3, -1.2, 0.7])
+    expected = [np.sin(0.3) * -1.2, np.exp(0.7)]                 # the closed form
+    np.testing.assert_allclose(np.array(loaded(point)).ravel(), expected, rtol=1e-15)

@@ -93,11 +93,12 @@ def generated_source(function: ca.Function, name: str) -> str:
     dependencies, its own code."""
     generator = ca.CodeGenerator(f"{name}.c")
     try:
-        generator.add(function.oracle())
-        for dependency in function.get_function():
-            generator.add(function.get_function(dependency))
+        parts = [function.oracle()] + [function.get_function(dependency)
+                                       for dependency in function.get_function()]
     except RuntimeError:                        # no oracle: a function of its own
-        generator.add(function)
+        parts = [function]
+    for part in parts:
+        generator.add(part)
     with tempfile.TemporaryDirectory(prefix="nhplan-codegen-") as folder:
         return Path(generator.generate(folder + os.sep)).read_text()
 
