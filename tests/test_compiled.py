@@ -222,3 +222,16 @@ def test_a_plain_function_compiles_to_a_library_that_evaluates_it(tmp_path):
     point = np.array([0.3, -1.2, 0.7])
     expected = [np.sin(0.3) * -1.2, np.exp(0.7)]                 # the closed form
     np.testing.assert_allclose(np.array(loaded(point)).ravel(), expected, rtol=1e-15)
+
+
+def test_the_bench_measures_compiled_over_plain_in_one_run(tmp_path, capsys):
+    from workbench.study.benchmark import compiled_ratios
+    text = PAPER.read_text().replace("settings: ../configs/ipopt.yaml", "settings: {N: 20}")
+    text = text.replace("lji: ../configs/lji.yaml", "lji: {}")
+    (tmp_path / "src_paper.yaml").write_text(text)
+    before = os.environ.get("NHPLAN_CACHE")
+    out = compiled_ratios(tmp_path, repeat=1)
+    assert os.environ.get("NHPLAN_CACHE") == before              # restored
+    assert 0 < out["compiled/plain src_paper"] < 10 and out["compile once src_paper [s]"] > 0
+    printed = capsys.readouterr().out
+    assert "(same)" in printed and "reorient_arm3" in printed and "skipped" in printed
