@@ -3,10 +3,11 @@
 Each planner is a module or a package of its own holding its mathematics:
 :mod:`.ipopt` (multiple shooting), :mod:`.lji` (the homotopy (18) and its collocation,
 inverses and constrained step), :mod:`.sinusoid` (closed forms on a normal form) and
-:mod:`.portfolio` (``best``: the least-objective verified plan of the others from seeded starts).
+:mod:`.portfolio` (``best``: the least-objective verified plan of the others from seeded starts)
+and :mod:`.ompl_seed` (OMPL's geometric path as the seed of a local planner).
 """
 
 from .base import PLANNERS, PlanOutcome, Planner, planner_class, register
-from . import ipopt, lji, portfolio, sinusoid  # noqa: F401  (register ipopt, lji, lji_energy, best, sinusoid)
+from . import ipopt, lji, ompl_seed, portfolio, sinusoid  # noqa: F401  (register them all)
 
 __all__ = ["PLANNERS", "PlanOutcome", "Planner", "planner_class", "register"]
