@@ -604,6 +604,12 @@ def cmd_sweep_report(args) -> int:
     return EXIT_OK
 
 
+def cmd_bench_ompl(args) -> int:
+    from .study import ompl_bench
+    ompl_bench.run(args.problems, args.seed, args.propagations, args.goal_radius)
+    return EXIT_OK
+
+
 def cmd_bench_sweep(args) -> int:
     from .study.sweep import benchmark
     if args.tasks < 2:
@@ -764,6 +770,12 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--planner", default="lji", help="the planner of the scaling runs")
     p.add_argument("--no-dask", action="store_true", help="skip the LocalCluster run")
     p.set_defaults(run=cmd_bench_sweep)
+    p = sub.add_parser("bench-ompl", help="nhplan's planners against OMPL's control planners")
+    p.add_argument("problems", nargs="+", help="problem files with scenes")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--propagations", type=int, default=20000, help="OMPL's work budget")
+    p.add_argument("--goal-radius", type=float, default=0.1, help="|q - qd| of success")
+    p.set_defaults(run=cmd_bench_ompl)
     p = sub.add_parser("bench-fuzz", help="fuzz nhplan with mutated problem, settings, model, "
                        "equivalence and result files; count the outcomes and the defects")
     p.add_argument("--cases", type=int, default=10000, help="in-process cases (default 10000)")
