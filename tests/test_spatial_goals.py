@@ -49,9 +49,9 @@ def test_the_arm_puts_its_tip_where_pinocchio_says_within_the_attitude_bound():
     data = pm.createData()
     wanted = np.array(pb.echo["goal"]["end_effector"]["position"], float)
     energies = {}
-    for name, settings in (("ipopt", {"N": 25, "ipopt": {"hessian_approximation":
+    for name, settings in (("ipopt", {"N": 15, "ipopt": {"hessian_approximation":
                                                           "limited-memory"}}),
-                           ("lji_energy", {"N": 20, "verbose": False})):
+                           ("lji_energy", {"N": 10, "verbose": False})):
         r = solve(pb, name, settings, yardstick=False)
         assert r.success, r.message
         q = r.verification.q
@@ -154,8 +154,7 @@ def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys):
     """nhplan solve writes the pose goal and a goal state meeting it; nhplan compare plans
     it with every planner that applies (the sinusoid says why not)."""
     data = yaml.safe_load(EE_POSE.read_text())
-    data["solver"] = {"name": "lji", "settings": {"N": 20}}
-    data["planner_settings"] = {"lji_energy": {"N": 20}, "ipopt": {"N": 20}}
+    data["solver"] = {"name": "lji", "settings": {"N": 10}}
     path = tmp_path / "ee.yaml"
     path.write_text(yaml.safe_dump(data))
     assert main(["solve", str(path), "--out", str(tmp_path / "solve"), "--quiet"]) == 0
@@ -169,5 +168,9 @@ def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys):
     assert main(["compare", str(path), "--solvers", "lji,sinusoid", "--out",
                  str(tmp_path / "report")]) == 0
     report = capsys.readouterr().out
-    assert "lji" in report and "not_applicable" in report
-    assert (tmp_path / "report" / "report.md").exists() or any((tmp_path / "report").iterdir())
+    assert "| planner | status | verified error to the pose |" in report
+    assert "| sinusoid | not_applicable |" in report
+    planned = json.loads((tmp_path / "report" / "lji" / "result.json").read_text())
+    assert planned["success"]
+    assert pb.goal.error(planned["metrics"]["verified_endpoint"]) <= pb.tolerance
+    assert (tmp_path / "report" / "figures" / "path.png").stat().st_size > 0
