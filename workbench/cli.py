@@ -595,6 +595,13 @@ def cmd_sweep_report(args) -> int:
     from .study.sweep import report
     from .inputs.reading import check_path
     check_path(args.db, "sweep-report")
+    if args.ompl_db:
+        from .study import ompl_export
+        print(f"  wrote {ompl_export.write(args.db, args.ompl_db, args.sweep)} (OMPL's format)")
+    if args.out is None:
+        if not args.ompl_db:
+            raise InputError("sweep-report: give --out DIR (the report) or --ompl-db FILE")
+        return EXIT_OK
     _check_out(args.out)
     files = report.write(args.db, args.out, args.sweep)
     for f in files:
@@ -760,7 +767,8 @@ def parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep-report", help="success rates, energy ratios, times and task maps "
                        "of the sweeps in a run database, as HTML and Markdown")
     p.add_argument("db", help="run database written by nhplan sweep")
-    p.add_argument("--out", required=True, help="report folder (replaced whole)")
+    p.add_argument("--out", help="report folder (replaced whole)")
+    p.add_argument("--ompl-db", help="also write OMPL's benchmark database (Planner Arena)")
     p.add_argument("--sweep", help="one sweep of the database (default: all)")
     p.set_defaults(run=cmd_sweep_report)
     p = sub.add_parser("bench-sweep", help="benchmark sweep throughput: plans/s/core per "
