@@ -613,7 +613,8 @@ def cmd_sweep_report(args) -> int:
 
 def cmd_bench_ompl(args) -> int:
     from .study import ompl_bench
-    ompl_bench.run(args.problems, args.seed, args.propagations, args.goal_radius)
+    ompl_bench.run(args.problems, args.seed, args.propagations, args.goal_radius,
+                   figures=args.figures)
     return EXIT_OK
 
 
@@ -783,6 +784,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--propagations", type=int, default=20000, help="OMPL's work budget")
     p.add_argument("--goal-radius", type=float, default=0.1, help="|q - qd| of success")
+    p.add_argument("--figures", help="a folder: ompl_PROBLEM.png of each seeded plan")
     p.set_defaults(run=cmd_bench_ompl)
     p = sub.add_parser("bench-fuzz", help="fuzz nhplan with mutated problem, settings, model, "
                        "equivalence and result files; count the outcomes and the defects")
