@@ -433,3 +433,14 @@ def test_self_collision_of_an_arms_links(tmp_path):
                            "goal": [0, 1, 1.2], "scene": {"obstacles": [], "self_collision":
                                                           [["link1", "link4"]]}},
                           base_dir=tmp_path)
+
+
+def test_figure_limits_hold_the_obstacles_near_the_motion():
+    """scene_points: the parallel scene's corners (and none of a far kerb's length) for a
+    motion in [-1, 1] x [0, 0.6]: clipped to that box widened by half its size."""
+    from workbench.report.style import scene_points
+    problem = load_problem(PARKING / "car_parallel.yaml")
+    pts = scene_points(problem, [-1.0, 0.0], [1.0, 0.6])
+    assert pts.shape == (2, 12)
+    assert np.allclose(pts.min(axis=1), [-2.0, -0.3]) and np.allclose(pts.max(axis=1), [2.0, 0.0])
+    assert any(np.allclose(p, [-1.2, -0.3]) for p in pts.T)      # car_behind's clipped corner

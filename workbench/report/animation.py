@@ -21,7 +21,7 @@ import numpy as np
 from .plots import path_point, series
 from . import robot3d
 from .robot import GOAL, angle, base_angle, plane_labels, polylines, turn
-from .style import STYLE, _line, keep_out_zones
+from .style import STYLE, _line, keep_out_zones, scene_points
 
 SIZE = (960, 720)
 """Pixels (width, height) of a GIF frame: a slide's width."""
@@ -94,6 +94,7 @@ def limits(results, shots: list[list[dict]]) -> tuple:
         spheres = robot3d.keep_out_spheres(problem, _traced(problem.model))
         return robot3d.cube_limits(pts + robot3d.sphere_extent(spheres))
     allp = np.hstack(pts)
+    allp = np.hstack([allp, scene_points(results[0].problem, allp.min(axis=1), allp.max(axis=1))])
     lo, hi = allp.min(axis=1), allp.max(axis=1)
     pad = 0.08 * max(hi - lo) + 1e-3
     return (lo[0] - pad, hi[0] + pad), (lo[1] - pad, hi[1] + pad)

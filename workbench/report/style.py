@@ -122,3 +122,19 @@ def keep_out_zones(ax, problem, of, angle: float = 0.0) -> None:
         ax.add_patch(patch)
         ax.annotate(obstacle.name, points.mean(axis=0), ha="center", va="center",
                     fontsize=7, color="0.25", zorder=6)
+
+
+def scene_points(problem, lo, hi) -> np.ndarray:
+    """Points (2, k) of the planar scene's obstacles (corners, circles' bounding boxes),
+    clipped to the box [lo, hi] widened by half its size on each side: what a figure's
+    limits hold so that the obstacles near the motion are seen and far ones do not shrink
+    it."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    out = [np.zeros((2, 0))]
+    for c in problem.constraints.path:
+        o = c.obstacle
+        if o is not None and o.kind != "sphere":
+            r = np.array([[-1, -1], [1, 1]]) * o.radius if o.kind == "circle" else 0.0
+            out.append((o.points if o.kind == "polygon" else o.points + r).T)
+    size = 0.5 * (hi - lo)
+    return np.clip(np.hstack(out), (lo - size)[:, None], (hi + size)[:, None])
