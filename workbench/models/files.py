@@ -6,7 +6,9 @@ Formulas are evaluated by :mod:`workbench.models.formulas`; declared feedbacks a
 A model file (YAML, formulas parsed by :mod:`workbench.inputs.expressions`, never ``eval``-ed)
 declares the states, controls, parameters (with defaults and the signs proofs may
 assume), named expressions, the dynamics in one of three forms, the domain where they are
-defined, outputs and their roles, an optional drawing and feedbacks to other systems::
+defined, outputs and their roles, an optional drawing, collision bodies (``bodies:``, what
+a problem's scene keeps out of its obstacles, :func:`collision_bodies`) and feedbacks to
+other systems::
 
     name: unicycle
     states: [x, y, {name: theta, angle: true}]
