@@ -30,6 +30,7 @@ import numpy as np
 from ..dynamics import controls
 from ..dynamics.simulate import simulate
 from ..planners.ompl_seed.path import bounds, clearance_function, path_space_index
+from ..planners.ompl_seed.seed import rk4_function
 
 CONTROL_PLANNERS = ("RRT", "KPIECE1", "EST")
 STEPS = 4
@@ -52,19 +53,6 @@ class ControlRun:
     goal_distance: float
     min_clearance: float
     control: controls.Control | None
-
-
-def propagator_function(model) -> ca.Function:
-    """(q, u, dt) -> q after dt under the constant u: RK4 of f + G u, STEPS steps."""
-    x, u, dt = ca.SX.sym("x", model.n), ca.SX.sym("u", model.m), ca.SX.sym("dt")
-    f, h, xk = model.dynamics, dt / STEPS, x
-    for _ in range(STEPS):
-        k1 = f(xk, u)
-        k2 = f(xk + h / 2 * k1, u)
-        k3 = f(xk + h / 2 * k2, u)
-        k4 = f(xk + h * k3, u)
-        xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("propagate", [x, u, dt], [xk])
 
 
 def state_box(problem) -> tuple[np.ndarray, np.ndarray]:
@@ -97,22 +85,12 @@ def plan_control(problem, planner: str, seed: int = 0, propagations: int = 20000
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(seed))
     space = ob.RealVectorStateSpace(model.n)
-    low, high = state_box(problem)
-    box = ob.RealVectorBounds(model.n)
-    for k in range(model.n):
-        box.setLow(k, float(low[k]))
-        box.setHigh(k, float(high[k]))
-    space.setBounds(box)
+    space.setBounds(_real_bounds(ob, *state_box(problem)))
     cspace = oc.RealVectorControlSpace(space, model.m)
-    ulow, uhigh = control_box(problem)
-    cbox = ob.RealVectorBounds(model.m)
-    for k in range(model.m):
-        cbox.setLow(k, float(ulow[k]))
-        cbox.setHigh(k, float(uhigh[k]))
-    cspace.setBounds(cbox)
+    cspace.setBounds(_real_bounds(ob, *control_box(problem)))
     setup = oc.SimpleSetup(cspace)
     information = setup.getSpaceInformation()
-    F = propagator_function(model)
+    F = rk4_function(model, STEPS)
     clear = clearance_function(problem, path_only=False)
     count = [0]
 
@@ -160,6 +138,15 @@ def plan_control(problem, planner: str, seed: int = 0, propagations: int = 20000
     return _checked(problem, planner, seconds, values, durations, ompl_end, clear, goal_radius)
 
 
+def _real_bounds(ob, low, high):
+    """OMPL's RealVectorBounds of the arrays ``low`` and ``high``."""
+    box = ob.RealVectorBounds(len(low))
+    for k in range(len(low)):
+        box.setLow(k, float(low[k]))
+        box.setHigh(k, float(high[k]))
+    return box
+
+
 def _checked(problem, planner, seconds, values, durations, ompl_end, clear,
              goal_radius) -> ControlRun:
     """The run as nhplan's integrator sees it: its end, length, energy and clearance."""
@@ -178,5 +165,4 @@ def _checked(problem, planner, seconds, values, durations, ompl_end, clear,
                       margin, control)
 
 
-__all__ = ["CONTROL_PLANNERS", "ControlRun", "control_box", "plan_control",
-           "propagator_function", "state_box"]
+__all__ = ["CONTROL_PLANNERS", "ControlRun", "control_box", "plan_control", "state_box"]

@@ -25,7 +25,7 @@ import sqlite3
 from pathlib import Path
 
 from ..planners.status import Status
-from ..storage.run_database import RunDatabase
+from .sweep.report import load_sweeps
 
 BASE_SCHEMA = """
 CREATE TABLE experiments (
@@ -70,14 +70,7 @@ STATUSES = [s.value for s in Status]
 def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> Path:
     """Write the sweeps of the run database ``db_path`` (or one) as OMPL's database
     ``out`` (replaced whole)."""
-    with RunDatabase(db_path, create=False) as db:
-        specs = db.sweeps()
-        names = [sweep] if sweep else list(specs)
-        if sweep and sweep not in specs:
-            from ..inputs.errors import InputError
-            raise InputError(f"--sweep: {db_path} holds no sweep {sweep!r} (it holds: "
-                             f"{', '.join(specs) or 'none'})")
-        runs = {n: db.runs(n) for n in names}
+    specs, names, runs = load_sweeps(db_path, sweep)
     out = Path(out)
     partial = out.with_name(out.name + ".partial")
     partial.unlink(missing_ok=True)

@@ -43,16 +43,18 @@ def timed_reference(poses: np.ndarray, T: float, times: np.ndarray) -> np.ndarra
     return np.column_stack([np.interp(target, s, poses[:, j]) for j in range(3)])
 
 
-def _rk4(model, h: float) -> ca.Function:
-    x, u = ca.SX.sym("x", model.n), ca.SX.sym("u", model.m)
-    f, dt, xk = model.dynamics, h / STEPS, x
-    for _ in range(STEPS):
+def rk4_function(model, steps: int = STEPS) -> ca.Function:
+    """(q, u, dt) -> q after dt under the constant control u: ``steps`` RK4 steps of the
+    model's q' = f(q) + G(q) u."""
+    x, u, dt = ca.SX.sym("x", model.n), ca.SX.sym("u", model.m), ca.SX.sym("dt")
+    f, h, xk = model.dynamics, dt / steps, x
+    for _ in range(steps):
         k1 = f(xk, u)
-        k2 = f(xk + dt / 2 * k1, u)
-        k3 = f(xk + dt / 2 * k2, u)
-        k4 = f(xk + dt * k3, u)
-        xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return ca.Function("rk4", [x, u], [xk])
+        k2 = f(xk + h / 2 * k1, u)
+        k3 = f(xk + h / 2 * k2, u)
+        k4 = f(xk + h * k3, u)
+        xk = xk + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("rk4", [x, u, dt], [xk])
 
 
 def tracking_control(problem, poses: np.ndarray, indices: list[int], intervals: int,
@@ -63,13 +65,13 @@ def tracking_control(problem, poses: np.ndarray, indices: list[int], intervals: 
     h = T / N
     times = np.linspace(0, T, N + 1)
     ref = timed_reference(poses, T, times)
-    F = _rk4(model, h)
+    F = rk4_function(model)
     X = ca.SX.sym("X", model.n, N)
     U = ca.SX.sym("U", model.m, N)
     q0, qd = np.asarray(problem.q0, float), np.asarray(problem.qd, float)
     cost, gaps, x = 0, [], ca.DM(q0)
     for k in range(N):
-        gaps.append(X[:, k] - F(x, U[:, k]))
+        gaps.append(X[:, k] - F(x, U[:, k], h))
         x = X[:, k]
         e = x[indices] - ref[k + 1]
         cost += h * ca.sumsqr(e) + CONTROL_WEIGHT * h * ca.sumsqr(U[:, k])
@@ -93,4 +95,4 @@ def tracking_control(problem, poses: np.ndarray, indices: list[int], intervals: 
     return controls.piecewise_constant(times, values)
 
 
-__all__ = ["timed_reference", "tracking_control"]
+__all__ = ["rk4_function", "timed_reference", "tracking_control"]

@@ -260,8 +260,9 @@ def tables(name: str, spec: dict, rows: list[dict], found: dict, planners: list[
               "median E_A / E_B" if label == "energy" else "median J_A / J_B"], pair)]
 
 
-def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> list[Path]:
-    """Write sweep_report.md, sweep_report.html and the figures into ``out``, whole."""
+def load_sweeps(db_path, sweep: str | None = None) -> tuple[dict, list, dict]:
+    """The stored specs, the names of the sweeps asked for (``sweep`` or all) and their
+    runs; an unknown sweep is refused in one line."""
     with RunDatabase(db_path, create=False) as db:
         specs = db.sweeps()
         names = [sweep] if sweep else list(specs)
@@ -269,7 +270,12 @@ def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> lis
             from ...inputs.errors import InputError
             raise InputError(f"--sweep: {db_path} holds no sweep {sweep!r} (it holds: "
                              f"{', '.join(specs) or 'none'})")
-        runs = {n: db.runs(n) for n in names}
+        return specs, names, {n: db.runs(n) for n in names}
+
+
+def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> list[Path]:
+    """Write sweep_report.md, sweep_report.html and the figures into ``out``, whole."""
+    specs, names, runs = load_sweeps(db_path, sweep)
     for n in names:
         _check_spec(db_path, n, specs[n], runs[n])
     sections = []
