@@ -174,3 +174,19 @@ def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys):
     assert planned["success"]
     assert pb.goal.error(planned["metrics"]["verified_endpoint"]) <= pb.tolerance
     assert (tmp_path / "report" / "figures" / "path.png").stat().st_size > 0
+
+
+def test_a_pose_goal_follows_the_model_of_a_replaced_problem():
+    """dataclasses.replace with other masses (the closed loop's estimated model): the tip
+    position moves with the centre of mass, and the goal's error is measured on the new
+    model's outputs."""
+    from dataclasses import replace
+    pb = load_problem(EE_POSE)
+    heavier = pb.model.with_parameters({"m_bus": 150.0})
+    moved = replace(pb, model=heavier)
+    assert moved.goal.model is heavier and pb.goal.model is pb.model
+    out = heavier.output_function(q=pb.qd)
+    tip = np.array([float(out[k]) for k in ("x_e", "y_e", "z_e")])
+    wanted = np.array(pb.goal.parts["position"])
+    assert moved.goal.error(pb.qd) == pytest.approx(np.linalg.norm(tip - wanted), rel=1e-12)
+    assert moved.goal.error(pb.qd) > 1e-3
