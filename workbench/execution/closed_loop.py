@@ -62,9 +62,10 @@ class Tracker:
     -Kp dp_hat that cancels its effect to first order (:func:`.lqr.tracking_gains`).
 
     With ``replan_every`` = k > 0 and a ``replanner`` (a planner name), the closed loop also
-    re-plans every k samples from the measured state to the goal on the nominal model (the
-    rest of the current plan as its initial control), and follows the new plan with its own
-    gains: a receding horizon that corrects what the linearisation cannot.
+    re-plans every k samples from the measured state to the goal on the model with the
+    estimated parameters (the nominal model without ``estimate``; the rest of the current
+    plan as its initial control), and follows the new plan with its own gains: a receding
+    horizon that corrects what the linearisation cannot.
     """
 
     def __init__(self, problem, control: Control, rate: float, Q=None, R=None, Qf=None,
