@@ -11,7 +11,6 @@ import pytest
 from conftest import ROOT
 from workbench.solve import load_problem, solve
 from workbench.planners.ompl_seed.path import path_space_index, plan_path
-from workbench.study import ompl_export
 from workbench.study.ompl_control import plan_control
 
 CLUTTER = ROOT / "problems" / "parking" / "unicycle_clutter.yaml"
@@ -109,7 +108,9 @@ def test_a_sweep_as_ompls_benchmark_database(tmp_path):
                     "planners: [sinusoid, lji]\n")
     db = tmp_path / "runs.sqlite"
     run_sweep(load_sweep(spec), db, workers=1, log=lambda s: None)
-    out = ompl_export.write(db, tmp_path / "ompl.db")
+    from workbench.cli import main
+    out = tmp_path / "ompl.db"
+    assert main(["sweep-report", str(db), "--ompl-db", str(out)]) == 0
     reference = tmp_path / "reference.db"
     statistics.readBenchmarkLog(str(reference), [], False)       # the script's own tables
 
@@ -142,3 +143,20 @@ def test_a_sweep_as_ompls_benchmark_database(tmp_path):
     assert exported == [(r["planner"], r["task"], r["solve_time"], r["success"], r["energy"],
                          r["path_length"], r["status"]) for r in rows]
     assert len(rows) == 6 and any(r["success"] for r in rows)
+
+
+def test_bad_input_is_one_line_naming_the_key(tmp_path, capsys):
+    from workbench.cli import main
+    from workbench.inputs.errors import ProblemError
+    src = str(ROOT / "problems" / "src_paper.yaml")
+    assert main(["bench-ompl", src]) == 2
+    assert "declares no path point and orientation" in capsys.readouterr().err
+    assert main(["bench-ompl", str(CLUTTER), "--goal-radius", "0"]) == 2
+    assert "--goal-radius" in capsys.readouterr().err
+    db = tmp_path / "runs.sqlite"
+    assert main(["sweep-report", str(db)]) == 2          # no such database
+    capsys.readouterr()
+    with pytest.raises(ProblemError, match=r"solver.settings.local: 'bogus' is not another"):
+        solve(clutter(), solver="ompl_seed", settings={"local": "bogus"})
+    r = solve(load_problem(src), solver="ompl_seed")
+    assert r.status.value == "not_applicable" and "path point and orientation" in r.message

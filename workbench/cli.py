@@ -613,6 +613,8 @@ def cmd_sweep_report(args) -> int:
 
 def cmd_bench_ompl(args) -> int:
     from .study import ompl_bench
+    if args.propagations < 1 or not args.goal_radius > 0:
+        raise InputError("--propagations: a whole number >= 1; --goal-radius: a number > 0")
     ompl_bench.run(args.problems, args.seed, args.propagations, args.goal_radius,
                    figures=args.figures)
     return EXIT_OK

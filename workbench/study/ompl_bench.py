@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ..planners.ompl_seed.path import path_space_index
-from .ompl_control import CONTROL_PLANNERS, plan_control
+from .ompl_control import CONTROL_PLANNERS, check_planar, plan_control
 
 NHPLAN_PLANNERS = ("ipopt", "ompl_seed")
 COLUMNS = ("problem", "planner", "solved", "seconds", "duration", "path length", "energy")
@@ -28,6 +28,7 @@ def rows_for(problem, nhplan_planners=NHPLAN_PLANNERS, control_planners=CONTROL_
              results: dict | None = None) -> list[dict]:
     """One row per planner on ``problem``; nhplan's results also into ``results``."""
     from ..solve import solve
+    check_planar(problem)
     rows = []
     for name in nhplan_planners:
         t0 = time.perf_counter()

@@ -28,6 +28,7 @@ import casadi as ca
 import numpy as np
 
 from ..dynamics import controls
+from ..inputs.errors import InputError, ProblemError
 from ..dynamics.simulate import simulate
 from ..planners.ompl_seed.path import bounds, clearance_function, path_space_index
 from ..planners.ompl_seed.seed import rk4_function
@@ -77,11 +78,24 @@ def control_box(problem, default: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     return low, high
 
 
+def check_planar(problem) -> None:
+    """Refuse a model without a path point and orientation in one line."""
+    if path_space_index(problem.model) is None:
+        raise ProblemError(f"{problem.name}: model {problem.model.name} declares no path "
+                           f"point and orientation (roles: path, orientation); OMPL's "
+                           f"planners are compared on planar robots")
+
+
 def plan_control(problem, planner: str, seed: int = 0, propagations: int = 20000,
                  goal_radius: float = 0.1, time_limit: float = 60.0) -> ControlRun:
     """Run OMPL's control planner ``planner`` on ``problem`` and re-simulate its result."""
-    from ompl import base as ob, control as oc, util as ou
     model = problem.model
+    check_planar(problem)
+    try:
+        from ompl import base as ob, control as oc, util as ou
+    except ImportError:
+        raise InputError("the ompl package is not installed; pip install 'nhplan[ompl]'") \
+            from None
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(seed))
     space = ob.RealVectorStateSpace(model.n)
@@ -165,4 +179,4 @@ def _checked(problem, planner, seconds, values, durations, ompl_end, clear,
                       margin, control)
 
 
-__all__ = ["CONTROL_PLANNERS", "ControlRun", "control_box", "plan_control", "state_box"]
+__all__ = ["CONTROL_PLANNERS", "ControlRun", "check_planar", "control_box", "plan_control", "state_box"]

@@ -72,6 +72,10 @@ def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> Pat
     ``out`` (replaced whole)."""
     specs, names, runs = load_sweeps(db_path, sweep)
     out = Path(out)
+    if not out.parent.is_dir() or out.is_dir():
+        from ..inputs.errors import InputError
+        raise InputError(f"--ompl-db: {out} is a folder or its folder does not exist; name a "
+                         f"file in an existing folder")
     partial = out.with_name(out.name + ".partial")
     partial.unlink(missing_ok=True)
     conn = sqlite3.connect(partial)

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ...inputs.errors import ProblemError
 
 SPACES = ("reeds_shepp", "dubins", "se2")
 GEOMETRIC_PLANNERS = ("RRTConnect", "RRT", "RRTstar", "InformedRRTstar")
@@ -190,14 +189,6 @@ def plan_path(problem, space: str, turning_radius: float, planner: str, seed: in
     return GeometricPath(poses, length, True, count[0],
                          f"OMPL's {planner} in {space}: a path of length {length:.4g} "
                          f"({count[0]} validity checks)")
-
-
-def check_space(space: str, problem, where: str) -> None:
-    """Refuse a path space the model cannot use."""
-    if path_space_index(problem.model) is None:
-        raise ProblemError(f"{where}: model {problem.model.name} declares no path point and "
-                           f"orientation (roles: {{path: [x, y], orientation: theta}}); "
-                           f"OMPL plans in SE(2)")
 
 
 __all__ = ["GEOMETRIC_PLANNERS", "GeometricPath", "PathSpaceIndex", "SPACES", "bounds",

@@ -20,7 +20,7 @@ from ...inputs.validation import (Field, Schema, choice, int_between, nonnegativ
                                   positive_number)
 from ..base import PLANNERS, PlanOutcome, Planner, register
 from ..status import Status
-from .path import GEOMETRIC_PLANNERS, SPACES, check_space, path_space_index, plan_path
+from .path import GEOMETRIC_PLANNERS, SPACES, path_space_index, plan_path
 from .seed import tracking_control
 
 def _name(value, where):
@@ -62,7 +62,6 @@ class OmplSeedPlanner(Planner):
         if local not in PLANNERS or local == cls.name:
             raise ProblemError(f"{where}.local: {local!r} is not another planner (known: "
                                f"{', '.join(n for n in sorted(PLANNERS) if n != cls.name)})")
-        check_space(settings["space"], problem, where)
 
     @classmethod
     def applies(cls, problem) -> str | None:
