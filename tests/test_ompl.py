@@ -14,6 +14,7 @@ from workbench.planners.ompl_seed.path import path_space_index, plan_path
 from workbench.study.ompl_control import plan_control
 
 CLUTTER = ROOT / "problems" / "parking" / "unicycle_clutter.yaml"
+CUP = ROOT / "problems" / "parking" / "unicycle_cup.yaml"
 FAST_IPOPT = {"N": 40, "expand": True}
 
 
@@ -70,10 +71,12 @@ def test_same_seed_same_path_other_seed_other_path():
     assert a.poses.shape != c.poses.shape or not np.array_equal(a.poses, c.poses)
 
 
-def test_the_seeded_ipopt_solves_the_cluttered_task_verified():
-    pb = clutter()
-    r = solve(pb, solver="ompl_seed", settings={"space": "reeds_shepp", "turning_radius": 0.3,
-                                                "seed": 1}, yardstick=False)
+def test_the_seeded_ipopt_solves_the_cup_verified():
+    """problems/parking/unicycle_cup.yaml: ipopt from its default start is infeasible there
+    (52 s, measured, not repeated here); from OMPL's seed it is solved."""
+    pb = load_problem(CUP)
+    assert pb.solver == "ompl_seed"
+    r = solve(pb, yardstick=False)
     assert r.success, r.message
     assert r.verification.endpoint_error <= pb.tolerance
     assert min(m["margin"] for m in r.verification.margins) >= 0
