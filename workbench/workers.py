@@ -129,3 +129,17 @@ def _windowed(todo, submit, wait_any, result, window: int) -> Iterator:
             job = next(queue, None)
             if job is not None:
                 pending.add(submit(job))
+
+
+def executor(todo: list[dict], fn: Callable, workers: int | None = None,
+             scheduler: str | None = None) -> tuple[str, Iterator]:
+    """Where the jobs will run (in words) and the iterator of ``fn``'s results: the Dask
+    cluster at ``scheduler``, else this process (one worker or job), else a local pool of
+    ``workers`` processes (default: the core count)."""
+    workers = workers or os.cpu_count() or 1
+    if scheduler:
+        return f"the Dask cluster at {scheduler}", dask_cluster(todo, scheduler, fn)
+    if workers == 1 or len(todo) <= 1:
+        return "this process", serial(todo, fn)
+    workers = min(workers, len(todo))
+    return f"a local pool of {workers} processes", local_pool(todo, workers, fn)

@@ -25,7 +25,7 @@ from ..dynamics import controls
 from ..execution.closed_loop import Run, Tracker, statistics
 from ..execution.perturbation import perturbation_from_dict
 from ..storage.run_database import RunDatabase, check_database
-from ..workers import check_scheduler, dask_cluster, local_pool, serial
+from ..workers import check_scheduler, executor
 from .sweep.spec import content_hash
 
 _TRACKERS: dict[str, Tracker] = {}
@@ -111,17 +111,8 @@ def run_study(tracker: Tracker, problem_file: str, reads: dict[str, str], contro
                  "T": tracker.problem.T, "control": control, "perturbation": perturbation_data,
                  "settings": settings, "draw": k} for k in range(draws)
                 if not {(k, "open"), (k, "closed")} <= done]
-        workers = workers or os.cpu_count() or 1
-        where = (f"the Dask cluster at {scheduler}" if scheduler else
-                 "this process" if workers == 1 or len(todo) <= 1 else
-                 f"a local pool of {min(workers, len(todo))} processes")
+        where, results = executor(todo, run_draw, workers, scheduler)
         log(f"  {draws - len(todo)} draws already in {db_path}, {len(todo)} to run on {where}")
-        if scheduler:
-            results = dask_cluster(todo, scheduler, run_draw)
-        elif workers == 1 or len(todo) <= 1:
-            results = serial(todo, run_draw)
-        else:
-            results = local_pool(todo, min(workers, len(todo)), run_draw)
         written = 0
         for rows in results:
             db.insert_draws([r for r in rows if (r["draw"], r["loop"]) not in done])

@@ -23,7 +23,7 @@ from ...results import versions
 from ...solve import BuildCache, solve
 from ...storage.run_database import RunDatabase, check_database
 from .spec import Sweep, content_hash, task_problem, task_reads
-from ...workers import check_scheduler, dask_cluster, local_pool, serial
+from ...workers import check_scheduler, executor
 
 _CACHE = BuildCache(16)
 _VERSIONS: dict = {}
@@ -131,18 +131,9 @@ def run_sweep(sweep: Sweep, db_path: str, workers: int | None = None,
                           datetime.now(timezone.utc).isoformat(timespec="seconds"))
         done = db.finished_keys()
         todo = [j for j in every if j["run_key"] not in done]
-        workers = workers or os.cpu_count() or 1
-        where = (f"the Dask cluster at {scheduler}" if scheduler else
-                 "this process" if workers == 1 or len(todo) <= 1 else
-                 f"a local pool of {workers} processes")
+        where, results = executor(todo, run_job, workers, scheduler)
         log(f"nhplan sweep {sweep.path}: {len(every)} runs ({len(sweep.planners)} planners), "
             f"{len(every) - len(todo)} already in {db_path}, {len(todo)} to run on {where}")
-        if scheduler:
-            results = dask_cluster(todo, scheduler, run_job)
-        elif workers == 1 or len(todo) <= 1:
-            results = serial(todo, run_job)
-        else:
-            results = local_pool(todo, min(workers, len(todo)), run_job)
         counts = {"runs": len(every), "skipped": len(every) - len(todo), "written": 0,
                   "verified": 0}
         t0 = time.perf_counter()
