@@ -90,7 +90,9 @@ def test_the_seeded_ipopt_solves_the_cup_verified():
 def test_an_ompl_control_plan_resimulated_by_nhplan_ends_where_ompl_says():
     pb = clutter()
     run = plan_control(pb, "RRT", seed=0, propagations=20000, goal_radius=0.1)
+    again = plan_control(pb, "RRT", seed=0, propagations=20000, goal_radius=0.1)
     assert run.solved
+    np.testing.assert_array_equal(again.control.params, run.control.params)   # repeatable
     np.testing.assert_allclose(run.simulated_end, run.ompl_end, atol=1e-6)
     assert np.linalg.norm(run.ompl_end - pb.qd) <= 0.1
     assert run.min_clearance >= 0

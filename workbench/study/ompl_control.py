@@ -11,8 +11,9 @@ control bounds.  A state is valid where every exact clearance of the scene's pai
 the full state to the goal at most ``goal_radius``.
 
 OMPL's planners end by wall-clock time; here they end after ``propagations`` calls of the
-propagator (work, not time) with the random seed fixed, so a run is repeatable; a
-wall-clock ``time_limit`` is only a safety net.
+propagator (work, not time) with the random seed fixed, each run in a fresh process (see
+:func:`plan_control`), so a run is repeatable; a wall-clock ``time_limit`` is only a
+safety net.
 
 Nothing OMPL reports is taken on trust: its controls are re-simulated by nhplan's own
 integrator (CVODES), and the run counts as solved only if that motion ends within the goal
@@ -30,7 +31,8 @@ import numpy as np
 from ..dynamics import controls
 from ..inputs.errors import InputError, ProblemError
 from ..dynamics.simulate import simulate
-from ..planners.ompl_seed.path import bounds, clearance_function, path_space_index
+from ..planners.ompl_seed.path import (bounds, clearance_function, path_space_index,
+                                        real_bounds)
 from ..planners.ompl_seed.seed import rk4_function
 
 CONTROL_PLANNERS = ("RRT", "KPIECE1", "EST")
@@ -88,20 +90,71 @@ def check_planar(problem) -> None:
 
 def plan_control(problem, planner: str, seed: int = 0, propagations: int = 20000,
                  goal_radius: float = 0.1, time_limit: float = 60.0) -> ControlRun:
-    """Run OMPL's control planner ``planner`` on ``problem`` and re-simulate its result."""
-    model = problem.model
+    """Run OMPL's control planner ``planner`` on ``problem`` in a fresh process (the
+    problem rebuilt there from its mapping) and re-simulate its result here.
+
+    A fresh process (``python -m workbench.study.ompl_control``, JSON both ways) because
+    ``RNG.setSeed`` does not make OMPL 2.0.1's control planners repeatable within one
+    process (measured: RRT twice on the same problem and seed in one process gave two
+    motions; in fresh processes the same one each time)."""
+    import json
+    import subprocess
+    import sys
     check_planar(problem)
     try:
-        from ompl import base as ob, control as oc, util as ou
+        import ompl  # noqa: F401
     except ImportError:
         raise InputError("the ompl package is not installed; pip install 'nhplan[ompl]'") \
             from None
+    job = {"problem": dict(problem.echo), "base_dir": str(problem.base_dir),
+           "name": problem.name, "planner": planner, "seed": seed,
+           "propagations": propagations, "goal_radius": goal_radius, "time_limit": time_limit}
+    done = subprocess.run([sys.executable, "-m", __name__], input=json.dumps(job),
+                          capture_output=True, text=True, timeout=time_limit + 120)
+    if done.returncode != 0:
+        raise RuntimeError(f"OMPL's {planner} in a child process failed: "
+                           f"{done.stderr.strip().splitlines()[-1:]}")
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    if out["values"] is None:
+        n = problem.model.n
+        return ControlRun(planner, False, out["seconds"], 0.0, float("nan"), float("nan"),
+                          np.full(n, np.nan), np.full(n, np.nan), float("inf"),
+                          float("nan"), None)
+    values, durations, ompl_end = (np.array(out[k], float) for k in
+                                   ("values", "durations", "ompl_end"))
+    return _checked(problem, planner, out["seconds"], values, durations, ompl_end,
+                    clearance_function(problem, path_only=False), goal_radius)
+
+
+def _child() -> None:
+    """``python -m workbench.study.ompl_control``: one job (JSON on stdin) planned by
+    :func:`plan_raw`, its result as JSON on stdout's last line."""
+    import json
+    import sys
+    from ..problem.task import problem_from_dict
+    job = json.loads(sys.stdin.read())
+    problem = problem_from_dict(job["problem"], job["base_dir"], job["name"])
+    seconds, values, durations, end = plan_raw(problem, job["planner"], job["seed"],
+                                               job["propagations"], job["goal_radius"],
+                                               job["time_limit"])
+    listed = [None if a is None else a.tolist() for a in (values, durations, end)]
+    print(json.dumps({"seconds": seconds, "values": listed[0], "durations": listed[1],
+                      "ompl_end": listed[2]}))
+
+
+def plan_raw(problem, planner: str, seed: int, propagations: int, goal_radius: float,
+             time_limit: float):
+    """OMPL's run in this process: (seconds, controls (k, m), durations (k,), OMPL's last
+    state), the arrays None without a solution path."""
+    from ompl import base as ob, control as oc, util as ou
+    model = problem.model
     ou.setLogLevel(ou.LOG_NONE)
     ou.RNG.setSeed(int(seed))
     space = ob.RealVectorStateSpace(model.n)
-    space.setBounds(_real_bounds(ob, *state_box(problem)))
+    low, high = state_box(problem)
+    space.setBounds(real_bounds(ob, low, high))
     cspace = oc.RealVectorControlSpace(space, model.m)
-    cspace.setBounds(_real_bounds(ob, *control_box(problem)))
+    cspace.setBounds(real_bounds(ob, *control_box(problem)))
     setup = oc.SimpleSetup(cspace)
     information = setup.getSpaceInformation()
     F = rk4_function(model, STEPS)
@@ -117,9 +170,9 @@ def plan_control(problem, planner: str, seed: int = 0, propagations: int = 20000
             result[k] = float(out[k])
 
     def valid(state) -> bool:
-        if not information.satisfiesBounds(state):
-            return False
         q = np.array([state[k] for k in range(model.n)])
+        if np.any(q < low) or np.any(q > high):
+            return False
         return clear is None or float(np.min(clear(q).full())) >= 0.0
 
     setup.setStatePropagator(propagate)
@@ -140,25 +193,13 @@ def plan_control(problem, planner: str, seed: int = 0, propagations: int = 20000
         ob.timedPlannerTerminationCondition(time_limit)))
     seconds = time.perf_counter() - t0
     if not setup.haveSolutionPath():
-        return ControlRun(planner, False, seconds, 0.0, float("nan"), float("nan"),
-                          np.full(model.n, np.nan), np.full(model.n, np.nan), float("inf"),
-                          float("nan"), None)
+        return seconds, None, None, None
     path = setup.getSolutionPath()
     values = np.array([[path.getControl(i)[k] for k in range(model.m)]
                        for i in range(path.getControlCount())])
     durations = np.array(path.getControlDurations())
     last = path.getState(path.getStateCount() - 1)
-    ompl_end = np.array([last[k] for k in range(model.n)])
-    return _checked(problem, planner, seconds, values, durations, ompl_end, clear, goal_radius)
-
-
-def _real_bounds(ob, low, high):
-    """OMPL's RealVectorBounds of the arrays ``low`` and ``high``."""
-    box = ob.RealVectorBounds(len(low))
-    for k in range(len(low)):
-        box.setLow(k, float(low[k]))
-        box.setHigh(k, float(high[k]))
-    return box
+    return seconds, values, durations, np.array([last[k] for k in range(model.n)])
 
 
 def _checked(problem, planner, seconds, values, durations, ompl_end, clear,
@@ -179,4 +220,8 @@ def _checked(problem, planner, seconds, values, durations, ompl_end, clear,
                       margin, control)
 
 
-__all__ = ["CONTROL_PLANNERS", "ControlRun", "check_planar", "control_box", "plan_control", "state_box"]
+__all__ = ["CONTROL_PLANNERS", "ControlRun", "check_planar", "plan_raw", "control_box", "plan_control", "state_box"]
+
+
+if __name__ == "__main__":
+    _child()

@@ -111,6 +111,15 @@ def wrap(angle: float) -> float:
     return float((angle + np.pi) % (2 * np.pi) - np.pi)
 
 
+def real_bounds(ob, low, high):
+    """OMPL's RealVectorBounds (module ``ob``: ``ompl.base``) of the arrays low, high."""
+    box = ob.RealVectorBounds(len(low))
+    for k in range(len(low)):
+        box.setLow(k, float(low[k]))
+        box.setHigh(k, float(high[k]))
+    return box
+
+
 def plan_path(problem, space: str, turning_radius: float, planner: str, seed: int,
               checks: int, clearance: float, resolution: float, time_limit: float,
               points: int) -> GeometricPath:
@@ -127,11 +136,7 @@ def plan_path(problem, space: str, turning_radius: float, planner: str, seed: in
     else:
         state_space = ob.SE2StateSpace()
     low, high = bounds(problem)
-    box = ob.RealVectorBounds(2)
-    for k in range(2):
-        box.setLow(k, float(low[k]))
-        box.setHigh(k, float(high[k]))
-    state_space.setBounds(box)
+    state_space.setBounds(real_bounds(ob, low, high))
     setup = og.SimpleSetup(state_space)
     information = setup.getSpaceInformation()
     information.setStateValidityCheckingResolution(
@@ -144,7 +149,7 @@ def plan_path(problem, space: str, turning_radius: float, planner: str, seed: in
     def valid(state) -> bool:
         count[0] += 1
         q[index.indices] = state.getX(), state.getY(), state.getYaw()
-        if not information.satisfiesBounds(state):
+        if not (low[0] <= q[index.x] <= high[0] and low[1] <= q[index.y] <= high[1]):
             return False
         if heading_bounds is not None:
             yaw = state.getYaw()
@@ -192,4 +197,4 @@ def plan_path(problem, space: str, turning_radius: float, planner: str, seed: in
 
 
 __all__ = ["GEOMETRIC_PLANNERS", "GeometricPath", "PathSpaceIndex", "SPACES", "bounds",
-           "clearance_function", "path_space_index", "plan_path", "scene_pairs", "wrap"]
+           "clearance_function", "path_space_index", "plan_path", "real_bounds", "scene_pairs", "wrap"]
