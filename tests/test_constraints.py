@@ -38,7 +38,9 @@ def _with_constraints(constraints, path=SRC_PAPER):
 def test_every_unconstrained_plan_violates_the_constrained_file(src_paper, constrained):
     """So that the constrained problem is not satisfied by accident: each of today's
     unconstrained plans breaks the joint limit and crosses the keep-out circle."""
-    for name in sorted(PLANNERS):
+    applied = [name for name in sorted(PLANNERS) if not PLANNERS[name].refuses(src_paper)]
+    assert {"ipopt", "lji", "lji_energy", "sinusoid", "best"} <= set(applied)
+    for name in applied:
         r = solve(src_paper, solver=name)
         assert r.success, name
         found = {m["constraint"]: m["margin"] for m in verify(constrained, r.control).margins}
