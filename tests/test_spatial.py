@@ -272,3 +272,46 @@ def test_an_end_effector_keep_out_sphere_is_honoured():
     dense = ((tr["x_e"] - c[0]) ** 2 + (tr["y_e"] - c[1]) ** 2 + (tr["z_e"] - c[2]) ** 2
              - 0.1 ** 2)
     assert m["margin"] >= -pb.constraints.tolerance and m["margin"] <= dense.min() + 1e-12
+
+
+def _two_link_urdf(values: dict) -> str:
+    """A base and two links, the numbers of their geometry and inertias from ``values``."""
+    v = values
+    return (f"<robot name='two'><link name='base'><inertial><origin xyz='0 0 0'/>"
+            f"<mass value='50'/><inertia ixx='8' ixy='0' ixz='0' iyy='9' iyz='0' izz='10'/>"
+            f"</inertial></link>"
+            f"<joint name='j1' type='revolute'><parent link='base'/><child link='l1'/>"
+            f"<origin xyz='0 0 {v['z_j1']}'/><axis xyz='0 0 1'/></joint>"
+            f"<link name='l1'><inertial><origin xyz='0 0 {v['cz_l1']}'/><mass value='3'/>"
+            f"<inertia ixx='{v['Ixx_l1']}' ixy='{v['Ixy_l1']}' ixz='0' iyy='0.2' iyz='0' "
+            f"izz='0.1'/></inertial></link>"
+            f"<joint name='j2' type='revolute'><parent link='l1'/><child link='l2'/>"
+            f"<origin xyz='{v['x_j2']} 0 0.4'/><axis xyz='0 1 0'/></joint>"
+            f"<link name='l2'><inertial><origin xyz='{v['cx_l2']} 0 0'/><mass value='2'/>"
+            f"<inertia ixx='0.05' ixy='0' ixz='0' iyy='0.3' iyz='0' izz='0.3'/></inertial>"
+            f"</link></robot>")
+
+
+def test_the_urdfs_geometry_and_inertias_are_parameters(tmp_path):
+    """Every nonzero number of the tree is a parameter: the model of one URDF with some of
+    them changed has the dynamics of the model of the URDF that has the changed numbers."""
+    first = {"z_j1": 0.6, "cz_l1": 0.25, "Ixx_l1": 0.2, "Ixy_l1": 0.01, "x_j2": 0.3,
+             "cx_l2": 0.35}
+    other = {"z_j1": 0.7, "cz_l1": 0.2, "Ixx_l1": 0.25, "Ixy_l1": -0.02, "x_j2": 0.45,
+             "cx_l2": 0.3}
+    paths = []
+    for k, values in enumerate((first, other)):
+        paths.append(tmp_path / f"two_{k}.urdf")
+        paths[-1].write_text(_two_link_urdf(values))
+    a = load_model(paths[0], {"spatial": True})
+    assert set(first) | {"m_base", "m_l1", "m_l2", "z_j2", "Ixx_base"} <= set(a.parameter_values)
+    assert "y_j2" not in a.parameter_values and "cx_l1" not in a.parameter_values   # zeros
+    changed = a.with_parameters(other)
+    b = load_model(paths[1], {"spatial": True})
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q = np.r_[rng.normal(size=4), rng.uniform(-2, 2, 2)]
+        q[:4] /= np.linalg.norm(q[:4])
+        for x, y in zip(changed.fields(q), b.fields(q)):
+            np.testing.assert_allclose(np.array(x), np.array(y), rtol=1e-12, atol=1e-14)
+        assert np.abs(np.array(a.fields(q)[1]) - np.array(b.fields(q)[1])).max() > 1e-3

@@ -90,8 +90,14 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
         The box that draws the base: its edges (3,) and its pose (4 x 4) in the base frame
         (default: a cube of 0.5 m edge at the base frame's origin).
 
-    Parameters of the model: ``m_LINK`` for every mass (base included) and ``Lx, Ly, Lz``,
-    the angular momentum about the centre of mass in the inertial frame (default 0).
+    Parameters of the model, every nonzero number of the tree's dynamics: ``m_LINK`` for
+    every mass (base included); ``cx_LINK, cy_LINK, cz_LINK``, the centre of mass in the
+    link's frame; ``Ixx_LINK, Iyy_LINK, Izz_LINK, Ixy_LINK, Ixz_LINK, Iyz_LINK``, the
+    inertia about it in the link's frame (after the inertial origin's rpy); ``x_JOINT,
+    y_JOINT, z_JOINT``, the joint origin's translation in its parent's frame; and ``Lx, Ly,
+    Lz``, the angular momentum about the centre of mass in the inertial frame (default 0).
+    Numbers that are zero stay zero (the structure of the tree), and the rotations (the
+    origins' rpy, the axes) stay numbers.
     """
     k = len(joints)
     names = [j.name for j in joints]
@@ -104,11 +110,15 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
     massive = [n for n in links if every[n].mass > 0]
     masses = {n: f"m_{n}" for n in massive}
     values = {masses[n]: float(every[n].mass) for n in massive}
+    values.update(_geometry(links, every, joints))
     values.update({"Lx": 0.0, "Ly": 0.0, "Lz": 0.0})
     params = parameter_symbols(list(values))
     p = {key: params[i] for i, key in enumerate(values)}
     mass = {n: p[masses[n]] if n in masses else 0 for n in links}
     L = ca.vertcat(p["Lx"], p["Ly"], p["Lz"])
+    com = {n: _vector(p, [f"c{c}_{n}" for c in "xyz"]) for n in links}
+    inertia = {n: _inertia(p, n) for n in links}
+    offset = {j.name: _vector(p, [f"{c}_{j.name}" for c in "xyz"]) for j in joints}
 
     # kinematics in the base frame
     R = {base.name: ca.SX.eye(3)}
@@ -120,7 +130,7 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
         Rp = R[j.parent]
         R0 = ca.DM(j.origin[:3, :3])
         axis = ca.DM(j.axis)
-        joint_at[j.child] = pos[j.parent] + ca.mtimes(Rp, ca.DM(j.origin[:3, 3]))
+        joint_at[j.child] = pos[j.parent] + ca.mtimes(Rp, offset[j.name])
         pos[j.child] = joint_at[j.child]
         R[j.child] = ca.mtimes(ca.mtimes(Rp, R0), axis_angle(axis, theta[i]))
         half = ca.vertcat(ca.cos(theta[i] / 2), ca.sin(theta[i] / 2) * axis)
@@ -129,13 +139,13 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
         Jw[j.child] = ca.horzcat(Jw[j.parent][:, :i], ca.mtimes(ca.mtimes(Rp, R0), axis),
                                  Jw[j.parent][:, i + 1:])
     total = sum(mass[n] for n in links)
-    centre = {n: pos[n] + ca.mtimes(R[n], ca.DM(every[n].com)) for n in links}
+    centre = {n: pos[n] + ca.mtimes(R[n], com[n]) for n in links}
     pbar = sum(mass[n] * centre[n] for n in links) / total
     Hb, Hbt = ca.SX.zeros(3, 3), ca.SX.zeros(3, k)
     for n in links:
         d = centre[n] - pbar
         Jd = ca.jacobian(d, theta)
-        Ib = ca.mtimes([R[n], ca.DM(every[n].inertia), R[n].T])
+        Ib = ca.mtimes([R[n], inertia[n], R[n].T])
         D = skew(d)
         Hb += Ib + mass[n] * ca.mtimes(D.T, D)
         Hbt += ca.mtimes(Ib, Jw[n]) + mass[n] * ca.mtimes(D, Jd)
@@ -162,8 +172,10 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
                "x_b": r_base[0], "y_b": r_base[1], "z_b": r_base[2],
                "attitude": attitude_angle(att, identity)}
     edges, box_pose = base_box if base_box is not None else (np.full(3, 0.5), np.eye(4))
+    default = ca.DM(list(values.values()))
     parts = _parts(pos, joint_at, joints, tip, ee_link, np.asarray(edges, float),
-                   np.asarray(box_pose, float))
+                   np.asarray(box_pose, float),
+                   lambda e: np.array(ca.evalf(ca.substitute(e, params, default)), float))
     drawing = _side_view(Ra, pbar, parts)
     drawing_3d = _drawing_3d(Ra, pbar, parts)
     units = {n: "rad" for n in names}
@@ -183,6 +195,38 @@ def free_floating_system(name: str, base: Body, bodies: dict[str, Body], joints:
         source=source, quaternion=(0, 1, 2, 3))
 
 
+INERTIA = (("xx", 0, 0), ("yy", 1, 1), ("zz", 2, 2), ("xy", 0, 1), ("xz", 0, 2), ("yz", 1, 2))
+
+
+def _geometry(links: list[str], every: dict, joints: list) -> dict[str, float]:
+    """The nonzero numbers of the tree's geometry and inertias by parameter name (see
+    :func:`free_floating_system`)."""
+    out = {}
+    for n in links:
+        body = every[n]
+        out.update({f"c{c}_{n}": float(v) for c, v in zip("xyz", body.com) if v != 0})
+        out.update({f"I{ij}_{n}": float(body.inertia[a, b]) for ij, a, b in INERTIA
+                    if body.inertia[a, b] != 0})
+    for j in joints:
+        out.update({f"{c}_{j.name}": float(v) for c, v in zip("xyz", j.origin[:3, 3])
+                    if v != 0})
+    return out
+
+
+def _vector(p: dict, names: list[str]) -> ca.SX:
+    """A 3-vector of parameters, zero where the tree has no parameter."""
+    return ca.vertcat(*[p.get(name, 0) for name in names])
+
+
+def _inertia(p: dict, link: str) -> ca.SX:
+    """The symmetric inertia of ``link`` from its parameters ``I.._LINK``."""
+    out = ca.SX.zeros(3, 3)
+    for ij, a, b in INERTIA:
+        value = p.get(f"I{ij}_{link}", 0)
+        out[a, b] = out[b, a] = value
+    return out
+
+
 def _xi(att) -> ca.SX:
     """Xi(q) with q (x) (0, w) / 2 = Xi(q) w: the quaternion rate is linear in w."""
     w, x, y, z = att[0], att[1], att[2], att[3]
@@ -192,13 +236,14 @@ def _xi(att) -> ca.SX:
                             ca.horzcat(-y, x, w))
 
 
-def _parts(pos, joint_at, joints, tip, ee_link, edges, box_pose) -> dict:
+def _parts(pos, joint_at, joints, tip, ee_link, edges, box_pose, numeric) -> dict:
     """The robot's parts in the base frame, name -> (list of points, kind): the base box's
     8 corners (corner i at the signs of bits 0, 1, 2 of i along the box's edges), its body
     frame (origin and axis tips, each axis 0.4 of the box's largest edge: seen through the
     box's faces, clear of an arm mounted on a face) and, for each leaf, the chain of links
-    from where it leaves the box (:func:`_mount`) through its joints (the end effector's
-    chain ending at the tip)."""
+    from where it leaves the box (:func:`_mount`, at the parameters' values: ``numeric``
+    evaluates an expression there) through its joints (the end effector's chain ending at
+    the tip)."""
     corners = [ca.DM(box_pose[:3, :3] @ (0.5 * edges * [(-1, 1)[(i >> a) & 1] for a in range(3)])
                      + box_pose[:3, 3]) for i in range(8)]
     size = 0.4 * float(np.max(edges))
@@ -215,7 +260,7 @@ def _parts(pos, joint_at, joints, tip, ee_link, edges, box_pose) -> dict:
             chain.append(joint_at[link])
             link = parents[link]
         chain = list(reversed(chain))
-        first = np.array(ca.evalf(chain[0]), float).ravel()   # a fixed point of the base
+        first = numeric(chain[0]).ravel()                     # a fixed point of the base
         mount = _mount(first, edges, box_pose)
         points = ([] if np.allclose(mount, first) else [ca.DM(mount)]) + chain + \
             ([tip] if j.child == ee_link else [])

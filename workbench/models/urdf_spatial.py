@@ -14,8 +14,10 @@ default: the one leaf, whose frame origin is the tip), ``momentum`` (the angular
 [Lx, Ly, Lz] about the centre of mass, inertial frame, default 0).  The system is built by
 :func:`workbench.models.free_floating.free_floating_system`: the state is the base
 attitude (qw, qx, qy, qz) and the joint angles (named as the joints), the controls their
-rates; the parameters are the masses ``m_LINK`` and ``Lx, Ly, Lz``; the revolute joints'
-``<limit>`` become the model's ``limits`` (state bounds of its problems).
+rates; the parameters are every nonzero number of the tree's dynamics (masses, centres,
+inertias, joint translations; see :func:`~workbench.models.free_floating.free_floating_system`)
+and ``Lx, Ly, Lz``; the revolute joints' ``<limit>`` become the model's ``limits`` (state
+bounds of its problems).
 """
 
 from __future__ import annotations
