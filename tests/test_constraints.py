@@ -75,13 +75,14 @@ def test_the_re_simulation_rejects_a_plan_that_violates_a_constraint():
             return PlanOutcome(Status.SOLVED, "initial control", self.problem.initial_control)
 
     try:
-        data = {"model": "unicycle", "horizon": 10, "start": [0, 0, 0], "goal": [0, 0, np.pi],
-                "constraints": {"states": {"theta": [-1, 3]}}}
-        pb = problem_from_dict(data)          # the straight-line u0 turns theta to pi > 3
+        data = {"model": "unicycle", "horizon": 10, "start": [0, 0, 0], "goal": [2, 0, 0],
+                "constraints": {"path": [{"name": "post",
+                                          "circle": {"center": [1, 0], "radius": 0.2}}]}}
+        pb = problem_from_dict(data)          # the straight-line u0 drives through the post
         r = solve(pb, solver="ignores_constraints")
         assert r.endpoint_error < 1e-8                          # it does reach the goal ...
-        assert r.status is Status.NOT_VERIFIED and not r.success   # ... but breaks theta <= 3
-        assert "theta <= 3 by" in r.message and "at t =" in r.message
+        assert r.status is Status.NOT_VERIFIED and not r.success   # ... but crosses the post
+        assert "post by" in r.message and "at t =" in r.message
     finally:
         PLANNERS.pop("ignores_constraints")
 
@@ -191,3 +192,20 @@ def test_bounds_and_zones_are_drawn(ipopt_plan):
     circles = [p for p in figs["path"].axes[0].patches if isinstance(p, Circle)]
     assert len(circles) == 1 and circles[0].radius == pytest.approx(0.15)
     assert circles[0].center == pytest.approx((0.4, 1.0))
+
+
+def test_a_goal_or_start_inside_a_constraint_is_infeasible_before_any_work():
+    """No motion can end in a keep-out zone or start outside a bound: the driver says so
+    at once (status infeasible, the constraint named), for every planner."""
+    inside = _with_constraints({"path": [{"name": "post", "circle": {"center": [0.3, 0.85],
+                                                                      "radius": 0.2}}]})
+    out = inside.model.output_function(q=inside.qd)
+    tip = np.array([float(out["x_e"]), float(out["y_e"])])
+    assert np.linalg.norm(tip - [0.3, 0.85]) < 0.2 - 0.1        # the goal's tip is inside
+    for name in ("ipopt", "lji", "sinusoid"):
+        r = solve(inside, name)
+        assert r.status.value == "infeasible" and r.control is None
+        assert r.message.startswith("the goal violates post by ")
+    outside = _with_constraints({"states": {"phi": [0.1, 1.0]}})
+    r = solve(outside, "ipopt")
+    assert r.status.value == "infeasible" and "the start violates phi >= 0.1 by 0.1" in r.message

@@ -21,7 +21,7 @@ from .inputs.validation import did_you_mean
 from .planners import PLANNERS, planner_class
 from .planners.base import Attempt
 from .problem import Problem
-from .problem.constraints import out_of_reach
+from .problem.constraints import endpoint_violation, out_of_reach
 from .problem.task import problem_from_dict as read_problem_dict, read_problem
 from .verification.quality import plan_warnings
 from .results import PlanResult
@@ -143,8 +143,11 @@ def solve(problem: Problem, solver: str | None = None, settings: dict | None = N
     if reason:
         return PlanResult(Status.NOT_APPLICABLE, reason, problem, name, checked, None, None,
                           0, {}, [], None, {})
-    unreachable = out_of_reach(problem.constraints, problem.model, problem.q0, problem.qd,
-                               problem.horizon.upper)
+    ends = {"start": problem.q0, **({"goal": problem.qd} if problem.goal.kind == "state"
+                                    else {})}   # a pose goal has other states than qd
+    unreachable = endpoint_violation(problem.constraints, problem.model, ends) or \
+        out_of_reach(problem.constraints, problem.model, problem.q0, problem.qd,
+                     problem.horizon.upper)
     if unreachable:
         return PlanResult(Status.INFEASIBLE, unreachable, problem, name, checked, None, None,
                           0, {}, [], None, {})

@@ -152,6 +152,27 @@ def out_of_reach(constraints: Constraints, model, q0, qd, T: float) -> str | Non
     return None
 
 
+def endpoint_violation(constraints: Constraints, model, states: dict) -> str | None:
+    """Why no motion can start or end where ``states`` (label -> state) says: the first
+    state bound or path constraint (its exact form) that a state violates by more than the
+    tolerance (None: none does)."""
+    if not constraints.states and not constraints.path:
+        return None
+    names = [n for n in constraints.names()
+             if not any(n.startswith(f"{c} ") for c in constraints.controls)]
+    rows = [ca.substitute(c.checked, model.q, model.q) for c in constraints.path]
+    g = ca.Function("endpoint_g", [model.q], [ca.vertcat(*constraints._bound_rows(
+        constraints.states, list(model.state_names), model.q), *rows)])
+    for label, q in states.items():
+        values = np.array(g(q)).ravel()
+        worst = int(np.argmin(values)) if len(values) else 0
+        if len(values) and values[worst] < -constraints.tolerance:
+            return (f"the {label} violates {names[worst]} by {-values[worst]:.3g} (tolerance "
+                    f"{constraints.tolerance:g}): no motion can {'start' if label == 'start' else 'end'} "
+                    f"there; move the {label} or loosen the constraint")
+    return None
+
+
 def from_dict(data: Any, model, where: str = "constraints", scene: Any = None,
               base_dir: Path = Path(".")) -> Constraints:
     """Validate the ``constraints`` section of a problem file, and its ``scene`` (a scene
