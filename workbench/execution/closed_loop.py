@@ -88,10 +88,19 @@ class Tracker:
         self.times = np.linspace(0.0, problem.T, count + 1)[:-1]
         self.period = problem.T / count
         self.gains = tracking_gains(problem, control, self.times, Q, R, Qf, tol, self.estimate)
-        self.K, self.q_nominal, self.P0 = self.gains.K, self.gains.q_nominal, self.gains.P0
         self.control = control
         self.replan_every, self.replanner = replan_every, replanner
         self.replans = self.replan_failures = 0
+
+    @property
+    def K(self) -> np.ndarray:
+        """The plan's state-error gains at the sample times, shape (N, m, n)."""
+        return self.gains.K
+
+    @property
+    def q_nominal(self) -> np.ndarray:
+        """The plan's states at the sample times and at T, shape (N + 1, n)."""
+        return self.gains.q_nominal
 
     def run(self, perturbation: Perturbation, k: int | None, closed: bool,
             record: bool = False) -> Run:
