@@ -1,8 +1,13 @@
 import os
 from pathlib import Path
 
-import matplotlib
-import pytest
+# One BLAS thread per test process, as the command line picks (cli._one_blas_thread): the
+# suite runs one process per core (pytest-xdist), and idle OpenBLAS threads only spin on
+# nhplan's small matrices.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import matplotlib  # noqa: E402
+import pytest  # noqa: E402
 
 matplotlib.use("Agg")
 

@@ -144,57 +144,84 @@ def read_text(path: str | Path, where: str = "") -> str:
                            f"as UTF-8") from None
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader with an alias budget and duplicate keys refused."""
+def _safe_loader(parser: type) -> type:
+    """The safe loader on ``parser`` (PyYAML's SafeLoader or libyaml's CSafeLoader) with an
+    alias budget and duplicate keys refused.
 
-    def __init__(self, stream):
-        super().__init__(stream)
-        self.aliases = 0
-        self.open_anchors = set()
+    The aliases are checked on the composed node graph, where an alias is one more
+    reference to a node (composing shares nodes, it does not expand them), so the checks
+    are the same for either parser."""
 
-    def compose_node(self, parent, index):
-        event = self.peek_event()
-        if isinstance(event, yaml.AliasEvent):
-            self.aliases += 1
-            line = event.start_mark.line + 1
-            if self.aliases > MAX_ALIASES:
-                raise yaml.YAMLError(f"more than {MAX_ALIASES} aliases (line {line}); write "
-                                     f"the values out")
-            if event.anchor in self.open_anchors:
-                raise yaml.YAMLError(f"the alias *{event.anchor} on line {line} refers to a "
-                                     f"value that contains it")
-            return super().compose_node(parent, index)
-        anchor = getattr(event, "anchor", None)
-        if anchor is not None:
-            self.open_anchors.add(anchor)
-        try:
-            return super().compose_node(parent, index)
-        finally:
-            self.open_anchors.discard(anchor)
+    class Loader(parser):
+        def get_single_node(self):
+            node = super(Loader, self).get_single_node()
+            if node is not None:
+                _check_aliases(node)
+                if _expanded_size(node) > MAX_VALUES:
+                    raise yaml.YAMLError(f"the file expands to more than {MAX_VALUES} values "
+                                         f"through its aliases")
+            return node
 
-    def get_single_node(self):
-        node = super().get_single_node()
-        if node is not None and _expanded_size(node) > MAX_VALUES:
-            raise yaml.YAMLError(f"the file expands to more than {MAX_VALUES} values through "
-                                 f"its aliases")
-        return node
+        def construct_mapping(self, node, deep=False):
+            seen = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue                  # "<<: *base": merged keys may be overridden
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    hash(key)
+                except TypeError:
+                    raise yaml.YAMLError(f"a mapping key on line "
+                                         f"{key_node.start_mark.line + 1} is not a plain "
+                                         f"value") from None
+                if key in seen:
+                    raise yaml.YAMLError(f"duplicate key {shown_key(key)} on lines {seen[key]} "
+                                         f"and {key_node.start_mark.line + 1}; keep one")
+                seen[key] = key_node.start_mark.line + 1
+            return super(Loader, self).construct_mapping(node, deep)
 
-    def construct_mapping(self, node, deep=False):
-        seen = {}
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":
-                continue                  # "<<: *base": merged keys may be overridden
-            key = self.construct_object(key_node, deep=True)
-            try:
-                hash(key)
-            except TypeError:
-                raise yaml.YAMLError(f"a mapping key on line {key_node.start_mark.line + 1} "
-                                     f"is not a plain value") from None
-            if key in seen:
-                raise yaml.YAMLError(f"duplicate key {shown_key(key)} on lines {seen[key]} and "
-                                     f"{key_node.start_mark.line + 1}; keep one")
-            seen[key] = key_node.start_mark.line + 1
-        return super().construct_mapping(node, deep)
+    return Loader
+
+
+_Loader = _safe_loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader))
+"""libyaml's parser where PyYAML was built with it (ten times faster than the pure-Python
+one on nhplan's files), else PyYAML's own; both refuse the same control characters."""
+
+
+def _children(node) -> list:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def _check_aliases(root) -> None:
+    """At most :data:`MAX_ALIASES` references to an already composed node, and none to a
+    node that contains the reference (a cycle), by a depth-first walk in document order
+    (iterative: the nesting depth is the parser's to limit)."""
+    aliases, done, open_nodes = 0, set(), {id(root)}
+    stack = [(root, iter(_children(root)))]
+    while stack:
+        parent, children = stack[-1]
+        child = next(children, None)
+        if child is None:
+            stack.pop()
+            open_nodes.discard(id(parent))
+            done.add(id(parent))
+            continue
+        line = parent.start_mark.line + 1
+        if id(child) in open_nodes:
+            raise yaml.YAMLError(f"an alias in the value on line {line} refers to a value that "
+                                 f"contains it (line {child.start_mark.line + 1})")
+        if id(child) in done:
+            aliases += 1
+            if aliases > MAX_ALIASES:
+                raise yaml.YAMLError(f"more than {MAX_ALIASES} aliases (the value on line "
+                                     f"{line}); write the values out")
+            continue
+        open_nodes.add(id(child))
+        stack.append((child, iter(_children(child))))
 
 
 def _expanded_size(node) -> int:
@@ -225,7 +252,7 @@ def parse_yaml(text: str, label: str) -> Any:
     """YAML text to Python values, with the limits of :class:`_Loader`; errors name ``label``."""
     loader = None
     try:
-        loader = _Loader(text)            # the reader refuses control characters already here
+        loader = _Loader(text)            # either parser refuses control characters
         return loader.get_single_data()
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
