@@ -192,6 +192,21 @@ class ControlAffineSystem:
 
     # -- compiled Functions ----------------------------------------------------
     @cached_property
+    def parametric_dynamics(self) -> ca.Function:
+        """Function (q, u, p) -> f(q, p) + G(q, p) u, the parameters an input (in the order
+        of ``parameter_values``): one function for every parameter set of the model."""
+        rhs = ca.cse(self.f_sym + ca.mtimes(self.G_sym, self.u))
+        return ca.Function("dynamics_p", [self.q, self.u, self.params], [rhs],
+                           ["q", "u", "p"], ["qdot"])
+
+    @cached_property
+    def structure(self) -> object:
+        """A token shared by this model and its copies with other parameter values
+        (:meth:`with_parameters`) and by no other model: what is built of the symbolic
+        expressions with the parameters as inputs serves them all (a planner's build key)."""
+        return object()
+
+    @cached_property
     def dynamics(self) -> ca.Function:
         """Function (q, u) -> f(q) + G(q) u."""
         return ca.Function("dynamics", [self.q, self.u], [self.rhs], ["q", "u"], ["qdot"])
@@ -269,6 +284,7 @@ class ControlAffineSystem:
         if key in self._variants:      # one object per parameter set, so that the functions
             return self._variants[key]  # built for it (planners, verification) are reused
         copy = replace(self, parameter_values=values)
+        copy.__dict__["structure"] = self.structure     # the same symbolic model
         # declared feedbacks are symbolic in the parameters: rebind them to the copy
         object.__setattr__(copy, "feedbacks",
                            {k: replace(fb, source=copy) for k, fb in self.feedbacks.items()})

@@ -142,6 +142,21 @@ def _flush_c_stdout() -> None:
         pass
 
 
+EXPAND_LIMIT = 100_000
+"""``expand: auto`` expands the NLP where it has state or path constraints (their barrier
+takes hundreds of iterations: 682 on src_constrained) and N times the instructions of one
+interval's function is at most this: src_constrained's 37,300 cost 0.6 s to expand on an
+idle machine, 10x the plain build, repaid within 100 iterations; the car parking tasks'
+337,000 cost about 30 s on a busy one.  Unconstrained tasks take 5 to 30 iterations
+(problems/library), where the plain build wins."""
+
+
+def _expand_setting(value, where):
+    if value == "auto" or isinstance(value, bool):
+        return value
+    raise ProblemError(f"{where}: expected true, false or auto, got {value!r}")
+
+
 def _fatrop_options(value, where):
     """fatrop options (passed to casadi.nlpsol's ``fatrop`` dictionary; fatrop reports an
     unknown one when it solves); file options are refused as for IPOPT."""
@@ -176,8 +191,11 @@ SCHEMA = Schema(
     Field("integrator", choice(["rk4", "cvodes"]), "rk4",
           "interval integrator: rk4 (M fixed steps) or cvodes (CasADi's adaptive integrator)"),
     Field("M", int_between(1, 1000), 4, "RK4 steps per interval"),
-    Field("expand", boolean, False, "expand the NLP to SX before solving: faster iterations, "
-          "much slower build (0.6 s at N = 100); false keeps CasADi's mapped MX graph"),
+    Field("expand", _expand_setting, "auto", "expand the NLP to SX before solving: faster "
+          "iterations (a third of the time on src_constrained), a slower build (0.6 s against "
+          "0.06 s there); false keeps CasADi's mapped MX graph; auto: expand where there are "
+          "state or path constraints and the expanded graph is small (N times one interval's "
+          f"instructions at most {EXPAND_LIMIT:,})"),
     Field("compiled", boolean, False, "evaluate the NLP's functions as C compiled by the "
           "system's compiler, cached on disk by content ($NHPLAN_CACHE, else "
           "~/.cache/nhplan/compiled): the same iterates, faster solves, a compile of seconds "
@@ -208,17 +226,21 @@ SCHEMA = Schema(
 
 
 def rk4_interval(model, degree: int, steps: int) -> ca.Function:
-    """(x, c, h) -> (x after one interval of length h, the states after each of the M
-    sub-steps, shape (n, M)) with u(tau) = C [1, tau, .., tau^d]."""
+    """(x, c, h, p) -> (x after one interval of length h, the states after each of the M
+    sub-steps, shape (n, M)) with u(tau) = C [1, tau, .., tau^d] and the model's
+    parameters p."""
     x = ca.SX.sym("x", model.n)
     c = ca.SX.sym("c", model.m * (degree + 1))
     h = ca.SX.sym("h")
+    p = ca.SX.sym("p", model.params.numel())
     C = ca.reshape(c, model.m, degree + 1)
 
     def u_at(tau):
         return ca.mtimes(C, ca.vertcat(*[tau ** j for j in range(degree + 1)]))
 
-    f = model.dynamics
+    def f(state, control):
+        return model.parametric_dynamics(state, control, p)
+
     dt = h / steps
     xk, sub = x, []
     for s in range(steps):
@@ -229,26 +251,46 @@ def rk4_interval(model, degree: int, steps: int) -> ca.Function:
         k4 = f(xk + dt * k3, u_at(tau0 + 1.0 / steps))
         xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         sub.append(xk)
-    return ca.Function("rk4_interval", [x, c, h], [xk, ca.horzcat(*sub)], ["x", "c", "h"],
-                       ["xf", "sub"])
+    # common subexpressions shared: what depends on the parameters alone is computed once
+    # per interval, not in each of the 4 M evaluations of the dynamics
+    return ca.Function("rk4_interval", [x, c, h, p], ca.cse([xk, ca.horzcat(*sub)]),
+                       ["x", "c", "h", "p"], ["xf", "sub"])
 
 
 def cvodes_interval(model, degree: int) -> ca.Function:
-    """(x, c, h) -> x after one interval, integrated by CVODES."""
+    """(x, c, h, p) -> x after one interval, integrated by CVODES."""
     x = ca.SX.sym("x", model.n)
     c = ca.SX.sym("c", model.m * (degree + 1))
     h = ca.SX.sym("h")
+    p = ca.SX.sym("p", model.params.numel())
     s = ca.SX.sym("s")
     C = ca.reshape(c, model.m, degree + 1)
     u = ca.mtimes(C, ca.vertcat(*[s ** j for j in range(degree + 1)]))
-    dae = {"x": x, "t": s, "p": ca.vertcat(c, h), "ode": h * model.dynamics(x, u)}
+    dae = {"x": x, "t": s, "p": ca.vertcat(c, h, p),
+           "ode": h * model.parametric_dynamics(x, u, p)}
     F = ca.integrator("interval", "cvodes", dae, 0.0, 1.0,
                       {"abstol": 1e-12, "reltol": 1e-12, "disable_internal_warnings": True,
                        "show_eval_warnings": False})
     xs, cs, hs = ca.MX.sym("x", model.n), ca.MX.sym("c", c.numel()), ca.MX.sym("h")
-    xf = F(x0=xs, p=ca.vertcat(cs, hs))["xf"]
-    return ca.Function("cvodes_interval", [xs, cs, hs], [xf, xf], ["x", "c", "h"],
+    ps = ca.MX.sym("p", p.numel())
+    xf = F(x0=xs, p=ca.vertcat(cs, hs, ps))["xf"]
+    return ca.Function("cvodes_interval", [xs, cs, hs, ps], [xf, xf], ["x", "c", "h", "p"],
                        ["xf", "sub"])
+
+
+def stage_function(step: ca.Function, gq: ca.Function, substeps: int) -> ca.Function:
+    """(x_k, c_k, x_{k+1}, h, p) -> (the continuity gap x(t_{k+1}) - x_{k+1}, the state
+    constraints g at x_k, g at the M - 1 interior sub-steps, the sub-step states): one
+    interval's rows as one function, SX where the step is (RK4), so that mapped over the
+    N intervals the NLP's MX graph is one call and its derivatives mapped SX functions."""
+    sym = ca.SX if step.is_a("SXFunction") else ca.MX
+    x, xn = sym.sym("x", step.size1_in(0)), sym.sym("x_next", step.size1_in(0))
+    c, h, p = (sym.sym(k, step.size1_in(i)) for i, k in ((1, "c"), (2, "h"), (3, "p")))
+    xf, sub = step(x, c, h, p)
+    inner = [sub[:, k] for k in range(substeps - 1)]
+    rows = [xf - xn, gq(x), ca.vertcat(*[gq(v) for v in inner]) if inner else sym(0, 1), sub]
+    return ca.Function("stage", [x, c, xn, h, p], ca.cse(rows) if sym is ca.SX else rows,
+                       ["x", "c", "x_next", "h", "p"], ["gap", "g_node", "g_inner", "sub"])
 
 
 def _scatter(values: np.ndarray, positions: np.ndarray) -> np.ndarray:
@@ -303,20 +345,27 @@ class IpoptPlanner(Planner):
 
     @classmethod
     def build_key(cls, problem, settings):
-        """The NLP depends on the model, T, the settings, the constraints and what the goal
-        is made of (a state, the parts of a pose); the start and the goal's numbers are
-        bounds or parameters, given at each solve."""
-        return (problem.model, problem.T, settings_key(settings),
-                settings_key(problem.echo.get("constraints")), problem.objective,
-                problem.free_horizon, problem.goal.structure)
+        """The NLP depends on the model's symbolic structure, the settings, the constraints,
+        the objective and what the goal is made of (a state, the parts of a pose); the start
+        and the goal's numbers are bounds, and a fixed T, the model's parameter values and a
+        pose goal's numbers the NLP's parameters, given at each solve (a sweep over them
+        reuses one build).  Path constraints and a pose goal's residual hold the parameter
+        values as numbers: their expressions (serialised: every digit), and for a pose goal
+        the values, are part of the key."""
+        model, goal = problem.model, problem.goal
+        baked = tuple(model.parameter_values.items()) if goal.kind == "pose" else ()
+        return (model.structure, settings_key(settings),
+                settings_key(problem.echo.get("constraints")),
+                tuple(c.expr.serialize() for c in problem.constraints.path), problem.objective,
+                problem.free_horizon, goal.structure, baked)
 
     def build(self) -> None:
         s, model, pb = self.settings, self.problem.model, self.problem
         N, d = s["N"], s["degree"]
         n, m = model.n, model.m
-        self.grid = np.linspace(0.0, pb.T, N + 1)
         self.free = pb.horizon.free
-        T = self._T = ca.MX.sym("T") if self.free else pb.T
+        T = self._T = ca.MX.sym("T")     # an unknown (free horizon) or a parameter
+        P = self._P = ca.MX.sym("params", model.params.numel())
         h = T / N
         if s["integrator"] == "rk4":
             step = rk4_interval(model, d, s["M"])
@@ -337,8 +386,11 @@ class IpoptPlanner(Planner):
         else:
             X = ca.MX.sym("X", n, N + 1)
             U = ca.MX.sym("U", nc, N)
-        ends, sub = step.map(N)(X[:, :-1], U, h)
-        gaps = ends - X[:, 1:]
+        x = ca.SX.sym("x", n)
+        gq = ca.Function("gq", [x], [pb.constraints.state_g(model, x)])
+        stage = stage_function(step, gq, self._substeps)
+        gaps, g_node, g_inner, sub = stage.map(N)(X[:, :-1], U, X[:, 1:], h, P)
+        self.expanded = self._expands(stage, g_node.shape[0] > 0)
         hilbert = np.array([[1.0 / (i + j + 1) for j in range(d + 1)] for i in range(d + 1)])
         objective = pb.objective
         weight = np.kron(hilbert, np.diag(objective.weights(m)))   # order: (power, control)
@@ -346,7 +398,7 @@ class IpoptPlanner(Planner):
         if objective.time:
             cost += objective.time * T
         w = z if self.fatrop else ca.vertcat(ca.vec(X), ca.vec(U))
-        g, self.lbg, self.ubg = self._constraints(X, U, sub, gaps, h)
+        g, self.lbg, self.ubg = self._constraints(X, U, sub, gaps, g_node, g_inner, h)
         self._slacks = 0
         if objective.path_length:
             S, length, rows = self._length_term(X, U, sub, h)
@@ -356,15 +408,19 @@ class IpoptPlanner(Planner):
             self.ubg = np.concatenate([self.ubg, np.full(rows.numel(), np.inf)])
         if self.free:
             w = ca.vertcat(w, T)
+        inputs = [P] if self.free else [T, P]       # p = ([T,] parameters[, goal])
         nlp = {"x": w, "f": cost, "g": g}
         if not pb.goal.identity:     # the goal's residual: up to the quaternion's sign, a pose
             goal = ca.MX.sym("goal", pb.goal.parameters.size)
             end = pb.goal.residual_function(X[:, -1], goal)
-            nlp.update(g=ca.vertcat(g, end), p=goal)
+            nlp.update(g=ca.vertcat(g, end))
+            inputs.append(goal)
             self.lbg = np.concatenate([self.lbg, np.zeros(end.numel())])
             self.ubg = np.concatenate([self.ubg, np.zeros(end.numel())])
             self._row_stage = np.concatenate([self._row_stage, np.full(end.numel(), N)])
-        expand = s["expand"] and s["integrator"] == "rk4"
+        nlp["p"] = ca.vertcat(*inputs)
+        self._g = ca.Function("g", [w, nlp["p"]], [nlp["g"]])     # to compare starts
+        expand = self.expanded
         if self.fatrop:
             # rows stage by stage, each interval's continuity first (a stable sort keeps the
             # order within a stage); fatrop wants them as x_{k+1} - F(x_k, u_k)
@@ -385,6 +441,15 @@ class IpoptPlanner(Planner):
             "ipopt": opts, "print_time": False, "show_eval_warnings": False,
             "expand": expand})
 
+    def _expands(self, stage: ca.Function, constrained: bool) -> bool:
+        """Whether to expand the NLP (``expand``; never with CVODES intervals)."""
+        s = self.settings
+        if s["integrator"] != "rk4":
+            return False
+        if s["expand"] != "auto":
+            return s["expand"]
+        return constrained and s["N"] * stage.n_instructions() <= EXPAND_LIMIT
+
     def _create_solver(self, plugin: str, nlp: dict, options: dict) -> None:
         """The NLP solver; with ``compiled``, its functions from a cached compiled library
         (:mod:`workbench.dynamics.compiled`; plain evaluation and a warning where there is
@@ -399,7 +464,7 @@ class IpoptPlanner(Planner):
                 self.log(f"ipopt: {note['warning']}")
                 self._compiled["warnings"] = [note["warning"]]
 
-    def _constraints(self, X, U, sub, gaps, h):
+    def _constraints(self, X, U, sub, gaps, g_node, g_inner, h):
         """The NLP's constraint rows: continuity (= 0), then the problem's constraints
         g >= 0 on the states at the interior nodes and sub-steps (their lower bound is the
         margin, set in :meth:`plan`), the control bounds on the Bernstein coefficients
@@ -408,17 +473,14 @@ class IpoptPlanner(Planner):
         cons, N, d, m = pb.constraints, s["N"], s["degree"], model.m
         rows, lower = [ca.vec(gaps)], [np.zeros(gaps.numel())]
         stages = [np.repeat(np.arange(N), model.n)]      # the stage (interval) of each row
-        x, u = ca.SX.sym("x", model.n), ca.SX.sym("u", m)
-        inner = [k for k in range(sub.shape[1]) if (k + 1) % self._substeps]
-        points = ca.horzcat(X[:, 1:-1], sub[:, inner])
-        gq = cons.state_g(model, x)
-        if gq.numel():
-            rows.append(ca.vec(ca.Function("gq", [x], [gq]).map(points.shape[1])(points)))
-            lower.append(np.zeros(rows[-1].numel()))
-            point_stage = np.concatenate([np.arange(1, N), np.array(inner, int) // self._substeps])
-            stages.append(np.repeat(point_stage, gq.numel()))
+        u = ca.SX.sym("u", m)
+        ng = g_node.shape[0]
         self._state_rows = slice(0, 0)
-        if gq.numel():
+        if ng:               # at the nodes 1..N-1, then the sub-steps interval by interval
+            rows.append(ca.vertcat(ca.vec(g_node[:, 1:]), ca.vec(g_inner)))
+            lower.append(np.zeros(rows[-1].numel()))
+            stages.append(np.concatenate([np.repeat(np.arange(1, N), ng),
+                                          np.repeat(np.arange(N), g_inner.shape[0])]))
             self._state_rows = slice(gaps.numel(), gaps.numel() + rows[-1].numel())
         if cons.controls and d > 0:              # the Bernstein coefficients bound u(tau)
             C = ca.reshape(U, m * (d + 1), N)
@@ -450,10 +512,11 @@ class IpoptPlanner(Planner):
         trapezoid's for odd M), shape (M + 1,), summing to 1."""
         s, model = self.settings, self.problem.model
         N, d, M, m = s["N"], s["degree"], self._substeps, model.m
-        from ..verification.verify import named_expression
-        point = ca.vertcat(*[named_expression(model, k) for k in model.roles["path"]])
-        squared = ca.Function("speed2", [model.q, model.u], [ca.sumsqr(
-            ca.mtimes(ca.jacobian(point, model.q), model.rhs))])
+        point = ca.vertcat(*[model.q[model.state_index(k)] if k in model.state_names
+                             else model.outputs[k] for k in model.roles["path"]])
+        rhs = model.f_sym + ca.mtimes(model.G_sym, model.u)      # parameters symbolic
+        squared = ca.Function("speed2", [model.q, model.u, model.params], [ca.sumsqr(
+            ca.mtimes(ca.jacobian(point, model.q), rhs))])
         if M % 2 == 0:
             w = np.ones(M + 1)
             w[1:-1:2], w[2:-1:2] = 4, 2
@@ -466,7 +529,7 @@ class IpoptPlanner(Planner):
         for j, tau in enumerate(np.linspace(0.0, 1.0, M + 1)):
             states = X[:, :-1] if j == 0 else sub[:, j - 1::M]
             basis = np.kron([tau ** i for i in range(d + 1)], np.eye(m))
-            rows.append(squared.map(N)(states, ca.mtimes(ca.DM(basis), C)))
+            rows.append(squared.map(N)(states, ca.mtimes(ca.DM(basis), C), self._P))
         return ca.vertcat(*rows), w
 
     def _length_term(self, X, U, sub, h):
@@ -477,8 +540,7 @@ class IpoptPlanner(Planner):
         smooth.  Returns the slacks, the length and the rows S^2 - |p'|^2 (>= 0)."""
         squared, w = self._squared_speeds(X, U, sub)
         S = ca.MX.sym("S", *squared.shape)
-        self._speed = ca.Function("speed", [X, U] + ([self._T] if self.free else []),
-                                  [ca.sqrt(squared)])
+        self._speed = ca.Function("speed", [X, U, self._P], [ca.sqrt(squared)])
         length = h * ca.sum1(ca.mtimes(ca.DM(w).T, S).T)
         return S, length, ca.vec(S ** 2 - squared)
 
@@ -505,19 +567,61 @@ class IpoptPlanner(Planner):
             self.lbx = np.append(self.lbx, pb.horizon.lower)
             self.ubx = np.append(self.ubx, pb.horizon.upper)
 
-    def initial_guess(self, control) -> np.ndarray:
-        """Project ``control`` onto the grid and simulate it with the planner's own step."""
+    def _parameter_values(self) -> np.ndarray:
+        """The model's parameter values, in the order of its symbols."""
+        return np.array([float(v) for v in self.problem.model.parameter_values.values()])
+
+    def _nlp_parameters(self) -> np.ndarray:
+        """The NLP's parameter vector p: the fixed T, the model's parameter values and a
+        goal's numbers (their order in :meth:`build`)."""
+        pb = self.problem
+        head = [] if self.free else [pb.T]
+        tail = [] if pb.goal.identity else list(pb.goal.parameters)
+        return np.array(head + list(self._parameter_values()) + tail, float)
+
+    def initial_guess(self, control, lbg=None) -> np.ndarray:
+        """The start of the NLP: ``control`` projected onto the grid, and as states either
+        its simulation by the planner's own step or the straight line from the start to
+        the goal state, whichever is the more nearly feasible (the larger violation of a
+        constraint row or bound, IPOPT's primal infeasibility, is the smaller; ``lbg``: the
+        rows' lower bounds, the margin included).  A plan's own simulation meets every row
+        (a warm start); a rough initial control's may end far from the goal, its whole
+        error in the last interval's gap, where the line spreads it over the intervals."""
         s, pb = self.settings, self.problem
         N, d = s["N"], s["degree"]
-        u0 = controls.project(control, self.grid, d)
+        u0 = controls.project(control, np.linspace(0.0, pb.T, N + 1), d)
         coeffs = u0.params[:, 2:].T                          # (m (d+1), N)
         h = pb.T / N
-        X = np.array(self.step.mapaccum(N)(pb.q0, coeffs, h)[0])
-        X = np.hstack([pb.q0[:, None], X])
+        params = self._parameter_values()
+        X = np.array(self.step.mapaccum(N)(pb.q0, coeffs, h, params)[0])
+        simulated = np.hstack([pb.q0[:, None], X])
+        starts = [self._start(simulated, coeffs, params)]
+        self._states_from = "the simulation"
+        if pb.goal.identity:              # a state goal without quaternion: q(T) = qd
+            line = np.linspace(pb.q0, pb.qd, N + 1).T
+            starts.append(self._start(line, coeffs, params))
+        if len(starts) == 1:
+            return starts[0]
+        lbg = self.lbg if lbg is None else lbg
+        violation = [self._violation(w, lbg) for w in starts]
+        self._states_from = ["the simulation", "the straight line"][int(np.argmin(violation))]
+        return starts[int(np.argmin(violation))]
+
+    def _start(self, X, coeffs, params) -> np.ndarray:
+        """The NLP's unknowns from states X (n, N + 1) and control coefficients."""
+        pb = self.problem
         tail = [pb.T] if self.free else []
         slacks = [] if not self._slacks else \
-            1.1 * np.array(self._speed(X, coeffs, *tail)).ravel(order="F") + 1e-3   # inside
+            1.1 * np.array(self._speed(X, coeffs, params)).ravel(order="F") + 1e-3   # inside
         return np.concatenate([X.ravel(order="F"), coeffs.ravel(order="F"), slacks, tail])
+
+    def _violation(self, w: np.ndarray, lbg: np.ndarray) -> float:
+        """The largest violation of a constraint row at ``w`` moved into its bounds (as
+        IPOPT moves its start)."""
+        w = np.clip(w, self.lbx, self.ubx)
+        g = np.array(self._g(w, self._nlp_parameters())).ravel()
+        worst = np.maximum(lbg - g, g - self.ubg)
+        return float(np.max(np.nan_to_num(worst, nan=np.inf), initial=0.0))
 
     def _first_guess(self):
         """The control to start from, and where it comes from."""
@@ -583,12 +687,13 @@ class IpoptPlanner(Planner):
         s, pb, model = self.settings, self.problem, self.problem.model
         N, d, n, m = s["N"], s["degree"], model.n, model.m
         back = "fatrop" if self.fatrop else "IPOPT"
-        self.log(f"ipopt: {N} intervals ({s['integrator']}), {self.lbx.size} unknowns, "
-                 f"{self.lbg.size} constraints; {back} iterating from {origin}")
         lbg = self.lbg.copy()
         lbg[self._state_rows] = self.margin
-        extra = {} if pb.goal.identity else {"p": pb.goal.parameters}
-        x0, lbx, ubx, ubg = self.initial_guess(control), self.lbx, self.ubx, self.ubg
+        extra = {"p": self._nlp_parameters()}
+        x0, lbx, ubx, ubg = self.initial_guess(control, lbg), self.lbx, self.ubx, self.ubg
+        self.log(f"ipopt: {N} intervals ({s['integrator']}), {self.lbx.size} unknowns, "
+                 f"{self.lbg.size} constraints; {back} iterating from {origin} (states: "
+                 f"{self._states_from})")
         if self.fatrop:              # stage by stage (the gap rows' bounds are zero)
             x0, lbx, ubx = (_scatter(v, self._order) for v in (x0, lbx, ubx))
             lbg, ubg = lbg[self._rows], ubg[self._rows]
@@ -601,7 +706,8 @@ class IpoptPlanner(Planner):
         coeffs = w[n * (N + 1):n * (N + 1) + m * (d + 1) * N].reshape(m * (d + 1), N, order="F")
         grid = np.linspace(0.0, T, N + 1)
         control = controls.piecewise_polynomial(grid, coeffs.T.reshape(N, d + 1, m))
-        x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, T / N)[0])[:, -1]
+        x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, T / N,
+                                               self._parameter_values())[0])[:, -1]
         its = stats.get("iterations", {})
         history = [{"iteration": k, "objective": float(o), "infeasibility": float(i)}
                    for k, (o, i) in enumerate(zip(its.get("obj", []), its.get("inf_pr", [])))]
@@ -616,7 +722,10 @@ class IpoptPlanner(Planner):
         self.log(f"ipopt: {ret} after {stats.get('iter_count', 0)} iterations from {origin}, "
                  f"objective {float(sol['f']):.6e}" + (f", T = {T:.6g}" if self.free else ""))
         return PlanOutcome(status, message, control, int(stats.get("iter_count", 0)), history,
-                           pb.goal.error(x_end), {"initial_guess": origin, **self._compiled},
+                           pb.goal.error(x_end), {"initial_guess": origin,
+                                                  "initial_states": self._states_from,
+                                                  "expanded": self.expanded,
+                                                  **self._compiled},
                            T if self.free else None)
 
     def _fatrop_status(self, stats: dict, violation: float):

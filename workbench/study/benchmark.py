@@ -115,8 +115,14 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     t_p = statistics.median(t / max(1, k) for t, k, _ in plain)
     out["ipopt/plain Opti per iteration"] = per_it / t_p
     print(f"    {'ipopt/plain Opti per iteration':<38} {per_it / t_p:6.2f}   "
-          f"({1e3 * per_it:.2f} ms x {r_ci.iterations} it / {1e3 * t_p:.2f} ms x "
-          f"{plain[-1][1]} it, energy {plain[-1][2]:.9g})")
+          f"({1e3 * per_it:.2f} ms x {r_ci.iterations} it, expanded: "
+          f"{r_ci.extra.get('expanded')} / {1e3 * t_p:.2f} ms x {plain[-1][1]} it)")
+    out["ipopt/plain Opti iterations"] = r_ci.iterations / max(1, plain[-1][1])
+    print(f"    {'ipopt/plain Opti iterations':<38} {out['ipopt/plain Opti iterations']:6.2f}   "
+          f"({r_ci.iterations} it, states from {r_ci.extra.get('initial_states')}, energy "
+          f"{r_ci.energy:.12g} / {plain[-1][1]} it from the straight line, energy "
+          f"{plain[-1][2]:.12g})")
+    out.update(parameter_sweep(pb))
     out.update(startup(paper, repeat))
     out.update(compiled_ratios(folder, repeat))
     return out
@@ -217,6 +223,37 @@ def startup(problem: Path, repeat: int = 3) -> dict:
     for (key, ratio), note in zip(out.items(), notes):
         print(f"    {key:<38} {ratio:6.2f}   ({note})")
     return out
+
+
+def parameter_sweep(problem, values=(0.01, 0.015, 0.02, 0.025, 0.03)) -> dict:
+    """ipopt over five values of the model parameter ``p`` (src_paper's momentum) with one
+    build reused through a :class:`~workbench.solve.BuildCache` (the values are inputs of
+    the built NLP), against a fresh build for each value: the ratio of the total build and
+    solve times, and whether the plans agree (iterations, energies to 1e-9)."""
+    from ..solve import BuildCache, problem_from_dict
+    tasks = []
+    for value in values:
+        data = dict(problem.echo)
+        data["model"] = {**data["model"], "parameters": {
+            **(data["model"].get("parameters") or {}), "p": value}}
+        tasks.append(problem_from_dict(data, problem.base_dir, problem.name))
+
+    def sweep(cache):
+        runs = [solve(task, "ipopt", cache=cache, yardstick=False) for task in tasks]
+        return (sum(r.times["build"] + r.times["solve"] for r in runs),
+                sum(r.times["build"] for r in runs), runs)
+
+    cache = BuildCache()
+    t_reused, b_reused, reused = sweep(cache)
+    t_fresh, b_fresh, fresh = sweep(None)
+    same = all(a.iterations == b.iterations and a.energy is not None and b.energy is not None
+               and abs(a.energy - b.energy) <= 1e-9 * abs(b.energy)
+               for a, b in zip(reused, fresh))
+    key = f"ipopt sweep of {len(values)} p, reused/fresh builds"
+    print(f"    {key:<38} {t_reused / t_fresh:6.2f}   ({t_reused:.2f} s, {cache.misses} "
+          f"build(s) of {b_reused:.2f} s / {t_fresh:.2f} s, {len(values)} builds of "
+          f"{b_fresh:.2f} s; plans {'the same' if same else 'DIFFERENT'})")
+    return {key: t_reused / t_fresh}
 
 
 def plain_opti(problem, N: int = 100, M: int = 4, margin: float = 1e-4):
