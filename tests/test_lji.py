@@ -181,3 +181,44 @@ def test_adaptive_steps_converge_and_report_their_length(src_paper):
     errors = np.array([h["error"] for h in r.history])
     assert np.all(np.diff(errors) < 0)          # adaptive steps never let the error grow
     assert r.extra["initial_control"]["kind"] == "fourier"
+
+
+@pytest.mark.parametrize("inverse", ["slji", "moore-penrose"])
+@pytest.mark.parametrize("damping, rows", [(0.0, None), (1e-2, None), (0.0, 2), (1e-3, 2)])
+def test_riccati_recursion_solves_the_sparse_kkt_system(src_paper, inverse, damping, rows):
+    """The discrete inverse's Riccati recursion against the general sparse LU of the same
+    banded KKT system (csparse): the same variation, with damping and with a goal residual
+    of fewer rows than states (E, n_r x n)."""
+    from workbench.planners.lji import riccati
+    from workbench.planners.lji.inverses import DiscreteKKT, _stage_weights
+    cs, lin, (Q, S, R), e = _linearised(src_paper, 30, 3, "legendre", inverse)
+    E = None if rows is None else np.random.default_rng(1).normal(size=(rows, 3))
+    w = e if E is None else E @ e
+    W = _stage_weights(cs, lin, Q, S, R)
+    factor = riccati.factor(W, lin["Ax"], lin["Bu"], damping, E)
+    assert factor is not None
+    V, _ = factor.variation(w)
+    kkt = DiscreteKKT(cs.N, 3, 6, rows)
+    z = kkt.solve(W, lin["Ax"], lin["Bu"], w, damping, E)
+    expected = z[:cs.N * kkt.blk].reshape(cs.N, kkt.blk)[:, :6]
+    np.testing.assert_allclose(V, expected, rtol=0, atol=1e-9 * np.abs(expected).max())
+    via_planner = DiscreteInverse(cs)(lin, Q, S, R, w, damping, E).V.reshape(cs.N, -1)
+    np.testing.assert_array_equal(via_planner, V)
+
+
+def test_a_stage_hessian_that_is_not_positive_definite_falls_back_to_the_sparse_kkt(src_paper):
+    """Weights with R < 0 on one interval leave its H_k indefinite: the recursion declines,
+    and the inverse is the stationary point of the sparse KKT system, which still meets the
+    end point (J V = w)."""
+    from workbench.planners.lji import riccati
+    from workbench.planners.lji.inverses import DiscreteKKT, _stage_weights
+    cs, lin, (Q, S, R), e = _linearised(src_paper, 20, 2, "legendre", "moore-penrose")
+    R = R.copy()
+    R[0] = -0.5 * np.eye(2)
+    W = _stage_weights(cs, lin, Q, S, R)
+    assert riccati.factor(W, lin["Ax"], lin["Bu"], 0.0) is None
+    V = DiscreteInverse(cs)(lin, Q, S, R, e).V
+    kkt = DiscreteKKT(cs.N, 3, 4)
+    z = kkt.solve(W, lin["Ax"], lin["Bu"], e, 0.0)
+    np.testing.assert_array_equal(V.reshape(cs.N, -1), z[:cs.N * kkt.blk].reshape(cs.N, kkt.blk)[:, :4])
+    np.testing.assert_allclose(cs.jacobian_rows(lin).reshape(3, -1) @ V.ravel(), e, atol=1e-10)

@@ -85,7 +85,7 @@ class CollocatedSystem:
         R = ca.vertcat(*res)
         x_next = sum(sch.D[r] * X[r] for r in range(d + 1))
         residual = ca.Function("residual", [Z, ca.vertcat(x, U)], [R])
-        solver = ca.rootfinder("collocation", "newton", residual,
+        solver = ca.rootfinder("collocation", "fast_newton", residual,
                                {"abstol": 1e-14, "abstolStep": 1e-16, "max_iter": 20,
                                 "error_on_fail": False})
         xs, Us = ca.MX.sym("x", n), ca.MX.sym("U", m * d)
@@ -113,6 +113,11 @@ class CollocatedSystem:
         """int u^T R u dt (R = diag(r), default I), exact for the degree d-1 control by the
         node quadrature (degree >= 2d-2)."""
         return float(self.h * np.einsum("j,m,kjm->", self.scheme.weights, self.r, U ** 2))
+
+    def metric_weights(self) -> np.ndarray:
+        """The diagonal of the energy metric over the flat node values (order interval,
+        node, control): h w_j r_c, so that energy(U) = sum of these times U^2."""
+        return np.tile(np.outer(self.h * self.scheme.weights, self.r).ravel(), self.N)
 
     def inner(self, a: np.ndarray, b: np.ndarray) -> float:
         """<a, b> in the energy metric: the node quadrature of int a^T R b dt."""
@@ -152,11 +157,15 @@ class CollocatedSystem:
                 "Zu": dZ[..., n:], "A": A, "B": B}
 
     def jacobian_rows(self, lin: dict) -> np.ndarray:
-        """The discrete Jacobian dx_N/dU, shape (n, N, d m): Phi(N, k+1) Bu_k, built backwards."""
+        """The discrete Jacobian dx_N/dU, shape (n, N, d m): Phi(N, k+1) Bu_k, built backwards
+        once per linearisation (kept in ``lin``)."""
+        if "_jacobian" in lin:
+            return lin["_jacobian"]
         N, n = self.N, self.model.n
         J = np.empty((n, N, lin["Bu"].shape[2]))
         P = np.eye(n)
         for k in range(N - 1, -1, -1):
             J[:, k] = P @ lin["Bu"][k]
             P = P @ lin["Ax"][k]
+        lin["_jacobian"] = J
         return J

@@ -58,7 +58,7 @@ class ConstrainedStep:
         # bounds on them bound the polynomial on the whole interval
         self.basis = bernstein_matrix(d - 1) @ cs.scheme.to_monomial          # (d, d)
         self.nu = N * d * m
-        self.w = np.tile(np.outer(cs.h * cs.scheme.weights, cs.r).ravel(), N)   # W, per node value
+        self.w = cs.metric_weights()                                          # W, per node value
         # The programme's unknowns are the Bernstein coefficients z of dU (z_k = basis dU_k
         # per control): the control bounds, rows +-u_i + c >= 0, are then simple bounds on z,
         # which DAQP keeps out of its constraint matrix

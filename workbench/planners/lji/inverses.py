@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from . import riccati
 from .collocation import CollocatedSystem
 
 INVERSES = ("slji", "moore-penrose", "custom")
@@ -150,22 +151,30 @@ class DiscreteKKT:
 
 
 class DiscreteInverse:
-    """Exact minimiser of the discretised (15) s.t. the discrete variational system, xi_N = w."""
+    """Exact minimiser of the discretised (15) s.t. the discrete variational system, xi_N = w.
+
+    Solved by the Riccati recursion of :mod:`workbench.planners.lji.riccati` (O(N) small
+    dense work, one factorisation per linearisation, weights and damping, reused for every
+    right-hand side w: it is cached in ``lin``); the general sparse KKT system
+    (:class:`DiscreteKKT`) where a stage Hessian of the recursion is not positive definite."""
 
     def __init__(self, cs: CollocatedSystem):
         self.cs = cs
         self.kkts = {}                       # rows of the end-point condition -> KKT
 
-    def __call__(self, lin: dict, Qn, Sn, Rn, w: np.ndarray, damping: float = 0.0,
-                 E: np.ndarray | None = None) -> Variation:
-        rows = None if E is None else E.shape[0]
+    def kkt(self, rows: int | None) -> DiscreteKKT:
         if rows not in self.kkts:
             cs = self.cs
             self.kkts[rows] = DiscreteKKT(cs.N, cs.model.n, cs.scheme.degree * cs.model.m, rows)
-        return _discrete(self.cs, self.kkts[rows], lin, Qn, Sn, Rn, w, damping, E)
+        return self.kkts[rows]
+
+    def __call__(self, lin: dict, Qn, Sn, Rn, w: np.ndarray, damping: float = 0.0,
+                 E: np.ndarray | None = None) -> Variation:
+        return _discrete(self.cs, self, lin, Qn, Sn, Rn, w, damping, E)
 
 
-def _discrete(cs, kkt, lin, Qn, Sn, Rn, w, damping, E=None) -> Variation:
+def _stage_weights(cs, lin, Qn, Sn, Rn) -> np.ndarray:
+    """W_k: the node quadrature of (15) on interval k over y_k = [xi_k; V_k]."""
     N, d, n, m = cs.N, cs.scheme.degree, cs.model.n, cs.model.m
     dm = d * m
     Om = _omega(Qn, Sn, Rn)                                        # (N, d, n+m, n+m)
@@ -175,15 +184,40 @@ def _discrete(cs, kkt, lin, Qn, Sn, Rn, w, damping, E=None) -> Variation:
     for j in range(d):
         L[:, j, n:, n + j * m:n + (j + 1) * m] = np.eye(m)
     Lt = np.swapaxes(L, -1, -2)
-    W = np.einsum("j,kjab->kab", cs.h * cs.scheme.weights, Lt @ Om @ L)
-    z = kkt.solve(W, lin["Ax"], lin["Bu"], w, damping, E)
-    sol = z[:N * kkt.blk].reshape(N, kkt.blk)
-    V = sol[:, :dm]
-    xi = np.vstack([np.zeros(n), sol[:-1, dm + n:]])               # xi_0..xi_{N-1}
-    y = np.concatenate([xi, V], axis=1)
-    objective = 0.5 * float(np.einsum("ka,kab,kb->", y, W, y))
+    return np.einsum("j,kjab->kab", cs.h * cs.scheme.weights, Lt @ Om @ L)
+
+
+def _factored(cs, lin, Qn, Sn, Rn, damping, E):
+    """(W, Riccati factor or None, singular values of the discrete Gram matrix) for these
+    weights (the same objects), damping and E, computed once and kept in ``lin``."""
+    cache = lin.setdefault("_inverse_factors", [])
+    for key, value in cache:
+        if key[0] is Qn and key[1] is Sn and key[2] is Rn and key[3] == damping and (
+                (E is None and key[4] is None)
+                or (E is not None and key[4] is not None and np.array_equal(E, key[4]))):
+            return value
+    W = _stage_weights(cs, lin, Qn, Sn, Rn)
     J = residual_rows(cs.jacobian_rows(lin), E)
     s = np.linalg.svd(discrete_gram(cs, J), compute_uv=False)
+    value = (W, riccati.factor(W, lin["Ax"], lin["Bu"], damping, E), s)
+    cache.append(((Qn, Sn, Rn, damping, None if E is None else np.array(E)), value))
+    return value
+
+
+def _discrete(cs, inverse, lin, Qn, Sn, Rn, w, damping, E=None) -> Variation:
+    N, d, n, m = cs.N, cs.scheme.degree, cs.model.n, cs.model.m
+    dm = d * m
+    W, fac, s = _factored(cs, lin, Qn, Sn, Rn, damping, E)
+    if fac is not None:
+        V, xi = fac.variation(np.asarray(w, float))
+    else:
+        kkt = inverse.kkt(None if E is None else E.shape[0])
+        z = kkt.solve(W, lin["Ax"], lin["Bu"], w, damping, E)
+        sol = z[:N * kkt.blk].reshape(N, kkt.blk)
+        V = sol[:, :dm]
+        xi = np.vstack([np.zeros(n), sol[:-1, dm + n:]])           # xi_0..xi_{N-1}
+    y = np.concatenate([xi, V], axis=1)
+    objective = 0.5 * float(np.einsum("ka,kab,kb->", y, W, y))
     return Variation(V.reshape(N, d, m), objective, s, _condition(s))
 
 

@@ -204,8 +204,17 @@ class LJIPlanner(Planner):
     def _variation(self, lin, e, E=None):
         """The control variation of (18) that moves the end point's residual by e (E its
         Jacobian dr/dq at q(T), None for r = q - qd)."""
-        Q, S, R = weights(self.settings["inverse"], lin["A"], lin["B"], self.custom)
+        Q, S, R = self._weights(lin, self.settings["inverse"])
         return self.inverse(lin, Q, S, R, e, self.settings["damping"], E)
+
+    def _weights(self, lin, inverse: str):
+        """Q, S, R of (15) at the nodes for ``inverse``, once per linearisation: kept in
+        ``lin``, so the inverse's factorisation, cached there too, serves every step from
+        it (the energy variant's trial steps)."""
+        key = ("_weights", inverse)
+        if key not in lin:
+            lin[key] = weights(inverse, lin["A"], lin["B"], self.custom)
+        return lin[key]
 
     def _end(self, x_end):
         """The end point's error e and the residual's Jacobian E at q(T): e = q(T) - qd and
@@ -221,15 +230,14 @@ class LJIPlanner(Planner):
         return float(np.linalg.norm(self._end(self.problem.q0)[0]))
 
     def _null_part(self, lin, U, E=None):
-        """P U = U - J+ J U, J+ the minimum-norm right inverse of the discrete Jacobian in
-        the energy metric (the moore-penrose inverse on the node quadrature, R = diag(r)
-        of the objective for the energy variant).  For the control itself, P u is the
+        """P U = U - J+ J U, J+ = W^-1 J^T (J W^-1 J^T)^-1 the minimum-norm right inverse of
+        the discrete Jacobian in the energy metric W (the node quadrature of int u^T R u dt,
+        R = diag(r) of the objective for the energy variant; the moore-penrose discrete
+        inverse, in closed form since W is diagonal).  For the control itself, P u is the
         gradient of int u^T R u / 2 along the end-point constraint, in that metric."""
-        J = residual_rows(self.cs.jacobian_rows(lin), E)
-        JU = np.einsum("akc,kc->a", J, U.reshape(self.cs.N, -1))
-        Q, S, R = weights("moore-penrose", lin["A"], lin["B"])
-        R = R * self.cs.r[:, None]                     # the metric of int u^T R u dt
-        return U - self.inverse(lin, Q, S, R, JU, 0.0, E).V
+        J = residual_rows(self.cs.jacobian_rows(lin), E).reshape(-1, U.size)
+        JW = J / self.cs.metric_weights()
+        return U - (JW.T @ np.linalg.solve(JW @ J.T, J @ U.ravel())).reshape(U.shape)
 
     def _norm(self, U) -> float:
         return float(np.sqrt(self.cs.energy(U)))
