@@ -26,6 +26,9 @@ from .style import STYLE, _line, keep_out_zones, scene_points
 SIZE = (960, 720)
 """Pixels (width, height) of a GIF frame: a slide's width."""
 DPI = 100
+FRAMES = 60
+"""Frames of a GIF (4 s at 15 frames a second); :func:`save_animations` reads it when
+called, so a caller (a test) may set fewer."""
 
 
 def can_animate(model) -> bool:
@@ -172,14 +175,14 @@ def _closed(points, closed):
     return np.hstack([points, points[:, :1]]) if closed else points
 
 
-def gif(result, count: int = 60, fps: int = 15, size: tuple = SIZE, lims=None,
+def gif(result, count: int = FRAMES, fps: int = 15, size: tuple = SIZE, lims=None,
         view=robot3d.VIEW) -> bytes:
     """The animation as GIF bytes: ``count`` frames of ``size`` = (width, height) pixels;
     ``lims`` (x limits, y limits), e.g. shared with other plans, or those of this plan;
     a 3-D drawing in 3-D, seen from ``view`` = (elevation, azimuth) in degrees."""
     import tempfile
     import matplotlib.pyplot as plt
-    from matplotlib.animation import FuncAnimation, PillowWriter
+    from matplotlib.animation import PillowWriter
     shots = frames(result, count)
     scale = size[0] / SIZE[0]                      # fonts grow with the frame
     look = {**STYLE, "font.size": 13 * scale, "axes.titlesize": 15 * scale,
@@ -201,10 +204,13 @@ def gif(result, count: int = 60, fps: int = 15, size: tuple = SIZE, lims=None,
 
         def draw(k):
             _draw(ax, result, shots[k], lims, f"{result.solver}   t = {shots[k]['t']:.2f} s")
-    anim = FuncAnimation(fig, draw, frames=count)
+    writer = PillowWriter(fps=fps)
     with tempfile.TemporaryDirectory() as folder, plt.rc_context(look):   # a file name
         target = Path(folder) / "a.gif"
-        anim.save(target, writer=PillowWriter(fps=fps), dpi=DPI)
+        with writer.saving(fig, target, DPI):     # each frame rendered once, by the writer
+            for k in range(count):                # (FuncAnimation.save renders it twice)
+                draw(k)
+                writer.grab_frame()
         data = target.read_bytes()
     plt.close(fig)
     return data
@@ -257,11 +263,11 @@ def save_animations(results, folder, size: tuple = SIZE) -> dict:
     shown = [r for r in results if r.verification is not None and can_animate(r.problem.model)]
     if not shown:
         return {}
-    lims = limits(shown, [frames(r, 60) for r in shown])
+    lims = limits(shown, [frames(r, FRAMES) for r in shown])
     written = {}
     for r in shown:
         gif_path, strip_path = folder / f"{r.solver}.gif", folder / f"{r.solver}_filmstrip.png"
-        write_atomic_bytes(gif_path, gif(r, size=size, lims=lims))
+        write_atomic_bytes(gif_path, gif(r, FRAMES, size=size, lims=lims))
         write_atomic_bytes(strip_path, filmstrip(r, lims=lims))
         written[r.solver] = {"gif": gif_path, "filmstrip": strip_path}
     return written
