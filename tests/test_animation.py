@@ -1,5 +1,7 @@
-"""Animations: a GIF and a filmstrip of the robot, drawn from the model's declared drawing."""
+"""Animations: a GIF and a filmstrip of the robot, drawn from the model's declared drawing.
+Few frames and small GIFs: the properties are the frames' content and count, not the length."""
 
+import base64
 import io
 
 import numpy as np
@@ -31,19 +33,24 @@ def test_frames_start_at_the_start_and_end_at_the_goal(plan):
 
 
 def test_the_gif_has_its_frames_and_the_filmstrip_its_snapshots(plan):
-    gif = Image.open(io.BytesIO(animation.gif(plan, count=20)))
-    assert gif.format == "GIF" and gif.n_frames == 20
+    gif = Image.open(io.BytesIO(animation.gif(plan, count=7, size=(320, 240))))
+    assert gif.format == "GIF" and gif.n_frames == 7 and gif.size == (320, 240)
     strip = Image.open(io.BytesIO(animation.filmstrip(plan, count=5)))
     assert strip.format == "PNG" and strip.width > 4 * strip.height
 
 
-def test_compare_embeds_the_animations(tmp_path, capsys):
+def test_compare_embeds_the_animations(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(animation, "FRAMES", 4)          # the property is not the length
     out = tmp_path / "r"
     problem = ROOT / "problems" / "library" / "unicycle.yaml"
     assert main(["compare", str(problem), "--solvers", "ipopt,sinusoid", "--out", str(out),
-                 "--animate"]) == 0
+                 "--animate", "--gif-size", "320x240"]) == 0
     html = (out / "report.html").read_text()
     assert html.count("data:image/gif;base64,") == 2
+    for name in ("ipopt", "sinusoid"):                   # the embedded ones are the files
+        gif = (out / "animation" / f"{name}.gif").read_bytes()
+        assert base64.b64encode(gif).decode("ascii") in html
+        assert Image.open(io.BytesIO(gif)).n_frames == 4
     assert (out / "animation" / "sinusoid_filmstrip.png").exists()
     assert "--animate" in next(l for l in capsys.readouterr().out.splitlines()
                                if "reproduce:" in l)
@@ -54,12 +61,13 @@ def test_animate_needs_an_output_folder(capsys):
     assert "--animate: give --out DIR" in capsys.readouterr().err
 
 
-def test_the_gif_size_is_an_option_of_solve(tmp_path, capsys):
+def test_the_gif_size_is_an_option_of_solve(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(animation, "FRAMES", 5)
     out = tmp_path / "run"
     assert main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--solver", "sinusoid",
                  "--out", str(out), "--animate", "--gif-size", "640x400", "--quiet"]) == 0
     gif = Image.open(out / "animation" / "sinusoid.gif")
-    assert gif.size == (640, 400) and gif.n_frames > 10
+    assert gif.size == (640, 400) and gif.n_frames == 5
     with pytest.raises(SystemExit) as stop:
         main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--gif-size", "12x5"])
     assert stop.value.code == 2
