@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
+from workbench.cli import main
 from workbench.inputs.errors import InputError
 from workbench import problem_from_dict
 from workbench.solve import BuildCache, solve
@@ -21,22 +22,32 @@ from workbench.study.sweep.runner import jobs, run_sweep
 from workbench.study.sweep.spec import inline_settings, load_sweep
 
 SRC = ROOT / "problems" / "src_paper.yaml"
+CHAINED = ROOT / "problems" / "library" / "chained_3.yaml"
 
 
-def sweep_file(tmp_path, body: str, name="sweep.yaml"):
+def sweep_file(tmp_path, body: str, name="sweep.yaml", problem=SRC):
     path = tmp_path / name
-    path.write_text(f"problem: {SRC}\n" + body)
+    path.write_text(f"problem: {problem}\n" + body)
     return path
 
 
-RANDOM20 = """name: random20
+RANDOM8 = """name: random8
 seed: 7
-samples: 10
+samples: 4
 axes:
-  goal.theta1: {uniform: [0.3, 0.7]}
-  goal.theta2: {uniform: [1.3, 1.8]}
-planners: [lji, {name: sinusoid, label: sin}]
+  goal.x2: {uniform: [-0.3, 0.3]}
+  goal.x3: {uniform: [0.3, 0.7]}
+planners: [{name: lji, settings: {N: 10}}, {name: sinusoid, label: sin}]
 """
+"""Eight runs on the chained form (a few milliseconds each): what these tests check is the
+sweep machinery, not the planners."""
+
+
+def random8(tmp_path, samples: int = 4, planners: str | None = None, name="sweep.yaml"):
+    body = RANDOM8.replace("samples: 4", f"samples: {samples}")
+    if planners:
+        body = body.replace(body[body.index("planners:"):], f"planners: {planners}\n")
+    return sweep_file(tmp_path, body, name, CHAINED)
 
 
 def test_tasks_are_the_grid_product_times_the_seeded_draws(tmp_path):
@@ -99,8 +110,8 @@ def _same(a, b):
 
 def test_serial_pool_and_dask_localcluster_give_the_same_rows(tmp_path):
     from distributed import LocalCluster
-    sweep = load_sweep(sweep_file(tmp_path, RANDOM20))
-    assert len(jobs(sweep)) == 20
+    sweep = load_sweep(random8(tmp_path))
+    assert len(jobs(sweep)) == 8
     run_sweep(sweep, tmp_path / "serial.sqlite", workers=1, log=lambda s: None)
     run_sweep(sweep, tmp_path / "pool.sqlite", workers=2, log=lambda s: None)
     with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
@@ -112,7 +123,7 @@ def test_serial_pool_and_dask_localcluster_give_the_same_rows(tmp_path):
     _same(serial_rows, _rows(tmp_path / "pool.sqlite"))
     _same(serial_rows, _rows(tmp_path / "dask.sqlite"))
     assert workers and str(os.getpid()) not in {w.split(":")[1] for w in workers}  # off-process
-    assert sum(r["success"] for r in serial_rows.values()) >= 15       # not a sweep of failures
+    assert sum(r["success"] for r in serial_rows.values()) >= 6        # not a sweep of failures
     for r in serial_rows.values():                                      # verified means verified
         if r["success"]:
             assert r["endpoint_error"] <= 1e-8
@@ -120,34 +131,45 @@ def test_serial_pool_and_dask_localcluster_give_the_same_rows(tmp_path):
 
 def test_a_second_run_skips_finished_runs_and_a_grown_sweep_runs_only_the_new(tmp_path):
     db = tmp_path / "runs.sqlite"
-    sweep = load_sweep(sweep_file(tmp_path, RANDOM20))
+    sweep = load_sweep(random8(tmp_path))
     first = run_sweep(sweep, db, workers=1, log=lambda s: None)
     again = run_sweep(sweep, db, workers=1, log=lambda s: None)
-    assert (first["written"], again["written"], again["skipped"]) == (20, 0, 20)
-    grown = load_sweep(sweep_file(tmp_path, RANDOM20.replace("samples: 10", "samples: 12")))
+    assert (first["written"], again["written"], again["skipped"]) == (8, 0, 8)
+    grown = load_sweep(random8(tmp_path, samples=6))
     third = run_sweep(grown, db, workers=1, log=lambda s: None)
-    assert (third["written"], third["skipped"]) == (4, 20)       # the same seed, 2 new draws
+    assert (third["written"], third["skipped"]) == (4, 8)        # the same seed, 2 new draws
+
+
+def _count_rows(db) -> int:
+    if not db.exists():
+        return 0
+    try:
+        conn = sqlite3.connect(f"{db.as_uri()}?mode=ro", uri=True)
+        try:
+            return conn.execute("SELECT count(*) FROM runs").fetchone()[0]
+        finally:
+            conn.close()
+    except sqlite3.Error:                                    # its schema not yet written
+        return 0
 
 
 def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
-    path = sweep_file(tmp_path, RANDOM20.replace("samples: 10", "samples: 30"))
+    """Killed when the database holds 2, 9 and 17 of its 24 rows (closed-form and IPOPT
+    runs of a few milliseconds on the chained form): every row seen before the kill is
+    there, whole, and the resumed sweep runs only the rest and gives the rows of a sweep
+    never killed."""
+    path = random8(tmp_path, samples=12, planners="[sinusoid, {name: ipopt, settings: {N: 20}}]")
     db = tmp_path / "runs.sqlite"
     cmd = [sys.executable, "-m", "workbench", "sweep", str(path), "--db", str(db),
            "--workers", "1", "--no-progress"]
-    for wait_rows in (3, 17, 41):
+    for wait_rows in (2, 9, 17):
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 cwd=tmp_path)
         deadline = time.time() + 120
-        while time.time() < deadline:
-            try:
-                with sqlite3.connect(db) as conn:
-                    if conn.execute("SELECT count(*) FROM runs").fetchone()[0] >= wait_rows:
-                        break
-            except sqlite3.Error:
-                pass
-            time.sleep(0.05)
+        while _count_rows(db) < wait_rows and proc.poll() is None and time.time() < deadline:
+            time.sleep(0.005)
         proc.send_signal(signal.SIGKILL)
-        proc.wait()
+        assert proc.wait() == -signal.SIGKILL           # killed in the middle of the sweep
         with sqlite3.connect(db) as conn:
             assert conn.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
             n, distinct = conn.execute("SELECT count(*), count(DISTINCT run_key) FROM runs").fetchone()
@@ -157,8 +179,9 @@ def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
             assert orphans == 0
     done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert done.returncode == 0, done.stderr
+    assert f"{n} already in {db}, {24 - n} to run" in done.stdout      # only what was lost
     resumed = _rows(db)
-    assert len(resumed) == 60
+    assert len(resumed) == 24
     clean = tmp_path / "clean.sqlite"
     run_sweep(load_sweep(path), clean, workers=1, log=lambda s: None)
     _same(_rows(clean), resumed)
@@ -166,17 +189,18 @@ def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
 
 def test_a_run_in_the_database_is_a_warm_start(tmp_path):
     db = tmp_path / "runs.sqlite"
-    sweep = load_sweep(sweep_file(tmp_path, RANDOM20))
+    sweep = load_sweep(random8(tmp_path))
     run_sweep(sweep, db, workers=1, log=lambda s: None)
     with RunDatabase(db, create=False) as conn:
         run = next(r for r in conn.runs() if r["planner"] == "lji" and r["success"])
+    settings = {**run["settings"], "verbose": False}
     data = dict(run["problem"])
     data["initial_control"] = {"result": f"{db}#{run['id']}"}
     warm = problem_from_dict(data, sweep.base_dir)
     t = np.linspace(0, warm.T, 57)
-    lji = solve(problem_from_dict(run["problem"], sweep.base_dir), "lji")
+    lji = solve(problem_from_dict(run["problem"], sweep.base_dir), "lji", settings)
     assert np.allclose(warm.initial_control(t), lji.control(t), atol=1e-12)   # the stored plan
-    again = solve(warm, "lji")
+    again = solve(warm, "lji", settings)
     assert again.success and again.iterations == 0          # it already meets the goal
     assert again.energy == pytest.approx(run["energy"], rel=1e-12)
     data["initial_control"] = {"result": f"{db}#99999"}
@@ -196,13 +220,14 @@ planners: [sinusoid]
 
 
 def test_reused_builds_give_the_plans_of_fresh_builds(src_paper):
-    """A built planner reused on another goal (after a grid refinement on the first) must
-    give exactly what a fresh planner gives."""
-    cache = BuildCache()
+    """A built planner reused on another goal (after a grid refinement on the first: the
+    LJI's grid goes from 25 to 50 intervals there) must give exactly what a fresh planner
+    gives."""
+    cache, refined = BuildCache(), False
     base = inline_settings(src_paper)
-    goals = ([-0.3, 0.5, 1.6], [-0.2, 0.7, 1.4], [-0.4, 0.3, 1.7])
-    for name, settings in (("lji", {"N": 25, "verbose": False}), ("ipopt", {"N": 40}),
-                           ("lji_energy", {"verbose": False})):
+    goals = ([-0.4, 0.3, 1.7], [-0.3, 0.5, 1.6], [-0.2, 0.7, 1.4])
+    for name, settings in (("lji", {"N": 25, "verbose": False}), ("ipopt", {"N": 20}),
+                           ("lji_energy", {"N": 25, "verbose": False})):
         for goal in goals:
             pb = problem_from_dict({**base, "goal": goal}, src_paper.base_dir)
             reused = solve(pb, name, settings, cache=cache)
@@ -210,7 +235,8 @@ def test_reused_builds_give_the_plans_of_fresh_builds(src_paper):
             assert reused.status == fresh.status and reused.iterations == fresh.iterations
             assert reused.energy == pytest.approx(fresh.energy, rel=1e-12, abs=1e-14)
             assert reused.extra.get("grids") == fresh.extra.get("grids")
-    assert cache.hits >= 6
+            refined |= goal != goals[-1] and len(reused.extra.get("grids") or ()) > 1
+    assert refined and cache.hits >= 6             # a build was reused after a refinement
 
 
 def test_analysis_of_known_rows():
@@ -227,21 +253,22 @@ def test_analysis_of_known_rows():
     assert found["pairs"][("a", "b")]["tie"] == 1.0 and found["stats"]["a"]["best_share"] == 1.0
 
 
-def test_sweep_and_report_from_the_command_line(tmp_path):
+def test_sweep_and_report_from_the_command_line(tmp_path, capsys):
     path = sweep_file(tmp_path, """name: grid
 axes:
-  goal.theta1: {linspace: [0.2, 0.6, 3]}
-  goal.theta2: {linspace: [1.2, 1.6, 2]}
-planners: [lji, sinusoid]
-""")
+  goal.x2: {linspace: [-0.2, 0.2, 3]}
+  goal.x3: {linspace: [0.3, 0.6, 2]}
+planners: [{name: lji, settings: {N: 10}}, sinusoid]
+""", problem=CHAINED)
     db, out = tmp_path / "runs.sqlite", tmp_path / "report"
-    run = lambda *a: subprocess.run([sys.executable, "-m", "workbench", *a], capture_output=True,
-                                    text=True, cwd=tmp_path, timeout=300)
-    done = run("sweep", str(path), "--db", str(db), "--workers", "2", "--no-progress")
-    assert done.returncode == 0, done.stderr
-    assert "12 runs written" in done.stdout
-    done = run("sweep-report", str(db), "--out", str(out))
-    assert done.returncode == 0, done.stderr
+
+    def run(*argv):
+        code = main(list(map(str, argv)))
+        return code, *capsys.readouterr()
+    code, stdout, _ = run("sweep", path, "--db", db, "--workers", "1", "--no-progress")
+    assert code == 0 and "12 runs written" in stdout
+    code, _, err = run("sweep-report", db, "--out", out)
+    assert code == 0, err
     md = (out / "sweep_report.md").read_text()
     rows = list(_rows(db).values())
     verified = sum(r["success"] for r in rows if r["planner"] == "lji")
@@ -251,9 +278,9 @@ planners: [lji, sinusoid]
     assert "data:image/png;base64" in (out / "sweep_report.html").read_text()
     (tmp_path / "mine").mkdir()
     (tmp_path / "mine" / "notes.txt").write_text("keep")
-    done = run("sweep-report", str(db), "--out", str(tmp_path / "mine"))
-    assert done.returncode == 2 and "holds other files" in done.stderr
+    code, _, err = run("sweep-report", db, "--out", tmp_path / "mine")
+    assert code == 2 and "holds other files" in err and err.count("\n") == 1
     assert (tmp_path / "mine" / "notes.txt").read_text() == "keep"
-    done = run("sweep-report", str(tmp_path / "absent.sqlite"), "--out", str(out))
-    assert done.returncode == 2 and "no such run database" in done.stderr
+    code, _, err = run("sweep-report", tmp_path / "absent.sqlite", "--out", out)
+    assert code == 2 and "no such run database" in err
     assert not (tmp_path / "absent.sqlite").exists()
