@@ -68,7 +68,7 @@ def test_metrics_are_integrals_of_the_verified_trajectory(results, src_paper):
         t, q = simulate(model.dynamics, r.control, src_paper.q0, samples_per_segment=
                         max(1, 8000 // r.control.segments))
         u = r.control(t)
-        qdot = np.array([np.array(model.dynamics(a, b)).ravel() for a, b in zip(q, u)])
+        qdot = np.array(model.dynamics.map(len(t))(q.T, u.T)).T
         assert r.verification.state_energy == pytest.approx(
             np.trapezoid(np.sum(qdot ** 2, axis=1), t), rel=1e-4)
         out = model.output_function.map(len(t))(q.T)
@@ -77,9 +77,18 @@ def test_metrics_are_integrals_of_the_verified_trajectory(results, src_paper):
         assert r.verification.path_length == pytest.approx(polyline, rel=1e-5)
 
 
-def test_compare_report_matches_the_result_files(tmp_path):
-    out = tmp_path / "report"
-    assert main(["compare", str(SRC_PAPER), "--out", str(out)]) == 0
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    """``nhplan compare`` of the paper's task by two iterative planners and the closed form
+    (every kind of row), written once and only read by the tests."""
+    out = tmp_path_factory.mktemp("compare") / "report"
+    assert main(["compare", str(SRC_PAPER), "--solvers", "ipopt,lji,sinusoid", "--out",
+                 str(out)]) == 0
+    return out
+
+
+def test_compare_report_matches_the_result_files(report):
+    out = report
     md = (out / "report.md").read_text()
     rows = [line for line in md.splitlines() if re.match(r"\| (ipopt|lji|sinusoid) \|", line)]
     assert len(rows) == 3
@@ -154,16 +163,14 @@ def test_robot_snapshots_draw_the_declared_drawing_at_start_and_goal(results):
         assert [t.get_text() for t in ax.get_legend().get_texts()] == [r.solver, "goal"]
 
 
-def test_report_md_renders_as_a_table(tmp_path):
+def test_report_md_renders_as_a_table(report):
     """Rendered by a Markdown library, the comparison table is a table with one column per
     label (an unescaped | in 'verified |q(T) - qd|' would split it)."""
     import markdown
-    out = tmp_path / "r"
-    assert main(["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]) == 0
-    html = markdown.markdown((out / "report.md").read_text(), extensions=["tables"])
+    html = markdown.markdown((report / "report.md").read_text(), extensions=["tables"])
     table = html[html.index("<table>"):html.index("</table>")]
     head = re.findall(r"<th[^>]*>(.*?)</th>", table)
     assert "verified |q(T) − qd|" in head and "largest |phi| [rad]" in head
     rows = re.findall(r"<tr>(.*?)</tr>", table, re.S)[1:]
-    assert len(rows) == 2
+    assert len(rows) == 3
     assert all(len(re.findall(r"<td[^>]*>", r)) == len(head) for r in rows)
