@@ -1,19 +1,20 @@
 """Issue 19: every verified plan meets its constraints everywhere, the same input gives the same
 answer, and every plan has a yardstick.  The oracle is an independent dense re-simulation:
-scipy's DOP853 at rtol 1e-11 with dense output, the constraint minimised by scipy between
-20 000 samples, off every planner's grid."""
+scipy's DOP853 at rtol 1e-11 with dense output, segment by segment of the control
+(tests/_scipy_oracle.py), the constraint minimised by scipy between 20 000 samples, off
+every planner's grid."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import yaml
-from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
 from workbench import Status, load_problem, problem_from_dict, solve
 from workbench.planners.lji import planner as lji_module
 
+from _scipy_oracle import DenseMotion
 from conftest import ROOT
 
 UNICYCLE_KEEP_OUT = {
@@ -27,17 +28,15 @@ UNICYCLE_KEEP_OUT = {
 def oracle_minimum(problem, control, g, samples=20000):
     """min over t of g(q(t), u(t)) along the control, by scipy alone: (value, time).  ``g``
     takes states of shape (n, K) and controls of shape (K, m) and returns K values."""
-    f = problem.model.dynamics
-    sol = solve_ivp(lambda t, q: np.array(f(q, control(t))).ravel(), (0.0, problem.T),
-                    problem.q0, method="DOP853", rtol=1e-11, atol=1e-12, dense_output=True,
-                    max_step=problem.T / 400)
+    motion = DenseMotion(problem.model.dynamics, control, problem.q0,
+                         max_step=problem.T / 400)
     t = np.linspace(0.0, problem.T, samples)
-    values = g(sol.sol(t), control(t))
+    values = g(motion(t), control(t))
     k = int(np.argmin(values))
     lo, hi = t[max(k - 1, 0)], t[min(k + 1, samples - 1)]
 
     def at(s):
-        return float(g(sol.sol(np.array([s])), control(np.array([s])))[0])
+        return float(g(motion(np.array([s])), control(np.array([s])))[0])
     best = minimize_scalar(at, bounds=(lo, hi), method="bounded", options={"xatol": 1e-10})
     return min((values[k], t[k]), (best.fun, best.x))
 
@@ -74,9 +73,10 @@ def test_a_planner_that_passes_passes_the_independent_check_too():
 def test_a_violation_between_rk4_sub_steps_is_found():
     """Item 2: the constrained SRC task solved by ipopt with no back-off enters the keep-out
     circle between its RK4 sub-steps (0.2 reported +1.5e-13 there); the verification finds
-    the depth and the time that scipy finds."""
+    the depth and the time that scipy finds.  On N = 40 (the file's N = 100 costs 4x more;
+    it goes in by 1.9e-5 there, by 1.2e-4 here)."""
     problem = load_problem(ROOT / "problems" / "src_constrained.yaml")
-    r = solve(problem, "ipopt", {"constraint_margin": 0})
+    r = solve(problem, "ipopt", {"constraint_margin": 0, "N": 40})
     assert r.status is Status.NOT_VERIFIED
     found = {m["constraint"]: m for m in r.verification.margins}["keep_out"]
     model = problem.model
@@ -129,7 +129,7 @@ def test_same_input_same_plan_for_every_planner():
     """Item 4: two runs give the same plan to the last bit."""
     problem = problem_from_dict(dict(UNICYCLE_KEEP_OUT))
     for name in ("ipopt", "lji", "lji_energy"):
-        settings = {"N": 20} if name == "ipopt" else {"N": 20, "verbose": False, "max_iter": 30}
+        settings = {"N": 10} if name == "ipopt" else {"N": 10, "verbose": False, "max_iter": 30}
         a, b = solve(problem, name, settings), solve(problem, name, settings)
         assert a.status == b.status and a.iterations == b.iterations, name
         if a.control is not None:
@@ -149,7 +149,7 @@ def test_at_the_safety_net_the_lji_returns_its_best_start(monkeypatch):
             return 0.0 if cls.calls <= 3 else 1e9       # the limit passes after two starts
     monkeypatch.setattr(lji_module, "time", Clock)
     problem = load_problem(ROOT / "problems" / "src_constrained.yaml")
-    r = solve(problem, "lji", {"max_iter": 2, "starts": 5, "verbose": False})
+    r = solve(problem, "lji", {"N": 40, "max_iter": 2, "starts": 5, "verbose": False})
     assert r.status is Status.TIME_LIMIT and not r.success
     tried = r.extra["starts"]
     assert 2 <= len(tried) < 6
@@ -164,8 +164,8 @@ def test_lji_energy_descends_under_constraints():
             "initial_control": {"fourier": {"constant": [0.06, 0.0], "sines": [[0.0], [0.1]]}},
             "constraints": {"states": {"delta": [-0.4, 0.4]}}}
     problem = problem_from_dict(data)
-    plain = solve(problem, "lji", {"N": 40, "verbose": False})
-    energy = solve(problem, "lji_energy", {"N": 40, "verbose": False})
+    plain = solve(problem, "lji", {"N": 20, "verbose": False})
+    energy = solve(problem, "lji_energy", {"N": 20, "verbose": False})
     best = solve(problem, "ipopt", {"N": 80})
     assert plain.success and energy.success and best.success
     assert energy.energy < 0.9 * plain.energy
