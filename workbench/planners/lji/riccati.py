@@ -27,8 +27,10 @@ falls back to the general sparse KKT solve.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
 
@@ -62,47 +64,117 @@ def factor(W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, damping: float,
            E: np.ndarray | None = None) -> RiccatiFactor | None:
     """The Riccati recursion on the stage weights W (N, n + dm, n + dm) and the discrete
     variational equations Ax (N, n, n), Bu (N, n, dm); E (n_r, n) the residual's Jacobian
-    (None: E = I).  None where some H_k is not positive definite.
+    (None: E = I).  None where some H_k is not positive definite (:data:`SPREAD`).
 
-    Each backward step is one product with F_k = [Bu_k, Ax_k]: F_k^T [P F_k, Pi] plus the
-    stage weights (ordered [V; xi]) holds H_k, G_k, Ax^T P Ax, Bu^T Pi and Ax^T Pi at once."""
+    Both passes run in one CasADi function of the sizes (:func:`_recursion`, built once
+    per N, n, dm, n_r and reused), not in a Python loop over the intervals."""
     N, n, _ = Ax.shape
     dm = Bu.shape[2]
     terminal = np.eye(n) if E is None else np.asarray(E, float).T          # Pi_N = E^T
     rows = terminal.shape[1]
-    F = np.concatenate([Bu, Ax], axis=2)                                     # (N, n, dm + n)
-    Ft = np.swapaxes(F, 1, 2)
     order = np.r_[n:n + dm, 0:n]
-    stage = np.zeros((N, dm + n, dm + n + rows))
-    stage[:, :, :dm + n] = W[:, order][:, :, order]                         # [V; xi] order
-    gains = np.empty((N, dm, n + rows))                                     # [Kx_k, Kn_k]
-    P_Pi = np.concatenate([np.zeros((n, n)), terminal], axis=1)             # [P, Pi]
-    PF = np.empty((n, dm + n + rows))
-    H = np.empty((N, dm, dm))
-    for k in range(N - 1, -1, -1):
-        PF[:, :dm + n] = P_Pi[:, :n] @ F[k]
-        PF[:, dm + n:] = P_Pi[:, n:]
-        T = Ft[k] @ PF + stage[k]
-        H[k] = T[:dm, :dm]
-        try:
-            gains[k] = np.linalg.solve(H[k], T[:dm, dm:])
-        except np.linalg.LinAlgError:
-            return None
-        P_Pi = T[dm:, dm:] - T[dm:, :dm] @ gains[k]
-    eig = np.linalg.eigvalsh(0.5 * (H + np.swapaxes(H, 1, 2)))              # (N, dm), ascending
-    if not np.all(np.isfinite(gains)) or np.any(eig[:, 0] <= SPREAD * eig[:, -1]):
+    stage = W[:, order][:, :, order]                                        # [V; xi] order
+    F = np.concatenate([Bu, Ax], axis=2)                                    # (N, n, dm + n)
+    # CasADi stores column-major: stage k's matrix is column block k of a (rows, N cols) map
+    args = [_columns(stage[::-1]), _columns(F[::-1]), _columns(Ax), _columns(Bu),
+            terminal.ravel(order="F")]
+    K, X, M, pivots = (np.asarray(r) for r in _recursion(N, n, dm, rows)(*args))
+    if not np.all(np.isfinite(K)) or pivots.min() <= SPREAD:
         return None
-    xi = np.zeros((n, rows))
-    X, K = np.empty((N, n, rows)), np.empty((N, dm, rows))
-    for k in range(N):
-        X[k] = xi
-        K[k] = -(gains[k, :, :n] @ xi + gains[k, :, n:])
-        xi = Ax[k] @ xi + Bu[k] @ K[k]
-    M = xi if E is None else np.asarray(E, float) @ xi
+    K = K.reshape(rows, dm, N, order="F").transpose(2, 1, 0)
+    X = X.reshape(rows, n, N, order="F").transpose(2, 1, 0)
+    M = M.reshape(rows, n, order="F").T
+    M = M if E is None else np.asarray(E, float) @ M
     return RiccatiFactor(K, X, M, damping)
 
 
+def _columns(A: np.ndarray) -> np.ndarray:
+    """(N, a, b) -> (a b, N): matrix k, column-major, in column k (CasADi's layout)."""
+    return np.ascontiguousarray(A.transpose(0, 2, 1).reshape(len(A), -1).T)
+
+
+@functools.lru_cache(maxsize=None)
+def _recursion(N: int, n: int, dm: int, rows: int) -> ca.Function:
+    """The backward pass (H_k, G_k, P_k, Pi_k; the gains [Kx_k, Kn_k]) and the forward pass
+    with nu = I (X_k, K_k, xi_N), mapaccum'd over the intervals.  pivots: per stage, the
+    smallest pivot of H_k's Cholesky factorisation squared over its largest diagonal."""
+    S = ca.SX.sym("S", n, n + rows)                      # [P, Pi]
+    stage = ca.SX.sym("W", (dm + n) ** 2)
+    F = ca.SX.sym("F", n * (dm + n))
+    Fm = ca.reshape(F, n, dm + n)
+    T = ca.mtimes(Fm.T, ca.horzcat(ca.mtimes(S[:, :n], Fm), S[:, n:])) \
+        + ca.horzcat(ca.reshape(stage, dm + n, dm + n), ca.SX(dm + n, rows))
+    H = T[:dm, :dm]
+    L, pivots = _cholesky(H)
+    gains = _back_substitute(L, _forward_substitute(L, T[:dm, dm:]))
+    S_prev = T[dm:, dm:] - ca.mtimes(T[dm:, :dm], gains)
+    scale = ca.mmax(ca.diag(H))
+    back = ca.Function("riccati_stage", [S, stage, F],
+                       [S_prev, ca.vec(gains), pivots / ca.fmax(scale, 1e-300)])
+    backward = back.mapaccum("riccati_backward", N)     # S accumulated, gains and pivots mapped
+    xi = ca.SX.sym("xi", n, rows)
+    g = ca.SX.sym("g", dm * (n + rows))
+    Ax, Bu = ca.SX.sym("Ax", n * n), ca.SX.sym("Bu", n * dm)
+    gk = ca.reshape(g, dm, n + rows)
+    Kk = -(ca.mtimes(gk[:, :n], xi) + gk[:, n:])
+    xi_next = ca.mtimes(ca.reshape(Ax, n, n), xi) + ca.mtimes(ca.reshape(Bu, n, dm), Kk)
+    fwd = ca.Function("riccati_stage_forward", [xi, g, Ax, Bu],
+                      [xi_next, ca.vec(Kk.T), ca.vec(xi.T)])
+    forward = fwd.mapaccum("riccati_forward", N)
+    stages = ca.MX.sym("stages", (dm + n) ** 2, N)
+    Fs = ca.MX.sym("F", n * (dm + n), N)
+    Axs, Bus = ca.MX.sym("Ax", n * n, N), ca.MX.sym("Bu", n * dm, N)
+    terminal = ca.MX.sym("terminal", n * rows)            # Pi_N = E^T, column-major
+    Pi_N = ca.reshape(terminal, n, rows)
+    S_N = ca.horzcat(ca.MX(n, n), Pi_N)
+    _, gains_rev, piv = backward(S_N, stages, Fs)
+    gains_all = gains_rev[:, list(range(N - 1, -1, -1))]    # stage k in column k
+    xi_all, K_all, X_all = forward(ca.MX(n, rows), gains_all, Axs, Bus)
+    xi_N = xi_all[:, (N - 1) * rows:]                    # the accumulator after the last step
+    return ca.Function("riccati", [stages, Fs, Axs, Bus, terminal],
+                       [K_all, X_all, ca.vec(xi_N.T), ca.mmin(piv)])
+
+
+def _cholesky(H):
+    """H = L L^T for a small symbolic H, and the smallest pivot (the squared diagonal of L)."""
+    k = H.shape[0]
+    L = ca.SX(k, k)
+    pivots = []
+    for j in range(k):
+        d = H[j, j] - sum(L[j, i] ** 2 for i in range(j)) if j else H[j, j]
+        pivots.append(d)
+        root = ca.sqrt(ca.fmax(d, 1e-300))
+        L[j, j] = root
+        for r in range(j + 1, k):
+            v = H[r, j] - sum(L[r, i] * L[j, i] for i in range(j)) if j else H[r, j]
+            L[r, j] = v / root
+    return L, ca.mmin(ca.vertcat(*pivots))
+
+
+def _forward_substitute(L, B):
+    """L^-1 B for a lower-triangular symbolic L."""
+    rows = []
+    for i in range(L.shape[0]):
+        r = B[i, :]
+        for j in range(i):
+            r = r - L[i, j] * rows[j]
+        rows.append(r / L[i, i])
+    return ca.vertcat(*rows)
+
+
+def _back_substitute(L, B):
+    """L^-T B for a lower-triangular symbolic L."""
+    k = L.shape[0]
+    rows = [None] * k
+    for i in range(k - 1, -1, -1):
+        r = B[i, :]
+        for j in range(i + 1, k):
+            r = r - L[j, i] * rows[j]
+        rows[i] = r / L[i, i]
+    return ca.vertcat(*rows)
+
+
 SPREAD = 1e-12
-"""A stage Hessian H_k whose smallest eigenvalue is at most SPREAD times its largest counts
-as not positive definite (the recursion's gains would be inaccurate): the caller falls
-back to the general sparse KKT solve."""
+"""A stage Hessian H_k whose smallest Cholesky pivot is at most SPREAD times its largest
+diagonal entry counts as not positive definite (the recursion's gains would be
+inaccurate): the caller falls back to the general sparse KKT solve."""
