@@ -120,21 +120,23 @@ def discrete_minimum_control(N: int, T: float) -> np.ndarray:
 
 
 def test_the_start_is_the_more_nearly_feasible_of_simulation_and_line():
-    """u = 0 leaves the double integrator at rest: its simulation misses the goal by 1 in the
-    last interval, the straight line x = t by h per interval: the line.  The discrete
-    optimum's simulation (RK4 is exact for x'' = const) meets every row: the simulation.
-    Both end at the closed-form minimum."""
+    """With a state bound (|v| <= 10, inactive), u = 0 leaves the double integrator at rest:
+    its simulation misses the goal by 1 in the last interval, the straight line x = t by h
+    per interval: the line.  The discrete optimum's simulation (RK4 is exact for
+    x'' = const) meets every row: the simulation.  Without constraints the simulation is
+    the start.  Every run ends at the closed-form minimum."""
     N, T = 10, 1.0
-    model = scaled_double_integrator()
-    rest = solve(problem_for(model, [0, 0], [1, 0], T, [0.0], settings={"N": N, "M": 1}))
-    assert rest.success and rest.extra["initial_states"] == "the straight line"
+    bound = Constraints(states={"v": (-10.0, 10.0)})
+    at_rest = problem_for(scaled_double_integrator(), [0, 0], [1, 0], T, [0.0],
+                          settings={"N": N, "M": 1})
     optimum = controls.piecewise_polynomial(np.linspace(0, T, N + 1),
                                             discrete_minimum_control(N, T).reshape(N, 1, 1))
-    pb = replace(problem_for(model, [0, 0], [1, 0], T, [0.0], settings={"N": N, "M": 1}),
-                 initial_control=optimum)
-    warm = solve(pb)
-    assert warm.success and warm.extra["initial_states"] == "the simulation"
-    for r in (rest, warm):
+    cases = [(replace(at_rest, constraints=bound), "the straight line"),
+             (replace(at_rest, constraints=bound, initial_control=optimum), "the simulation"),
+             (at_rest, "the simulation")]
+    for pb, states in cases:
+        r = solve(pb)
+        assert r.success and r.extra["initial_states"] == states
         assert r.energy == pytest.approx(discrete_minimum_energy(N, T, 1.0), rel=1e-9)
 
 

@@ -60,7 +60,9 @@ def check_planner_settings(problem: Problem) -> Problem:
 class BuildCache:
     """Built planners by (planner, :meth:`~workbench.planners.base.Planner.build_key`), the
     least recently used dropped beyond ``size``: a sweep worker keeps one and builds the
-    CasADi functions once per model, horizon and settings."""
+    CasADi functions once per key (ipopt's: the model's structure and the settings, its
+    NLP taking the horizon and the parameter values as inputs, so a sweep over them reuses
+    one build; the LJI's: per model, horizon and settings).  ``misses`` counts the builds."""
 
     def __init__(self, size: int = 16):
         self.size, self._built = size, OrderedDict()

@@ -19,7 +19,14 @@ within its bounds, and every interval has length h = T / N.  Each interval is
 integrated by M RK4 steps (or by a CasADi integrator); the interval end states are
 decision variables, initialised by simulating the initial guess: the problem's initial
 control, another planner's verified plan (``initial_guess: {planner: sinusoid}``) or a
-result file (``initial_guess: {result: run/result.json}``).
+result file (``initial_guess: {result: run/result.json}``); with state or path
+constraints, by the straight line from start to goal where that is the more nearly
+feasible (:meth:`IpoptPlanner.initial_guess`).
+
+The fixed horizon T and the model's parameter values are inputs of the built NLP (its
+parameter vector p, after them a pose goal's numbers), not numbers in it: one build serves
+a sweep over them (:meth:`IpoptPlanner.build_key`).  Each interval's rows are one function
+(:func:`stage_function`) mapped over the N intervals.
 
 The margin is a back-off for what happens between the points where the constraints are
 imposed: the driver's verification searches the whole motion
@@ -195,7 +202,7 @@ SCHEMA = Schema(
           "iterations (a third of the time on src_constrained), a slower build (0.6 s against "
           "0.06 s there); false keeps CasADi's mapped MX graph; auto: expand where there are "
           "state or path constraints and the expanded graph is small (N times one interval's "
-          f"instructions at most {EXPAND_LIMIT:,})"),
+          f"instructions at most {EXPAND_LIMIT:,}), not with compiled: true"),
     Field("compiled", boolean, False, "evaluate the NLP's functions as C compiled by the "
           "system's compiler, cached on disk by content ($NHPLAN_CACHE, else "
           "~/.cache/nhplan/compiled): the same iterates, faster solves, a compile of seconds "
@@ -448,7 +455,8 @@ class IpoptPlanner(Planner):
             return False
         if s["expand"] != "auto":
             return s["expand"]
-        return constrained and s["N"] * stage.n_instructions() <= EXPAND_LIMIT
+        return (constrained and not s["compiled"]      # an expanded NLP's C compiles slowly
+                and s["N"] * stage.n_instructions() <= EXPAND_LIMIT)
 
     def _create_solver(self, plugin: str, nlp: dict, options: dict) -> None:
         """The NLP solver; with ``compiled``, its functions from a cached compiled library
@@ -580,13 +588,17 @@ class IpoptPlanner(Planner):
         return np.array(head + list(self._parameter_values()) + tail, float)
 
     def initial_guess(self, control, lbg=None) -> np.ndarray:
-        """The start of the NLP: ``control`` projected onto the grid, and as states either
-        its simulation by the planner's own step or the straight line from the start to
-        the goal state, whichever is the more nearly feasible (the larger violation of a
-        constraint row or bound, IPOPT's primal infeasibility, is the smaller; ``lbg``: the
-        rows' lower bounds, the margin included).  A plan's own simulation meets every row
-        (a warm start); a rough initial control's may end far from the goal, its whole
-        error in the last interval's gap, where the line spreads it over the intervals."""
+        """The start of the NLP: ``control`` projected onto the grid, and as states its
+        simulation by the planner's own step or, with state or path constraints, the
+        straight line from the start to the goal state where that is the more nearly
+        feasible (the largest violation of a constraint row or bound, IPOPT's primal
+        infeasibility, is the smaller; ``lbg``: the rows' lower bounds, the margin
+        included).  A plan's own simulation meets every row (a warm start); a rough
+        initial control's may end far from the goal, its whole error in the last
+        interval's gap, which the barrier then closes in steps of 1e-3 (1346 iterations on
+        src_constrained, 682 from the line).  Without constraints the simulation is kept:
+        from the line IPOPT found other minima on the hard suite's base rotations (20.95
+        against 20.61 for -pi/2)."""
         s, pb = self.settings, self.problem
         N, d = s["N"], s["degree"]
         u0 = controls.project(control, np.linspace(0.0, pb.T, N + 1), d)
@@ -597,7 +609,7 @@ class IpoptPlanner(Planner):
         simulated = np.hstack([pb.q0[:, None], X])
         starts = [self._start(simulated, coeffs, params)]
         self._states_from = "the simulation"
-        if pb.goal.identity:              # a state goal without quaternion: q(T) = qd
+        if pb.goal.identity and self._state_rows.stop > self._state_rows.start:
             line = np.linspace(pb.q0, pb.qd, N + 1).T
             starts.append(self._start(line, coeffs, params))
         if len(starts) == 1:
