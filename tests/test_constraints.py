@@ -17,6 +17,8 @@ from workbench.results import result_dict
 from conftest import ROOT, SRC_PAPER
 
 CONSTRAINED = ROOT / "problems" / "src_constrained.yaml"
+SMALL_IPOPT = {"N": 40}           # the file's N = 100 is a benchmark (nhplan bench)
+SMALL_PORTFOLIO = {"starts": 1}   # every member from the initial and one random start
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +28,21 @@ def constrained():
 
 @pytest.fixture(scope="module")
 def ipopt_plan(constrained):
-    return solve(constrained, solver="ipopt")
+    return solve(constrained, solver="ipopt", settings=SMALL_IPOPT)
+
+
+@pytest.fixture(scope="module")
+def paper_plan(src_paper):
+    """The paper task's plan by a planner (the portfolio on SMALL_PORTFOLIO), solved once
+    for every test of this file that reads it."""
+    plans = {}
+
+    def plan(name, settings=None):
+        key = (name, repr(settings))
+        if key not in plans:
+            plans[key] = solve(src_paper, solver=name, settings=settings)
+        return plans[key]
+    return plan
 
 
 def _with_constraints(constraints, path=SRC_PAPER):
@@ -35,25 +51,27 @@ def _with_constraints(constraints, path=SRC_PAPER):
     return problem_from_dict(data, base_dir=path.parent)
 
 
-def test_every_unconstrained_plan_violates_the_constrained_file(src_paper, constrained):
+def test_every_unconstrained_plan_violates_the_constrained_file(src_paper, constrained,
+                                                                 paper_plan):
     """So that the constrained problem is not satisfied by accident: each of today's
-    unconstrained plans breaks the joint limit and crosses the keep-out circle."""
+    unconstrained plans breaks the joint limit and crosses the keep-out circle (the
+    portfolio's on one random start per member, not its default four)."""
     applied = [name for name in sorted(PLANNERS) if not PLANNERS[name].refuses(src_paper)]
     assert {"ipopt", "lji", "lji_energy", "sinusoid", "best"} <= set(applied)
     for name in applied:
-        r = solve(src_paper, solver=name)
+        r = paper_plan(name, SMALL_PORTFOLIO if name == "best" else None)
         assert r.success, name
         found = {m["constraint"]: m["margin"] for m in verify(constrained, r.control).margins}
         assert found["theta1 <= 1.6"] < -0.1 and found["keep_out"] < 0, (name, found)
 
 
-def test_ipopt_meets_every_constraint_in_the_re_simulation(constrained, ipopt_plan, src_paper):
+def test_ipopt_meets_every_constraint_in_the_re_simulation(constrained, ipopt_plan, paper_plan):
     r = ipopt_plan
     assert r.success, r.message
     tol = constrained.constraints.tolerance
     assert all(m["margin"] >= -tol for m in r.verification.margins)
     assert {m["constraint"] for m in r.verification.margins} == set(constrained.constraints.names())
-    assert r.energy > solve(src_paper, solver="ipopt").energy        # constraints cost energy
+    assert r.energy > paper_plan("ipopt", SMALL_IPOPT).energy    # constraints cost energy
     saved = json.loads(json.dumps(result_dict(r)))
     assert saved["metrics"]["constraint_margins"] == r.verification.margins
 
@@ -115,18 +133,18 @@ def test_the_sinusoid_refuses_naming_the_constraint(constrained):
     assert "violates theta1 <= 1.6" in r.message
 
 
-def test_the_sinusoid_picks_a_sinusoid_that_meets_the_constraint(src_paper):
+def test_the_sinusoid_picks_a_sinusoid_that_meets_the_constraint(paper_plan):
     """The least-energy sinusoid of the paper's task reaches theta2 = 1.641; with theta2 <=
     1.6 the planner must choose another amplitude or harmonic."""
-    free = solve(src_paper, solver="sinusoid")
+    free = paper_plan("sinusoid")
     assert free.verification.q[:, 2].max() > 1.6
     r = solve(_with_constraints({"states": {"theta2": [0, 1.6]}}), solver="sinusoid")
     assert r.success, r.message
     assert r.verification.q[:, 2].max() <= 1.6 + 1e-6 and r.energy > free.energy
 
 
-def test_a_path_length_budget(src_paper):
-    free = solve(src_paper, solver="ipopt")
+def test_a_path_length_budget(paper_plan):
+    free = paper_plan("ipopt")
     budget = 0.9 * free.verification.path_length
     r = solve(_with_constraints({"path_length": budget}), solver="ipopt")
     assert r.success, r.message
@@ -139,21 +157,22 @@ SMALL_CONSTRAINED = {"states": {"theta1": [-0.5, 2.0]},
                                                               "radius": 0.15}}],
                      "tolerance": 1e-6}
 """src_constrained's constraint kinds (a joint limit, actuator limits, the keep-out circle)
-at bounds the LJI meets on N = 40 from its initial control in seconds; the full
-src_constrained run (nine starts, N = 100) is a benchmark (``nhplan bench``)."""
+at bounds the LJI meets on N = 20 in seconds (from a seeded random start; on N = 40 it
+meets them from its initial control at 3x the cost); the full src_constrained run (nine
+starts, N = 100) is a benchmark (``nhplan bench``)."""
 
 
-def test_the_lji_plans_the_constrained_task(src_paper):
+def test_the_lji_plans_the_constrained_task(paper_plan):
     """The constrained homotopy: verified by the dense re-simulation, every margin >= 0 (the
     driver would say not_verified otherwise; checked here once more), on a task whose
     constraints every unconstrained LJI plan breaks (the joint limit, an actuator limit and
     the keep-out circle), with a margin raised where the check points missed a violation."""
     data = yaml.safe_load(CONSTRAINED.read_text())
     data["constraints"] = SMALL_CONSTRAINED
-    data["planner_settings"]["lji"]["N"] = 40
+    data["planner_settings"]["lji"]["N"] = 20
     constrained = problem_from_dict(data, base_dir=CONSTRAINED.parent)
     free = {m["constraint"]: m["margin"]
-            for m in verify(constrained, solve(src_paper, solver="lji").control).margins}
+            for m in verify(constrained, paper_plan("lji").control).margins}
     assert free["theta1 <= 2"] < -0.1 and free["dtheta1 >= -0.6"] < 0 and free["keep_out"] < 0
     r = solve(constrained, solver="lji")
     assert r.success, r.message
