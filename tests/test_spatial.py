@@ -68,8 +68,11 @@ def momentum_along(path, options, seed, T=4.0):
     import casadi as ca
     rng = np.random.default_rng(seed)
     L = np.asarray(options.get("momentum", [0, 0, 0]), float)
-    problem_data = {"model": {"urdf": str(path), "spatial": True, **options}, "horizon": T}
     model = load_model(path, {"spatial": True, **options})
+    # no joint limits, a given initial control: neither margins nor a Gramian to compute
+    problem_data = {"model": {"urdf": str(path), "spatial": True, **options}, "horizon": T,
+                    "constraints": {"joint_limits": False},
+                    "initial_control": {"constant": [0.0] * model.m}}
     q0 = np.r_[1, 0, 0, 0, rng.uniform(-1, 1, model.m)]
     problem = problem_from_dict({**problem_data, "start": q0.tolist(), "goal": q0.tolist()})
     model = problem.model
@@ -110,27 +113,29 @@ def test_library_robots_conserve_momentum(name):
 
 def pinocchio_attitude(path, q0, control, T):
     """The base attitude at T by an integration independent of nhplan's model: the base
-    velocity from Pinocchio's centroidal map with zero momentum, scipy's DOP853."""
+    velocity from Pinocchio's centroidal map with zero momentum, scipy's DOP853, one
+    integration per segment of the control (smooth there: no step straddles a jump)."""
     pm = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer())
     data = pm.createData()
     k = pm.nv - 6
 
-    def rate(t, s):
+    def rate(s, thetadot):
         pos, quat, theta = s[:3], s[3:7] / np.linalg.norm(s[3:7]), s[7:]
         qp = np.r_[pos, quat[1:], quat[0], theta]
         A = pin.computeCentroidalMap(pm, data, qp)
-        thetadot = control(t)
         vb = np.linalg.solve(A[:, :6], -A[:, 6:] @ thetadot)
         R = pin.Quaternion(quat[0], *quat[1:]).toRotationMatrix()
         w = vb[3:]
         qw, qv = quat[0], quat[1:]
         qdot = 0.5 * np.r_[-qv @ w, qw * w + np.cross(qv, w)]
         return np.r_[R @ vb[:3], qdot, thetadot]
-    s0 = np.r_[np.zeros(3), q0[:4], q0[4:]]
-    sol = solve_ivp(rate, (0, T), s0, method="DOP853", rtol=1e-11, atol=1e-12,
-                    max_step=T / 200)
-    assert k == len(q0) - 4
-    end = sol.y[:, -1]
+    end = np.r_[np.zeros(3), q0[:4], q0[4:]]
+    assert k == len(q0) - 4 and control.T == pytest.approx(T, rel=1e-12)
+    for a, b in zip(control.breakpoints[:-1], control.breakpoints[1:]):
+        inside = np.nextafter(b, a)               # u(b) is the next segment's value
+        sol = solve_ivp(lambda t, s: rate(s, control(min(t, inside))), (a, b), end,
+                        method="DOP853", rtol=1e-11, atol=1e-12)
+        end = sol.y[:, -1]
     return end[3:7] / np.linalg.norm(end[3:7])
 
 
@@ -156,11 +161,22 @@ def test_a_joint_loop_turns_the_base_as_pinocchio_says(tmp_path, capsys):
     np.testing.assert_allclose(v.q[-1, 4:], pb.q0[4:], atol=1e-10)
 
 
-def test_ipopt_reorients_the_spacecraft_with_the_joints_back():
+IPOPT_SPATIAL = {"N": 15, "ipopt": {"hessian_approximation": "limited-memory"}}
+"""ipopt on the spatial tasks: few intervals (the properties hold on any grid), the
+quasi-Newton Hessian of the shipped problems."""
+
+
+@pytest.fixture(scope="module")
+def ipopt_reorientation():
+    """ipopt's plan of reorient_arm3 (only read by the tests)."""
+    pb = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
+    return pb, solve(pb, "ipopt", IPOPT_SPATIAL)
+
+
+def test_ipopt_reorients_the_spacecraft_with_the_joints_back(ipopt_reorientation):
     """10 degrees about x by joint cycles: verified to the attitude angle, and an independent
     integration of the plan's joint rates reaches the goal attitude."""
-    pb = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
-    r = solve(pb, "ipopt", {"N": 25, "ipopt": {"hessian_approximation": "limited-memory"}})
+    pb, r = ipopt_reorientation
     assert r.success, r.message
     assert r.endpoint_error <= pb.tolerance
     reached = pinocchio_attitude(ROBOTS / "space_arm3.urdf", pb.q0, r.control, pb.T)
@@ -198,8 +214,9 @@ def test_lji_energy_finds_ipopts_minimum_energy_reorientation():
     data = yaml.safe_load((ROOT / "problems" / "spatial" / "reorient_arm3.yaml").read_text())
     pb = problem_from_dict({**data, "constraints": {"joint_limits": False}})
     lji = solve(pb, "lji_energy", {"N": 20, "verbose": False}, yardstick=False)
-    ipopt = solve(pb, "ipopt", {"N": 25, "ipopt": {"hessian_approximation": "limited-memory"}},
-                  yardstick=False)
+    # ipopt's piecewise-constant controls: its energy exceeds the minimum by O(1/N^2),
+    # 1.1 % at N = 15 (0.4 % at N = 25)
+    ipopt = solve(pb, "ipopt", IPOPT_SPATIAL, yardstick=False)
     assert lji.success and ipopt.success, (lji.message, ipopt.message)
     assert lji.verification.energy == pytest.approx(ipopt.verification.energy, rel=0.02)
     assert np.abs(np.linalg.norm(lji.verification.q[:, :4], axis=1) - 1).max() < 1e-10
@@ -254,17 +271,17 @@ def test_the_library_lists_the_spatial_robots():
         pytest.approx(400 + 6.404 + 7.89 + 2.54 + 4.82 + 1.76 + 2.5 + 0.42)
 
 
-def test_an_end_effector_keep_out_sphere_is_honoured():
-    """The sphere sits where the unconstrained plan's tool passes; the constrained plan goes
-    around it, and the verification's margin is the true distance (squared) outside."""
-    free = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
+def test_an_end_effector_keep_out_sphere_is_honoured(ipopt_reorientation):
+    """The sphere sits where the unconstrained plan's tool passes; the constrained plan,
+    started from that plan, goes around it, and the verification's margin is the true
+    distance (squared) outside."""
+    from dataclasses import replace
     pb = load_problem(ROOT / "problems" / "spatial" / "keep_out_arm3.yaml")
-    settings = {"N": 25, "ipopt": {"hessian_approximation": "limited-memory"}}
-    unconstrained = solve(free, "ipopt", settings)
+    _, unconstrained = ipopt_reorientation
     (inside,) = [m for m in verify(pb, unconstrained.control).margins
                  if m["constraint"] == "antenna"]     # the URDF's joint limits are the rest
     assert inside["margin"] < -0.005
-    r = solve(pb, "ipopt", settings)
+    r = solve(replace(pb, initial_control=unconstrained.control), "ipopt", IPOPT_SPATIAL)
     assert r.success, r.message
     (m,) = [m for m in r.verification.margins if m["constraint"] == "antenna"]
     tr = r.trajectory
