@@ -285,11 +285,15 @@ def cvodes_interval(model, degree: int) -> ca.Function:
                        ["xf", "sub"])
 
 
-def stage_function(step: ca.Function, gq: ca.Function, substeps: int) -> ca.Function:
+def stage_function(step: ca.Function, gq: ca.Function, substeps: int,
+                   free_horizon: bool = False) -> ca.Function:
     """(x_k, c_k, x_{k+1}, h, p) -> (the continuity gap x(t_{k+1}) - x_{k+1}, the state
     constraints g at x_k, g at the M - 1 interior sub-steps, the sub-step states): one
     interval's rows as one function, SX where the step is (RK4), so that mapped over the
-    N intervals the NLP's MX graph is one call and its derivatives mapped SX functions."""
+    N intervals the NLP's MX graph is one call and its derivatives mapped SX functions.
+    The model's parameters p, and h unless the horizon is free, are not differentiated
+    (``is_diff_in``): derivatives through them would cost 1.7x those of the unknowns alone
+    on the three-link arm's 16 parameters."""
     sym = ca.SX if step.is_a("SXFunction") else ca.MX
     x, xn = sym.sym("x", step.size1_in(0)), sym.sym("x_next", step.size1_in(0))
     c, h, p = (sym.sym(k, step.size1_in(i)) for i, k in ((1, "c"), (2, "h"), (3, "p")))
@@ -297,7 +301,8 @@ def stage_function(step: ca.Function, gq: ca.Function, substeps: int) -> ca.Func
     inner = [sub[:, k] for k in range(substeps - 1)]
     rows = [xf - xn, gq(x), ca.vertcat(*[gq(v) for v in inner]) if inner else sym(0, 1), sub]
     return ca.Function("stage", [x, c, xn, h, p], ca.cse(rows) if sym is ca.SX else rows,
-                       ["x", "c", "x_next", "h", "p"], ["gap", "g_node", "g_inner", "sub"])
+                       ["x", "c", "x_next", "h", "p"], ["gap", "g_node", "g_inner", "sub"],
+                       {"is_diff_in": [True, True, True, free_horizon, False]})
 
 
 def _scatter(values: np.ndarray, positions: np.ndarray) -> np.ndarray:
@@ -395,7 +400,7 @@ class IpoptPlanner(Planner):
             U = ca.MX.sym("U", nc, N)
         x = ca.SX.sym("x", n)
         gq = ca.Function("gq", [x], [pb.constraints.state_g(model, x)])
-        stage = stage_function(step, gq, self._substeps)
+        stage = stage_function(step, gq, self._substeps, self.free)
         gaps, g_node, g_inner, sub = stage.map(N)(X[:, :-1], U, X[:, 1:], h, P)
         self.expanded = self._expands(stage, g_node.shape[0] > 0)
         hilbert = np.array([[1.0 / (i + j + 1) for j in range(d + 1)] for i in range(d + 1)])
@@ -524,7 +529,7 @@ class IpoptPlanner(Planner):
                              else model.outputs[k] for k in model.roles["path"]])
         rhs = model.f_sym + ca.mtimes(model.G_sym, model.u)      # parameters symbolic
         squared = ca.Function("speed2", [model.q, model.u, model.params], [ca.sumsqr(
-            ca.mtimes(ca.jacobian(point, model.q), rhs))])
+            ca.mtimes(ca.jacobian(point, model.q), rhs))], {"is_diff_in": [True, True, False]})
         if M % 2 == 0:
             w = np.ones(M + 1)
             w[1:-1:2], w[2:-1:2] = 4, 2
@@ -548,7 +553,8 @@ class IpoptPlanner(Planner):
         smooth.  Returns the slacks, the length and the rows S^2 - |p'|^2 (>= 0)."""
         squared, w = self._squared_speeds(X, U, sub)
         S = ca.MX.sym("S", *squared.shape)
-        self._speed = ca.Function("speed", [X, U, self._P], [ca.sqrt(squared)])
+        self._speed = ca.Function("speed", [X, U, self._P, self._T],
+                                  [ca.sqrt(squared)])     # the sub-steps depend on T
         length = h * ca.sum1(ca.mtimes(ca.DM(w).T, S).T)
         return S, length, ca.vec(S ** 2 - squared)
 
@@ -624,7 +630,7 @@ class IpoptPlanner(Planner):
         pb = self.problem
         tail = [pb.T] if self.free else []
         slacks = [] if not self._slacks else \
-            1.1 * np.array(self._speed(X, coeffs, params)).ravel(order="F") + 1e-3   # inside
+            1.1 * np.array(self._speed(X, coeffs, params, pb.T)).ravel(order="F") + 1e-3
         return np.concatenate([X.ravel(order="F"), coeffs.ravel(order="F"), slacks, tail])
 
     def _violation(self, w: np.ndarray, lbg: np.ndarray) -> float:
