@@ -1,6 +1,9 @@
 """Faults while writing: kill -9 in the middle of solve --out and compare --out, a
 read-only filesystem, a write limit (as a full disk fails a write): never a torn or
-half set of files, never a temporary file left, one line and a non-zero exit code."""
+half set of files, never a temporary file left, one line and a non-zero exit code.
+
+The kills land at points the test sees (a figure written, the animation, the trajectory,
+a report's Markdown in its staging folder), not after fixed sleeps."""
 
 import json
 import resource
@@ -8,51 +11,112 @@ import signal
 import subprocess
 import sys
 import time
+from types import SimpleNamespace
 
 from conftest import SRC_PAPER
+from workbench.cli import main
 
 NHPLAN = [sys.executable, "-m", "workbench"]
+FEW_FRAMES = [sys.executable, "-c", "import sys\nfrom workbench.report import animation\n"
+              "animation.FRAMES = 4\nfrom workbench.cli import main\nsys.exit(main(sys.argv[1:]))"]
+"""``nhplan`` with GIFs of 4 frames instead of 60 (the frames are most of the time of
+--animate; how many there are does not change how the GIF is written)."""
 
 
-def _kill_after(cmd, seconds, cwd):
+def _kill_when(cmd, ready, cwd) -> int:
+    """Start ``cmd``, kill -9 it once ``ready()`` holds (polled every 5 ms); its exit code
+    (-9 if it was killed before it ended)."""
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=cwd)
-    time.sleep(seconds)
+    deadline = time.time() + 300
+    while not ready() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.005)
     proc.send_signal(signal.SIGKILL)
-    proc.wait()
+    return proc.wait()
 
 
 def _temporaries(folder):
     return [p for p in folder.parent.rglob("*") if p.name.endswith(".tmp") or ".partial-" in p.name]
 
 
-def test_kill_9_during_solve_out_leaves_complete_files_or_none(tmp_path):
+def _whole(path) -> bool:
+    """The file is complete by its format's own end marker (or parses, for JSON)."""
+    data = path.read_bytes()
+    if path.suffix == ".png":
+        return data.startswith(b"\x89PNG") and data.endswith(b"IEND\xaeB`\x82")
+    if path.suffix == ".gif":
+        return data.startswith(b"GIF8") and data.endswith(b";")
+    if path.suffix == ".svg":
+        return data.rstrip().endswith(b"</svg>")
+    if path.suffix == ".json":
+        json.loads(data)
+        return True
+    if path.suffix == ".csv":
+        rows = data.decode().splitlines()
+        return data.endswith(b"\n") and len({r.count(",") for r in rows}) == 1
+    return True
+
+
+def _files_whole(folder):
+    """Every file in ``folder`` but the temporaries of a killed write is complete."""
+    files = [p for p in folder.rglob("*") if p.is_file() and not p.name.endswith(".tmp")]
+    assert all(_whole(p) for p in files), [p.name for p in files if not _whole(p)]
+
+
+def _has(folder, pattern):
+    return lambda: any(folder.glob(pattern))
+
+
+def test_kill_9_during_solve_out_leaves_complete_files_or_none(tmp_path, capsys, monkeypatch):
+    """Killed while it writes the figures, once the GIF is written (the filmstrip next) and
+    once the trajectory is (result.json next): every file there is whole, and a result.json
+    there has all it lists; the next run completes and leaves no temporary file."""
     out = tmp_path / "out"
-    cmd = NHPLAN + ["solve", str(SRC_PAPER), "--solver", "lji", "--out", str(out), "--plot",
-                    "--animate", "--quiet"]
-    for delay in (2.0, 2.8, 3.6, 4.4):          # Python starts in ~1.5 s; writing ends ~5 s
-        _kill_after(cmd, delay, tmp_path)
+    argv = ["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out", str(out), "--animate",
+            "--quiet"]
+    for flags, ready, mid_write in (
+            (["--plot"], _has(out, "figures/*.png"), True),       # during the figures,
+            ([], _has(out, "animation/*.gif"), True),             # the animation,
+            ([], _has(out, "trajectories.csv"), False)):          # before result.json
+        code = _kill_when(FEW_FRAMES + argv + flags, ready, tmp_path)
+        assert code == -signal.SIGKILL or not mid_write, code
+        _files_whole(out)
         if (out / "result.json").exists():                 # complete, with all it lists
             data = json.loads((out / "result.json").read_text())
             assert all((out / f).is_file() for f in data["files"])
-    done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=300)
-    assert done.returncode == 0, done.stderr
+    from workbench.report import animation
+    monkeypatch.setattr(animation, "FRAMES", 4)
+    assert main(argv + ["--plot"]) == 0, capsys.readouterr().err     # the next run completes
     data = json.loads((out / "result.json").read_text())
     assert "trajectories.csv" in data["files"] and any(f.endswith(".gif") for f in data["files"])
+    assert any(f.startswith("figures/") for f in data["files"])
     assert all((out / f).is_file() for f in data["files"])
-    assert _temporaries(out) == []
+    _files_whole(out)
+    assert _temporaries(out) == []                         # the killed runs' leftovers gone
 
 
-def test_kill_9_during_compare_out_leaves_the_old_report_or_none(tmp_path):
+def _listed(out):
+    return (out / ".nhplan-files").read_text().split()
+
+
+def test_kill_9_during_compare_out_leaves_the_old_report_or_the_new(tmp_path, capsys):
+    """A report exists (sinusoid); compare --out is killed while it writes the figures of
+    the next (ipopt and sinusoid) in its staging folder, and once it has written the
+    Markdown there: the folder holds the old report or the new one, whole."""
     out = tmp_path / "report"
-    cmd = NHPLAN + ["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]
-    for delay in (2.5, 4.0):
-        _kill_after(cmd, delay, tmp_path)
-        if out.exists():                                    # a whole report: all it lists
-            listed = (out / ".nhplan-files").read_text().split()
-            assert "report.md" in listed and all((out / f).is_file() for f in listed)
-    done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=300)
-    assert done.returncode == 0, done.stderr
-    assert _temporaries(out) == []
+    assert main(["compare", str(SRC_PAPER), "--solvers", "sinusoid", "--out", str(out)]) == 0
+    old = _listed(out)
+    argv = ["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]
+    for ready, mid_write in ((_has(tmp_path, ".report.partial-*/figures/*.png"), True),
+                             (_has(tmp_path, ".report.partial-*/report.md"), False)):
+        code = _kill_when(NHPLAN + argv, ready, tmp_path)
+        assert code == -signal.SIGKILL or not mid_write, code
+        listed = _listed(out)
+        assert listed == old or "ipopt/result.json" in listed      # the old or the new,
+        assert "report.md" in listed and all((out / f).is_file() for f in listed)   # whole
+        _files_whole(out)
+    assert main(argv) == 0, capsys.readouterr().err
+    assert "ipopt/result.json" in _listed(out)
+    assert _temporaries(out) == []                  # the killed runs' staging folders gone
     assert (out / "report.html").stat().st_size > 10000
 
 
@@ -63,16 +127,22 @@ def _one_line_failure(done, *phrases):
     assert "Traceback" not in done.stderr
 
 
-def test_a_read_only_filesystem_is_one_line(tmp_path):
-    done = subprocess.run(NHPLAN + ["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out",
-                                    "/proc/nhplan-out"], capture_output=True, text=True, cwd=tmp_path)
+def _in_process(argv, capsys):
+    """The command line run here, as a finished process would report it."""
+    code = main(argv)
+    out, err = capsys.readouterr()
+    return SimpleNamespace(returncode=code, stdout=out, stderr=err)
+
+
+def test_a_read_only_filesystem_is_one_line(tmp_path, capsys):
+    done = _in_process(["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out",
+                        "/proc/nhplan-out"], capsys)
     _one_line_failure(done, "--out", "/proc/nhplan-out")
 
 
-def test_out_naming_a_file_fails_before_the_solve(tmp_path):
+def test_out_naming_a_file_fails_before_the_solve(tmp_path, capsys):
     (tmp_path / "taken").write_text("mine")
-    done = subprocess.run(NHPLAN + ["solve", str(SRC_PAPER), "--out", str(tmp_path / "taken")],
-                          capture_output=True, text=True, cwd=tmp_path)
+    done = _in_process(["solve", str(SRC_PAPER), "--out", str(tmp_path / "taken")], capsys)
     _one_line_failure(done, "exists and is not a folder")
     assert "status" not in done.stdout and (tmp_path / "taken").read_text() == "mine"
 
