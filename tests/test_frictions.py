@@ -139,7 +139,12 @@ def test_a_long_description_is_cut_saying_so_and_all_prints_it(capsys, monkeypat
     assert "more lines" not in full and len(full.splitlines()) > 40
 
 
-def test_two_tips_name_the_tips_and_the_option_and_the_option_works(tmp_path, capsys):
+def test_two_tips_name_the_tips_and_the_option_and_the_option_works(tmp_path, capsys,
+                                                                    monkeypatch):
+    """The tips and the option; the equations printed as they are (simplifying them is
+    what the tests of descriptions above check; this tree's took ~15 s a description)."""
+    from workbench.analysis import describe
+    monkeypatch.setattr(describe, "SIMPLE", 0)
     path = tmp_path / "tree.urdf"
     path.write_text(TWO_TIPS)
     assert main(["models", str(path)]) == 2
