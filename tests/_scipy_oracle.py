@@ -9,12 +9,26 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 
-def segment_rate(dynamics: ca.Function, control) -> ca.Function:
-    """(t, q, p) -> q' = f(q, u(t; p)): the model's dynamics under the control's own segment
-    function, one CasADi call per evaluation (``control(t)`` builds a map each call)."""
+def segment_rate(dynamics: ca.Function, control, limit=None) -> ca.Function:
+    """(t, q, p, v) -> q' = f(q, sat(u(t; p) + v)): the model's dynamics under the control's
+    own segment function (parameters p of one segment) plus a held correction v, clipped to
+    [-limit, limit] where a limit is given; one CasADi call per evaluation (``control(t)``
+    builds a map each call)."""
     t, p = ca.SX.sym("t"), ca.SX.sym("p", control.params.shape[1])
-    q = ca.SX.sym("q", dynamics.size1_in(0))
-    return ca.Function("rate", [t, q, p], [dynamics(q, control.function(t, p))])
+    q, v = ca.SX.sym("q", dynamics.size1_in(0)), ca.SX.sym("v", control.m)
+    u = control.function(t, p) + v
+    if limit is not None:
+        u = ca.fmin(ca.fmax(u, -limit), limit)
+    return ca.Function("rate", [t, q, p, v], [dynamics(q, u)])
+
+
+def segment_params(control, a: float, b: float) -> np.ndarray:
+    """The parameters of the control's segment that holds [a, b] (an interval that crosses a
+    breakpoint is an error of the caller)."""
+    k = int(control.segment_of(0.5 * (a + b)))
+    lo, hi = control.breakpoints[k], control.breakpoints[k + 1]
+    assert lo - 1e-12 <= a and b <= hi + 1e-12, (a, b, lo, hi)
+    return control.params[k]
 
 
 class DenseMotion:
@@ -23,10 +37,10 @@ class DenseMotion:
     def __init__(self, dynamics, control, q0, rtol=1e-11, atol=1e-12, max_step=np.inf):
         rate = segment_rate(dynamics, control)
         self.control, self.pieces = control, []
-        q = np.asarray(q0, float)
+        q, zero = np.asarray(q0, float), np.zeros(control.m)
         for k, (a, b) in enumerate(zip(control.breakpoints[:-1], control.breakpoints[1:])):
             p = control.params[k]
-            sol = solve_ivp(lambda t, x, p=p: np.array(rate(t, x, p)).ravel(), (a, b), q,
+            sol = solve_ivp(lambda t, x, p=p: np.array(rate(t, x, p, zero)).ravel(), (a, b), q,
                             method="DOP853", rtol=rtol, atol=atol, dense_output=True,
                             max_step=max_step)
             self.pieces.append(sol.sol)
@@ -41,3 +55,4 @@ class DenseMotion:
         for k in np.unique(seg):
             out[:, seg == k] = self.pieces[k](t[seg == k])
         return out
+

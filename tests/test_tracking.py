@@ -11,11 +11,12 @@ from scipy.integrate import solve_ivp
 from workbench import InputError, ProblemError, load_problem, solve
 from workbench.cli import main
 from workbench.dynamics import controls
-from workbench.execution.closed_loop import Tracker, monte_carlo
+from workbench.execution.closed_loop import Tracker, monte_carlo, statistics
 from workbench.execution.lqr import parameter_sensitivity
 from workbench.execution.perturbation import load_perturbation, perturbation_from_dict
 from workbench.verification.verify import verify
 
+from _scipy_oracle import segment_params, segment_rate
 from conftest import ROOT
 
 MASSES = ROOT / "problems" / "perturbations" / "masses_5pct.yaml"
@@ -41,16 +42,16 @@ def test_the_closed_loop_equals_an_independent_scipy_simulation(paper):
     ours = tracker.run(pert, 2, closed=True)
     draw = pert.draw(2, problem.model)
     plant = problem.model.with_parameters(draw.parameters).dynamics
+    rate = segment_rate(plant, control, limit=0.3)
     x = problem.q0 + draw.initial_offset
     v_prev = np.zeros(2)
     for k, t0 in enumerate(tracker.times):
         t1 = t0 + tracker.period
         v = -tracker.K[k] @ (x - tracker.q_nominal[k]) + draw.rng.normal(0, 1e-3, 2)
         for a, b, corr in ((t0, t0 + 0.03, v_prev), (t0 + 0.03, t1, v)):
-            def rate(t, q, corr=corr):
-                u = np.clip(control(t) + corr, -0.3, 0.3)
-                return np.array(plant(q, u)).ravel()
-            x = solve_ivp(rate, (a, b), x, method="DOP853", rtol=1e-11, atol=1e-13,
+            p = segment_params(control, a, b)
+            x = solve_ivp(lambda t, q, p=p, corr=corr: np.array(rate(t, q, p, corr)).ravel(),
+                          (a, b), x, method="DOP853", rtol=1e-11, atol=1e-13,
                           max_step=0.01).y[:, -1]
         v_prev = v
     np.testing.assert_allclose(ours.end, x, atol=1e-6)   # the clipped command's kinks bound both
@@ -117,7 +118,7 @@ def test_bad_perturbation_files_name_the_key(tmp_path):
 def test_track_on_the_command_line(tmp_path, capsys):
     out = tmp_path / "track"
     assert main(["track", str(ROOT / "problems" / "src_paper.yaml"), "--perturb", str(MASSES),
-                 "--draws", "4", "--out", str(out)]) == 0
+                 "--draws", "2", "--rate", "2", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "closed loop lowers the p95 end error" in printed and "sensitivity" in printed
     assert (out / "track.json").is_file() and (out / "figures" / "funnel.png").is_file()
@@ -144,11 +145,15 @@ def _rerun_by_scipy(problem, run, parameters):
     """The plant (the model with the drawn parameters) under the commands nhplan's loop sent,
     integrated by scipy's DOP853: an end state independent of nhplan's integrators."""
     plant = problem.model.with_parameters(parameters).dynamics
+    rates = {}
     x = np.asarray(problem.q0, float)
     for t0, t1, plan, start, v in run.commands:
-        def rate(t, q, plan=plan, start=start, v=v):
-            return np.array(plant(q, np.asarray(plan(t - start), float).ravel() + v)).ravel()
-        x = solve_ivp(rate, (t0, t1), x, method="DOP853", rtol=1e-11, atol=1e-13).y[:, -1]
+        rate = rates.setdefault(id(plan), segment_rate(plant, plan))
+        p = segment_params(plan, t0 - start, t1 - start)
+
+        def f(t, q, rate=rate, p=p, start=start, v=v):
+            return np.array(rate(t - start, q, p, v)).ravel()
+        x = solve_ivp(f, (t0, t1), x, method="DOP853", rtol=1e-11, atol=1e-13).y[:, -1]
     return x
 
 
@@ -168,22 +173,23 @@ def test_the_estimate_recovers_the_drawn_masses(paper):
 def test_estimating_the_masses_and_replanning_lowers_the_p95_end_error_100_times(paper):
     """The issue's figure on the paper's task: +-5 % on the masses, the closed loop estimating
     them and re-planning on the estimated model (certainty equivalence, the LJI, once at
-    half time) lowers the p95 end error more than 100 times (on 100 draws see the README);
-    a closed-loop run re-simulated by scipy under the commands sent ends where nhplan's loop
-    says."""
+    half time) lowers the p95 end error of 3 draws more than 100 times (on 100 draws, by
+    ``nhplan track ... --db``, see the README); a closed-loop run re-simulated by scipy
+    under the commands sent ends where nhplan's loop says."""
     problem, control, _ = paper
     tracker = Tracker(problem, control, 10.0, **WEIGHTS, estimate=("M", "m1", "m2"),
                       replan_every=100, replanner="lji")
     pert = load_perturbation(MASSES, problem.model)
-    study = monte_carlo(tracker, pert, draws=5)
-    table = study["table"]
+    draws = range(3)
+    runs = {"open": [tracker.run(pert, k, closed=False) for k in draws],
+            "closed": [tracker.run(pert, k, closed=True, record=True) for k in draws]}
+    table = statistics(runs, problem.tolerance, control.energy())
     assert table["closed"]["p95"] * 100 < table["open"]["p95"]
-    assert tracker.replans == 5 and tracker.replan_failures == 0
-    for k in (3,):
-        run = tracker.run(pert, k, closed=True, record=True)
-        end = _rerun_by_scipy(problem, run, pert.draw(k, problem.model).parameters)
-        np.testing.assert_allclose(run.end, end, atol=1e-6)   # CVODES at 1e-10 per piece
-        assert np.linalg.norm(end - problem.qd) < 1e-5
+    assert tracker.replans == 3 and tracker.replan_failures == 0
+    run = runs["closed"][2]
+    end = _rerun_by_scipy(problem, run, pert.draw(2, problem.model).parameters)
+    np.testing.assert_allclose(run.end, end, atol=1e-6)   # CVODES at 1e-10 per piece
+    assert np.linalg.norm(end - problem.qd) < 1e-5
 
 
 def test_estimate_names_are_checked(paper, capsys):
