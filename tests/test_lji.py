@@ -222,3 +222,30 @@ def test_a_stage_hessian_that_is_not_positive_definite_falls_back_to_the_sparse_
     z = kkt.solve(W, lin["Ax"], lin["Bu"], e, 0.0)
     np.testing.assert_array_equal(V.reshape(cs.N, -1), z[:cs.N * kkt.blk].reshape(cs.N, kkt.blk)[:, :4])
     np.testing.assert_allclose(cs.jacobian_rows(lin).reshape(3, -1) @ V.ravel(), e, atol=1e-10)
+
+
+def test_the_energy_null_part_is_the_projector_onto_the_jacobians_null_space():
+    """P U = U - J+ J U in the energy metric (closed form): J P U = 0, P P U = P U, and the
+    removed part J+ J U is orthogonal to the null space in that metric (<P U, U - P U> = 0),
+    with a weighted energy (R = diag(2, 0.5)) so the metric is not the identity; the metric's
+    diagonal is the node quadrature of the energy (energy(U) = sum of w U^2)."""
+    from workbench.planners.lji.planner import EnergyLJIPlanner
+    from workbench.solve import load_problem
+    from pathlib import Path
+    problem = load_problem(Path(__file__).resolve().parents[1] / "problems" / "src_paper.yaml")
+    planner = EnergyLJIPlanner(problem, EnergyLJIPlanner.schema.validate({"N": 12}, "s"),
+                               lambda line: None)
+    planner.build()
+    planner.cs = CollocatedSystem(problem.model, problem.T, 12, scheme(3, "legendre"),
+                                  np.array([2.0, 0.5]))
+    cs = planner.cs
+    U = cs.node_values(problem.initial_control) + 0.01 * np.random.default_rng(0).normal(
+        size=(12, 3, 2))
+    x, Z = cs.simulate(problem.q0, U)
+    lin = cs.linearise(x, Z, U)
+    assert cs.energy(U) == pytest.approx(float(cs.metric_weights() @ U.ravel() ** 2), rel=1e-13)
+    PU = planner._null_part(lin, U)
+    J = cs.jacobian_rows(lin).reshape(3, -1)
+    assert np.abs(J @ PU.ravel()).max() <= 1e-12 * np.abs(J).max() * np.abs(U).max()
+    np.testing.assert_allclose(planner._null_part(lin, PU), PU, atol=1e-12)
+    assert abs(cs.inner(PU, U - PU)) <= 1e-12 * cs.energy(U)
