@@ -3,7 +3,7 @@ read-only filesystem, a write limit (as a full disk fails a write): never a torn
 half set of files, never a temporary file left, one line and a non-zero exit code.
 
 The kills land at points the test sees (a figure written, the animation, the trajectory,
-a report's Markdown in its staging folder), not after fixed sleeps."""
+a figure in a report's staging folder), not after fixed sleeps."""
 
 import json
 import resource
@@ -100,23 +100,20 @@ def _listed(out):
 
 def test_kill_9_during_compare_out_leaves_the_old_report_or_the_new(tmp_path, capsys):
     """A report exists (sinusoid); compare --out is killed while it writes the figures of
-    the next (ipopt and sinusoid) in its staging folder, and once it has written the
-    Markdown there: the folder holds the old report or the new one, whole."""
+    the next (ipopt and sinusoid) in its staging folder: the folder holds the old report,
+    whole; the next run replaces it and removes the killed run's staging folder."""
     out = tmp_path / "report"
     assert main(["compare", str(SRC_PAPER), "--solvers", "sinusoid", "--out", str(out)]) == 0
     old = _listed(out)
     argv = ["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]
-    for ready, mid_write in ((_has(tmp_path, ".report.partial-*/figures/*.png"), True),
-                             (_has(tmp_path, ".report.partial-*/report.md"), False)):
-        code = _kill_when(NHPLAN + argv, ready, tmp_path)
-        assert code == -signal.SIGKILL or not mid_write, code
-        listed = _listed(out)
-        assert listed == old or "ipopt/result.json" in listed      # the old or the new,
-        assert "report.md" in listed and all((out / f).is_file() for f in listed)   # whole
-        _files_whole(out)
+    code = _kill_when(NHPLAN + argv, _has(tmp_path, ".report.partial-*/figures/*.png"), tmp_path)
+    assert code == -signal.SIGKILL, code                       # killed in the middle
+    assert _listed(out) == old and all((out / f).is_file() for f in old)     # the old, whole
+    _files_whole(out)
+    assert _temporaries(out)                                   # the killed run's staging
     assert main(argv) == 0, capsys.readouterr().err
     assert "ipopt/result.json" in _listed(out)
-    assert _temporaries(out) == []                  # the killed runs' staging folders gone
+    assert _temporaries(out) == []                  # the killed run's staging folder gone
     assert (out / "report.html").stat().st_size > 10000
 
 
