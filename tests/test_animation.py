@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from workbench import load_problem, solve
+from shared_plans import unicycle_plan
 from workbench.cli import main
 from workbench.report import animation
 from workbench.report.robot import polylines
@@ -18,7 +18,7 @@ from conftest import ROOT
 
 @pytest.fixture(scope="module")
 def plan():
-    return solve(load_problem(ROOT / "problems" / "library" / "unicycle.yaml"), solver="ipopt")
+    return unicycle_plan("ipopt")
 
 
 def test_frames_start_at_the_start_and_end_at_the_goal(plan):

@@ -115,10 +115,16 @@ def test_decide_refutes_and_verifies():
     assert refuted.verdict == "refuted" and "z1" in refuted.counterexample
 
 
-def test_the_paper_report(tmp_path):
-    out = tmp_path / "paper.md"
+@pytest.fixture(scope="module")
+def paper_report(tmp_path_factory):
+    """The text `nhplan check --paper --out FILE` writes (made once, read by two tests)."""
+    out = tmp_path_factory.mktemp("paper") / "paper.md"
     assert main(["check", "--paper", "--out", str(out)]) == 0
-    text = out.read_text()
+    return out.read_text()
+
+
+def test_the_paper_report(paper_report):
+    text = paper_report
     rows = [line for line in text.splitlines() if line.startswith("| ") and line[2].isdigit()]
     assert len(rows) >= 15
     m_row = next(r for r in rows if "coefficient M(theta2)" in r)
@@ -129,10 +135,10 @@ def test_the_paper_report(tmp_path):
     assert "nhplan check --paper" in text
 
 
-def test_the_committed_paper_verdicts_are_current():
+def test_the_committed_paper_verdicts_are_current(paper_report):
     """docs/paper_verdicts.md is what `nhplan check --paper` prints today (verdict column)."""
     from conftest import ROOT
-    from workbench.analysis import paper
     committed = (ROOT / "docs" / "paper_verdicts.md").read_text()
-    verdicts = re.findall(r"\| \*\*([a-z ]+)\*\*", committed)
-    assert verdicts == [r.verdict.verdict for r in paper.rows()]
+    verdict = r"\| \*\*([a-z ]+)\*\*"
+    today = re.findall(verdict, paper_report)
+    assert len(today) >= 15 and re.findall(verdict, committed) == today

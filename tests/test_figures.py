@@ -11,7 +11,8 @@ import pytest
 from PIL import Image
 
 from conftest import ROOT
-from workbench import load_problem, solve
+from shared_plans import paper_plan, unicycle_plan
+from workbench import load_problem
 from workbench.report import animation, compare, plots, robot, style
 from workbench.study.sweep import report as sweep_report
 
@@ -19,8 +20,8 @@ PLANNERS = ("ipopt", "lji", "lji_energy", "sinusoid")
 
 
 @pytest.fixture(scope="module")
-def results(src_paper):
-    return [solve(src_paper, solver=name) for name in PLANNERS]
+def results():
+    return [paper_plan(name) for name in PLANNERS]
 
 
 def _planner_lines(ax):
@@ -93,8 +94,7 @@ def test_a_base_frame_drawing_is_turned_by_the_base_rotation(results):
 
 @pytest.fixture(scope="module")
 def unicycle_plans():
-    pb = load_problem(ROOT / "problems" / "library" / "unicycle.yaml")
-    return [solve(pb, solver=name) for name in ("ipopt", "sinusoid")]
+    return [unicycle_plan(name) for name in ("ipopt", "sinusoid")]
 
 
 def test_gif_frames_are_slide_sized_labelled_and_fill_the_frame(unicycle_plans):

@@ -262,23 +262,19 @@ def test_a_version_1_run_database_is_read_and_upgraded_in_place(tmp_path):
     conn.close()
 
 
-def test_solve_and_compare_state_the_objective(tmp_path):
-    import subprocess
-    import sys
+def test_solve_and_compare_state_the_objective(tmp_path, capsys):
+    from workbench.cli import main
     path = tmp_path / "free.yaml"
     path.write_text(yaml.safe_dump({
         "model": "brockett", "horizon": {"min": 0.2, "max": 5}, "start": [0, 0, 0],
         "goal": [0, 0, 1], "objective": {"energy": {"R": {"u2": 4}}, "time": 1},
         "solver": {"name": "ipopt", "settings": {"N": 30}}}))
-    done = subprocess.run([sys.executable, "-m", "workbench", "solve", str(path)],
-                          capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    assert "T free in [0.2, 5], objective ∫ uᵀRu dt (R = diag(u1 1, u2 4)) + T" in done.stdout
-    assert "  objective " in done.stdout and "  horizon " in done.stdout
-    done = subprocess.run([sys.executable, "-m", "workbench", "compare", str(path), "--solvers",
-                           "ipopt,sinusoid", "--out", str(tmp_path / "cmp")],
-                          capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
+    assert main(["solve", str(path)]) == 0
+    printed = capsys.readouterr().out
+    assert "T free in [0.2, 5], objective ∫ uᵀRu dt (R = diag(u1 1, u2 4)) + T" in printed
+    assert "  objective " in printed and "  horizon " in printed
+    assert main(["compare", str(path), "--solvers", "ipopt,sinusoid", "--out",
+                 str(tmp_path / "cmp")]) == 0
     md = (tmp_path / "cmp" / "report.md").read_text()
     assert "objective J = ∫ uᵀRu dt (R = diag(u1 1, u2 4)) + T" in md and "chosen T" in md
     assert "| sinusoid | not_applicable |" in md

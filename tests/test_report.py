@@ -7,14 +7,15 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, SRC_PAPER, paper_text
-from workbench import problem_from_dict, solve
+from shared_plans import paper_plan
+from workbench import problem_from_dict
 from workbench.cli import main
 from workbench.report import compare, plots
 
 
 @pytest.fixture(scope="module")
-def results(src_paper):
-    return [solve(src_paper, solver=name) for name in ("ipopt", "lji", "sinusoid")]
+def results():
+    return [paper_plan(name) for name in ("ipopt", "lji", "sinusoid")]
 
 
 def _labels(ax):

@@ -3,13 +3,14 @@
 import numpy as np
 import pytest
 
-from workbench import Trajectory, load_result, solve
+from shared_plans import paper_plan
+from workbench import Trajectory, load_result
 from workbench.results import save
 
 
 @pytest.fixture(scope="module")
-def result(src_paper):
-    return solve(src_paper, solver="ipopt")
+def result():
+    return paper_plan("ipopt")
 
 
 def test_the_repr_is_one_short_line(result):

@@ -152,9 +152,11 @@ def test_a_pose_goal_of_a_planar_model_is_refused():
 
 def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys):
     """nhplan solve writes the pose goal and a goal state meeting it; nhplan compare plans
-    it with every planner that applies (the sinusoid says why not)."""
+    it with every planner that applies (the sinusoid says why not).  ipopt on few
+    intervals: it is its own energy yardstick (no second, coarse run)."""
     data = yaml.safe_load(EE_POSE.read_text())
-    data["solver"] = {"name": "lji", "settings": {"N": 10}}
+    data["solver"] = {"name": "ipopt", "settings": {
+        "N": 10, "ipopt": {"hessian_approximation": "limited-memory"}}}
     path = tmp_path / "ee.yaml"
     path.write_text(yaml.safe_dump(data))
     assert main(["solve", str(path), "--out", str(tmp_path / "solve"), "--quiet"]) == 0
@@ -165,12 +167,12 @@ def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys):
         "end_effector": {"position": [0.5, 0.25, 1.36]}}
     pb = problem_from_dict(data)
     assert pb.goal.error(result["problem"]["goal"]) < 1e-12
-    assert main(["compare", str(path), "--solvers", "lji,sinusoid", "--out",
+    assert main(["compare", str(path), "--solvers", "ipopt,sinusoid", "--out",
                  str(tmp_path / "report")]) == 0
     report = capsys.readouterr().out
     assert "| planner | status | verified error to the pose |" in report
     assert "| sinusoid | not_applicable |" in report
-    planned = json.loads((tmp_path / "report" / "lji" / "result.json").read_text())
+    planned = json.loads((tmp_path / "report" / "ipopt" / "result.json").read_text())
     assert planned["success"]
     assert pb.goal.error(planned["metrics"]["verified_endpoint"]) <= pb.tolerance
     assert (tmp_path / "report" / "figures" / "path.png").stat().st_size > 0
