@@ -4,6 +4,7 @@ import csv
 import json
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -18,8 +19,15 @@ def run(*args):
                           capture_output=True, text=True, timeout=300)
 
 
-def test_solve_writes_verified_results(tmp_path):
-    proc = run("solve", SRC_PAPER, "--out", tmp_path / "out")
+def run_here(capsys, *args):
+    """The CLI's entry point in this process: its exit code, stdout and stderr."""
+    code = main(list(map(str, args)))
+    out, err = capsys.readouterr()
+    return SimpleNamespace(returncode=code, stdout=out, stderr=err)
+
+
+def test_solve_writes_verified_results(tmp_path, capsys):
+    proc = run_here(capsys, "solve", SRC_PAPER, "--out", tmp_path / "out")
     assert proc.returncode == 0, proc.stderr
     assert "verified error" in proc.stdout and "solved" in proc.stdout
     data = json.loads((tmp_path / "out" / "result.json").read_text())
@@ -48,6 +56,7 @@ def test_warm_start_from_a_result_file(tmp_path, write_problem):
 
 
 def test_bad_input_exits_2_with_one_line(write_problem):
+    """In a fresh interpreter: the exit code of the process itself."""
     path = write_problem(paper_text().replace("horizon: 20", "horizon: -20"))
     proc = run("solve", path)
     assert proc.returncode == 2
