@@ -14,8 +14,10 @@ rank n - 1 on the quaternion's sphere; E = None is E = I, the same numbers as be
 Two formulations:
 
 * :class:`DiscreteInverse`: the exact minimiser of the discretised objective (node
-  quadrature) subject to the discrete variational equations, from the sparse
-  banded KKT system (a weighted right inverse of the discrete Jacobian);
+  quadrature) subject to the discrete variational equations, the solution of the banded
+  KKT system by a Riccati recursion (:mod:`workbench.planners.lji.riccati`; the general
+  sparse solve where a stage Hessian is not positive definite) -- a weighted right
+  inverse of the discrete Jacobian;
 * :class:`PmpInverse`: the closed form (16) with the 2n x 2n Hamiltonian system (17)
   integrated by the same collocation scheme along the current trajectory.
   (17) is used as derived from the maximum principle, lower-left block
@@ -162,6 +164,12 @@ class DiscreteInverse:
         self.cs = cs
         self.kkts = {}                       # rows of the end-point condition -> KKT
 
+    def prepare(self, rows: int) -> None:
+        """Build the Riccati recursion's CasADi function for an end-point condition of
+        ``rows`` rows now (at the planner's build), not at the first step."""
+        cs = self.cs
+        riccati.recursion(cs.N, cs.model.n, cs.scheme.degree * cs.model.m, rows)
+
     def kkt(self, rows: int | None) -> DiscreteKKT:
         if rows not in self.kkts:
             cs = self.cs
@@ -226,6 +234,9 @@ class PmpInverse:
 
     def __init__(self, cs: CollocatedSystem):
         self.cs = cs
+
+    def prepare(self, rows: int) -> None:
+        """Nothing to build ahead: (16)-(17) are numpy on the linearisation."""
 
     def __call__(self, lin: dict, Qn, Sn, Rn, w: np.ndarray, damping: float = 0.0,
                  E: np.ndarray | None = None) -> Variation:

@@ -198,7 +198,9 @@ class LJIPlanner(Planner):
             s, pb = self.settings, self.problem
             weights_ = pb.objective.control_weights if self.minimises else None
             cs = CollocatedSystem(pb.model, pb.T, N, scheme(s["degree"], s["nodes"]), weights_)
-            self._grids[N] = (cs, FORMULATIONS[s["formulation"]](cs))
+            inverse = FORMULATIONS[s["formulation"]](cs)
+            inverse.prepare(len(self._end(pb.q0)[0]))      # its functions built with the grid
+            self._grids[N] = (cs, inverse)
         return self._grids[N]
 
     def _variation(self, lin, e, E=None):

@@ -66,7 +66,7 @@ def factor(W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, damping: float,
     variational equations Ax (N, n, n), Bu (N, n, dm); E (n_r, n) the residual's Jacobian
     (None: E = I).  None where some H_k is not positive definite (:data:`SPREAD`).
 
-    Both passes run in one CasADi function of the sizes (:func:`_recursion`, built once
+    Both passes run in one CasADi function of the sizes (:func:`recursion`, built once
     per N, n, dm, n_r and reused), not in a Python loop over the intervals."""
     N, n, _ = Ax.shape
     dm = Bu.shape[2]
@@ -78,7 +78,7 @@ def factor(W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, damping: float,
     # CasADi stores column-major: stage k's matrix is column block k of a (rows, N cols) map
     args = [_columns(stage[::-1]), _columns(F[::-1]), _columns(Ax), _columns(Bu),
             terminal.ravel(order="F")]
-    K, X, M, pivots = (np.asarray(r) for r in _recursion(N, n, dm, rows)(*args))
+    K, X, M, pivots = (np.asarray(r) for r in recursion(N, n, dm, rows)(*args))
     if not np.all(np.isfinite(K)) or pivots.min() <= SPREAD:
         return None
     K = K.reshape(rows, dm, N, order="F").transpose(2, 1, 0)
@@ -94,7 +94,7 @@ def _columns(A: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=None)
-def _recursion(N: int, n: int, dm: int, rows: int) -> ca.Function:
+def recursion(N: int, n: int, dm: int, rows: int) -> ca.Function:
     """The backward pass (H_k, G_k, P_k, Pi_k; the gains [Kx_k, Kn_k]) and the forward pass
     with nu = I (X_k, K_k, xi_N), mapaccum'd over the intervals.  pivots: per stage, the
     smallest pivot of H_k's Cholesky factorisation squared over its largest diagonal."""
