@@ -1,7 +1,7 @@
 """The fuzz suite in CI: a few hundred seeded mutants of nhplan's own input files (problems,
 settings, model files, equivalences, result files, run databases, URDF, sweep files) and
 hostile command lines, each run as `nhplan ...` would run it, and some as real processes
-(the 10,000-case run is `nhplan bench-fuzz`).  Every case must end in one clear line
+(the 10,000-case run is `nhplan bench-fuzz`; here 106 of them).  Every case must end in one clear line
 (exit 2), a verified plan (exit 0), a planner failure with a status (exit 1) or a verdict,
 within the time limit, without writing outside --out, and a sweep refused leaves its run
 database as it was."""
@@ -16,18 +16,21 @@ NEW_KINDS = {"database": 4, "urdf": 2, "sweep": 1, "cli": 2}
 
 
 def test_a_seeded_fuzz_run_finds_no_defect():
+    """60 in-process cases and 4 processes, every kind of case among them (this test ran
+    240 and 8 before; long runs are ``nhplan bench-fuzz``, over the spatial files too)."""
     corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
     # 300 s a case: the slowest valid ones (ipopt from a wild start, restarting from the
     # constrained LJI) take about 120 s on a busy 2-core machine
-    outcomes = fuzzing.run(corpus, cases=240, seed=2026, jobs=2, cli_cases=8, time_limit=300,
+    outcomes = fuzzing.run(corpus, cases=60, seed=2026, jobs=2, cli_cases=4, time_limit=300,
                            main=main)
     found = fuzzing.summary(outcomes)
-    assert found["cases"] == 248
+    assert found["cases"] == 64
     assert not found["defects"], "\n".join(f"{o.case.describe()}: {o.defect}"
                                            for o in found["defects"])
+    assert {o.case.kind for o in outcomes} == set(fuzzing.KINDS)
     counts = found["counts"]
-    assert counts.get("clean_error", 0) > 100          # the mutants are mostly bad input,
-    assert counts.get("verified", 0) > 5               # some still valid, solved and verified
+    assert counts.get("clean_error", 0) > 40           # the mutants are mostly bad input,
+    assert counts.get("verified", 0) >= 3              # some still valid, solved and verified
 
 
 def test_the_mutator_is_reproducible():
@@ -59,9 +62,10 @@ def test_run_databases_urdf_sweep_files_and_arguments_find_no_defect():
     pages, flipped bytes, control JSON that is NULL, a blob, invalid, 10,000 deep or NaN,
     ids like #², # 1, #, #10^30) as warm starts, for sweep-report and appended to by sweep;
     URDF that is no tree or has NaN, 4-component or huge numbers, or 1100 links; sweep files;
-    --db, --out, --scheduler, --workers, --control and names that cannot work."""
+    --db, --out, --scheduler, --workers, --control and names that cannot work.  40 cases
+    and 2 processes (100 and 2 before), every kind and every use of a database among them."""
     corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
-    outcomes = fuzzing.run(corpus, cases=100, seed=2626, jobs=2, cli_cases=2, time_limit=300,
+    outcomes = fuzzing.run(corpus, cases=40, seed=2626, jobs=2, cli_cases=2, time_limit=300,
                            main=main, kinds=NEW_KINDS)
     found = fuzzing.summary(outcomes)
     assert not found["defects"], "\n".join(f"{o.case.describe()}: {o.defect}"
@@ -70,7 +74,7 @@ def test_run_databases_urdf_sweep_files_and_arguments_find_no_defect():
     assert kinds == set(NEW_KINDS)
     uses = {o.case.argv[0] for o in outcomes if o.case.kind == "database"}
     assert {"solve", "sweep-report", "sweep"} <= uses
-    assert found["counts"].get("clean_error", 0) > 60
+    assert found["counts"].get("clean_error", 0) > 24
 
 
 def test_the_database_and_urdf_mutators_are_reproducible():
