@@ -140,16 +140,18 @@ def test_the_start_is_the_more_nearly_feasible_of_simulation_and_line():
         assert r.energy == pytest.approx(discrete_minimum_energy(N, T, 1.0), rel=1e-9)
 
 
-def test_expand_auto_expands_small_constrained_nlps_only():
+def test_expand_auto_expands_constrained_nlps_only():
     model = scaled_double_integrator()
     free = problem_for(model, [0, 0], [1, 0], 1.0, [0.1], settings={"N": 10, "M": 1})
     bounded = replace(free, constraints=Constraints(states={"v": (-1.6, 1.6)}))
-    plain, expanded = solve(free), solve(bounded)
+    auto = {"N": 10, "M": 1, "expand": "auto"}
+    plain, expanded = solve(free, settings=auto), solve(bounded, settings=auto)
     assert plain.success and not plain.extra["expanded"]
     assert expanded.success and expanded.extra["expanded"]
     assert max(abs(v) for v in expanded.verification.q[:, 1]) <= 1.6 + 1e-6
-    big = solve(bounded, settings={"N": 10, "M": 1, "expand": False})
-    assert not big.extra["expanded"] and big.energy == pytest.approx(expanded.energy, rel=1e-9)
+    forced = solve(bounded, settings={"N": 10, "M": 1, "expand": False})
+    assert not forced.extra["expanded"]
+    assert forced.energy == pytest.approx(expanded.energy, rel=1e-9)
 
 
 def test_the_compiled_library_serves_every_horizon_and_parameter_value(src_paper):

@@ -149,12 +149,12 @@ def _flush_c_stdout() -> None:
         pass
 
 
-EXPAND_LIMIT = 100_000
+EXPAND_LIMIT = 200_000
 """``expand: auto`` expands the NLP where it has state or path constraints (their barrier
-takes hundreds of iterations: 682 on src_constrained) and N times the instructions of one
-interval's function is at most this: src_constrained's 37,300 cost 0.6 s to expand on an
+takes hundreds of iterations: 631 on src_constrained) and N times the instructions of one
+interval's function is at most this: src_constrained's 90,700 cost 0.6 s to expand on an
 idle machine, 10x the plain build, repaid within 100 iterations; the car parking tasks'
-337,000 cost about 30 s on a busy one.  Unconstrained tasks take 5 to 30 iterations
+568,500 took 29 s on a busy one.  Unconstrained tasks take 5 to 30 iterations
 (problems/library), where the plain build wins."""
 
 
@@ -198,11 +198,13 @@ SCHEMA = Schema(
     Field("integrator", choice(["rk4", "cvodes"]), "rk4",
           "interval integrator: rk4 (M fixed steps) or cvodes (CasADi's adaptive integrator)"),
     Field("M", int_between(1, 1000), 4, "RK4 steps per interval"),
-    Field("expand", _expand_setting, "auto", "expand the NLP to SX before solving: faster "
-          "iterations (a third of the time on src_constrained), a slower build (0.6 s against "
-          "0.06 s there); false keeps CasADi's mapped MX graph; auto: expand where there are "
-          "state or path constraints and the expanded graph is small (N times one interval's "
-          f"instructions at most {EXPAND_LIMIT:,}), not with compiled: true"),
+    Field("expand", _expand_setting, False, "expand the NLP to SX before solving: faster "
+          "iterations (half the time on src_constrained), a slower build (0.6 s against "
+          "0.06 s there); false keeps CasADi's mapped MX graph; auto (configs/ipopt.yaml): "
+          "expand where there are state or path constraints and the expanded graph is small "
+          f"(N times one interval's instructions at most {EXPAND_LIMIT:,}), not with "
+          "compiled: true.  Expanding changes the Hessian in the last digit, and on some "
+          "constrained tasks IPOPT's local minimum with it (see README)"),
     Field("compiled", boolean, False, "evaluate the NLP's functions as C compiled by the "
           "system's compiler, cached on disk by content ($NHPLAN_CACHE, else "
           "~/.cache/nhplan/compiled): the same iterates, faster solves, a compile of seconds "
@@ -258,9 +260,7 @@ def rk4_interval(model, degree: int, steps: int) -> ca.Function:
         k4 = f(xk + dt * k3, u_at(tau0 + 1.0 / steps))
         xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         sub.append(xk)
-    # common subexpressions shared: what depends on the parameters alone is computed once
-    # per interval, not in each of the 4 M evaluations of the dynamics
-    return ca.Function("rk4_interval", [x, c, h, p], ca.cse([xk, ca.horzcat(*sub)]),
+    return ca.Function("rk4_interval", [x, c, h, p], [xk, ca.horzcat(*sub)],
                        ["x", "c", "h", "p"], ["xf", "sub"])
 
 
@@ -292,15 +292,18 @@ def stage_function(step: ca.Function, gq: ca.Function, substeps: int,
     interval's rows as one function, SX where the step is (RK4), so that mapped over the
     N intervals the NLP's MX graph is one call and its derivatives mapped SX functions.
     The model's parameters p, and h unless the horizon is free, are not differentiated
-    (``is_diff_in``): derivatives through them would cost 1.7x those of the unknowns alone
-    on the three-link arm's 16 parameters."""
+    (``is_diff_in``): derivatives through them would cost 1.5x those of the unknowns alone
+    on the three-link arm's 16 parameters.  No ``casadi.cse``: it would share what depends
+    on the parameters alone between the 4 M evaluations of the dynamics (SRC: 373
+    instructions against 907), but its reordered sums change the Hessian in the last
+    digit, and IPOPT's path with it (another minimum on a scene test and the hard suite)."""
     sym = ca.SX if step.is_a("SXFunction") else ca.MX
     x, xn = sym.sym("x", step.size1_in(0)), sym.sym("x_next", step.size1_in(0))
     c, h, p = (sym.sym(k, step.size1_in(i)) for i, k in ((1, "c"), (2, "h"), (3, "p")))
     xf, sub = step(x, c, h, p)
     inner = [sub[:, k] for k in range(substeps - 1)]
     rows = [xf - xn, gq(x), ca.vertcat(*[gq(v) for v in inner]) if inner else sym(0, 1), sub]
-    return ca.Function("stage", [x, c, xn, h, p], ca.cse(rows) if sym is ca.SX else rows,
+    return ca.Function("stage", [x, c, xn, h, p], rows,
                        ["x", "c", "x_next", "h", "p"], ["gap", "g_node", "g_inner", "sub"],
                        {"is_diff_in": [True, True, True, free_horizon, False]})
 
@@ -602,7 +605,7 @@ class IpoptPlanner(Planner):
         included).  A plan's own simulation meets every row (a warm start); a rough
         initial control's may end far from the goal, its whole error in the last
         interval's gap, which the barrier then closes in steps of 1e-3 (1346 iterations on
-        src_constrained, 682 from the line).  Without constraints the simulation is kept:
+        src_constrained, 631 from the line).  Without constraints the simulation is kept:
         from the line IPOPT found other minima on the hard suite's base rotations (20.95
         against 20.61 for -pi/2)."""
         s, pb = self.settings, self.problem
