@@ -22,6 +22,10 @@ PROBLEMS = {
     "across_boundary": lambda: load_problem(ROOT / "problems" / "hard" / "across_theta2_zero.yaml"),
 }
 
+# the portfolio runs every member from the initial control and one random start, not its
+# default four (5x the time); the members' own defaults are checked by their own cases
+SETTINGS = {"best": {"starts": 1}}
+
 
 @pytest.fixture(scope="module")
 def problems():
@@ -32,7 +36,7 @@ def problems():
 @pytest.mark.parametrize("name", sorted(PROBLEMS))
 def test_planner_contract(planner, name, problems):
     pb = problems[name]
-    r = solve(pb, solver=planner)                         # never raises on a failure
+    r = solve(pb, solver=planner, settings=SETTINGS.get(planner))   # never raises on a failure
     assert isinstance(r.status, Status) and r.success == r.status.success
     json.dumps(result_dict(r))                              # the result file can be written
     if r.status is Status.NOT_APPLICABLE:
