@@ -292,8 +292,8 @@ def stage_function(step: ca.Function, gq: ca.Function, substeps: int,
     interval's rows as one function, SX where the step is (RK4), so that mapped over the
     N intervals the NLP's MX graph is one call and its derivatives mapped SX functions.
     The model's parameters p, and h unless the horizon is free, are not differentiated
-    (``is_diff_in``): derivatives through them would cost 1.5x those of the unknowns alone
-    on the three-link arm's 16 parameters.  No ``casadi.cse``: it would share what depends
+    (``is_diff_in``): derivatives through them would cost 1.6x those of the unknowns alone
+    on the three-link arm's 16 parameters (64,776 instructions against 40,613).  No ``casadi.cse``: it would share what depends
     on the parameters alone between the 4 M evaluations of the dynamics (SRC: 373
     instructions against 907), but its reordered sums change the Hessian in the last
     digit, and IPOPT's path with it (another minimum on a scene test and the hard suite)."""
