@@ -235,11 +235,16 @@ class LJIPlanner(Planner):
         """P U = U - J+ J U, J+ = W^-1 J^T (J W^-1 J^T)^-1 the minimum-norm right inverse of
         the discrete Jacobian in the energy metric W (the node quadrature of int u^T R u dt,
         R = diag(r) of the objective for the energy variant; the moore-penrose discrete
-        inverse, in closed form since W is diagonal).  For the control itself, P u is the
-        gradient of int u^T R u / 2 along the end-point constraint, in that metric."""
+        inverse).  W is diagonal, so P is the orthogonal projector I - Q Q^T in the scaled
+        coordinates W^(1/2) U, Q an orthonormal basis of the range of W^(-1/2) J^T (a thin
+        QR factorisation: no normal equations, whose condition is the Jacobian's squared).
+        For the control itself, P u is the gradient of int u^T R u / 2 along the end-point
+        constraint, in that metric."""
+        root = np.sqrt(self.cs.metric_weights())
         J = residual_rows(self.cs.jacobian_rows(lin), E).reshape(-1, U.size)
-        JW = J / self.cs.metric_weights()
-        return U - (JW.T @ np.linalg.solve(JW @ J.T, J @ U.ravel())).reshape(U.shape)
+        Q = np.linalg.qr((J / root).T)[0]
+        v = root * U.ravel()
+        return ((v - Q @ (Q.T @ v)) / root).reshape(U.shape)
 
     def _norm(self, U) -> float:
         return float(np.sqrt(self.cs.energy(U)))
