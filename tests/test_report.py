@@ -80,16 +80,20 @@ def test_metrics_are_integrals_of_the_verified_trajectory(results, src_paper):
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    """``nhplan compare`` of the paper's task by two iterative planners and the closed form
-    (every kind of row), written once and only read by the tests."""
-    out = tmp_path_factory.mktemp("compare") / "report"
-    assert main(["compare", str(SRC_PAPER), "--solvers", "ipopt,lji,sinusoid", "--out",
-                 str(out)]) == 0
-    return out
+    """``nhplan compare`` of the paper's task by two iterative planners and the closed form,
+    ipopt on a grid too coarse to verify (4 intervals, one RK4 step each): every kind of
+    row, a failure among them.  Written once, only read by the tests."""
+    folder = tmp_path_factory.mktemp("compare")
+    path = folder / "problem.yaml"
+    path.write_text(paper_text().replace(f"settings: {ROOT / 'configs'}/ipopt.yaml",
+                                         "settings: {N: 4, M: 1}"))
+    out = folder / "report"
+    code = main(["compare", str(path), "--solvers", "ipopt,lji,sinusoid", "--out", str(out)])
+    return out, code
 
 
 def test_compare_report_matches_the_result_files(report):
-    out = report
+    out, _ = report
     md = (out / "report.md").read_text()
     rows = [line for line in md.splitlines() if re.match(r"\| (ipopt|lji|sinusoid) \|", line)]
     assert len(rows) == 3
@@ -118,13 +122,12 @@ def test_compare_report_matches_the_result_files(report):
         assert (out / "figures" / f"{stem}.svg").exists()
 
 
-def test_failures_do_not_stop_the_report(tmp_path, write_problem):
-    text = paper_text().replace(f"settings: {ROOT / 'configs'}/ipopt.yaml", "settings: {N: 4, M: 1}")
-    path = write_problem(text)
-    out = tmp_path / "r"
-    assert main(["compare", str(path), "--solvers", "ipopt,lji", "--out", str(out)]) == 1
+def test_failures_do_not_stop_the_report(report):
+    out, code = report
+    assert code == 1                                         # a planner failed
     md = (out / "report.md").read_text()
     assert "| ipopt | not_verified |" in md and "| lji | converged |" in md
+    assert "| sinusoid | solved |" in md
     assert "re-simulation" in md                             # the failure message is shown
 
 
@@ -168,7 +171,7 @@ def test_report_md_renders_as_a_table(report):
     """Rendered by a Markdown library, the comparison table is a table with one column per
     label (an unescaped | in 'verified |q(T) - qd|' would split it)."""
     import markdown
-    html = markdown.markdown((report / "report.md").read_text(), extensions=["tables"])
+    html = markdown.markdown((report[0] / "report.md").read_text(), extensions=["tables"])
     table = html[html.index("<table>"):html.index("</table>")]
     head = re.findall(r"<th[^>]*>(.*?)</th>", table)
     assert "verified |q(T) − qd|" in head and "largest |phi| [rad]" in head

@@ -156,7 +156,7 @@ def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys):
     intervals: it is its own energy yardstick (no second, coarse run)."""
     data = yaml.safe_load(EE_POSE.read_text())
     data["solver"] = {"name": "ipopt", "settings": {
-        "N": 10, "ipopt": {"hessian_approximation": "limited-memory"}}}
+        "N": 6, "ipopt": {"hessian_approximation": "limited-memory"}}}
     path = tmp_path / "ee.yaml"
     path.write_text(yaml.safe_dump(data))
     assert main(["solve", str(path), "--out", str(tmp_path / "solve"), "--quiet"]) == 0

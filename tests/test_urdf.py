@@ -186,12 +186,12 @@ def test_a_tree_needs_its_end_effector_named(tmp_path):
 
 
 def test_a_problem_plans_the_three_link_urdf_with_ipopt_and_lji(tmp_path):
-    """Both planners on 20 intervals (the shipped settings have 100), the LJI without the
+    """Both planners on 10 intervals (the shipped settings have 100), the LJI without the
     energy yardstick (a coarse ipopt run)."""
     from workbench import load_problem, solve
     problem = load_problem(ROOT / "problems" / "urdf_three_link.yaml")
     assert problem.model.n == 4
     for name in ("ipopt", "lji"):
-        result = solve(problem, name, {"N": 20}, yardstick=False)
+        result = solve(problem, name, {"N": 10}, yardstick=False)
         assert result.success, result.message
         assert result.endpoint_error <= 1e-8
