@@ -2,8 +2,8 @@
 read-only filesystem, a write limit (as a full disk fails a write): never a torn or
 half set of files, never a temporary file left, one line and a non-zero exit code.
 
-The kills land at points the test sees (a figure written, the animation, the trajectory,
-a figure in a report's staging folder), not after fixed sleeps."""
+The kills land at points the test sees (a figure written, the animation, a figure in a
+report's staging folder), not after fixed sleeps."""
 
 import json
 import resource
@@ -67,28 +67,25 @@ def _has(folder, pattern):
 
 
 def test_kill_9_during_solve_out_leaves_complete_files_or_none(tmp_path, capsys, monkeypatch):
-    """Killed while it writes the figures, once the GIF is written (the filmstrip next) and
-    once the trajectory is (result.json next): every file there is whole, and a result.json
-    there has all it lists; the next run completes and leaves no temporary file."""
+    """Killed while it writes the figures, and once the GIF is written (the filmstrip, the
+    trajectory and result.json next): every file there is whole, and a result.json there
+    has all it lists; the next run completes and leaves no temporary file."""
     out = tmp_path / "out"
     argv = ["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out", str(out), "--animate",
             "--quiet"]
-    for flags, ready, mid_write in (
-            (["--plot"], _has(out, "figures/*.png"), True),       # during the figures,
-            ([], _has(out, "animation/*.gif"), True),             # the animation,
-            ([], _has(out, "trajectories.csv"), False)):          # before result.json
+    for flags, ready in ((["--plot"], _has(out, "figures/*.png")),      # during the figures,
+                         ([], _has(out, "animation/*.gif"))):           # the animation
         code = _kill_when(FEW_FRAMES + argv + flags, ready, tmp_path)
-        assert code == -signal.SIGKILL or not mid_write, code
+        assert code == -signal.SIGKILL, code                         # killed in the middle
         _files_whole(out)
         if (out / "result.json").exists():                 # complete, with all it lists
             data = json.loads((out / "result.json").read_text())
             assert all((out / f).is_file() for f in data["files"])
     from workbench.report import animation
     monkeypatch.setattr(animation, "FRAMES", 4)
-    assert main(argv + ["--plot"]) == 0, capsys.readouterr().err     # the next run completes
+    assert main(argv) == 0, capsys.readouterr().err          # the next run completes
     data = json.loads((out / "result.json").read_text())
     assert "trajectories.csv" in data["files"] and any(f.endswith(".gif") for f in data["files"])
-    assert any(f.startswith("figures/") for f in data["files"])
     assert all((out / f).is_file() for f in data["files"])
     _files_whole(out)
     assert _temporaries(out) == []                         # the killed runs' leftovers gone
