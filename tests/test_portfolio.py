@@ -9,12 +9,14 @@ from workbench.verification.verify import verify
 
 from conftest import ROOT
 
+# three planners, the initial control and one seeded random start each: every kind of row
+SETTINGS = {"planners": ["lji", "ipopt", "sinusoid"], "starts": 1, "seed": 3}
+
 
 @pytest.fixture(scope="module")
 def best():
     problem = load_problem(ROOT / "problems" / "src_paper.yaml")
-    return problem, solve(problem, "best", {"planners": ["lji", "ipopt", "sinusoid"],
-                                            "starts": 2, "seed": 3})
+    return problem, solve(problem, "best", SETTINGS)
 
 
 def test_the_portfolio_returns_the_least_energy_verified_attempt(best):
@@ -22,8 +24,7 @@ def test_the_portfolio_returns_the_least_energy_verified_attempt(best):
     assert r.success and r.status is Status.SOLVED
     rows = r.extra["portfolio"]
     assert [(row["planner"], row["start"]) for row in rows] == [
-        ("lji", 0), ("lji", 1), ("lji", 2), ("ipopt", 0), ("ipopt", 1), ("ipopt", 2),
-        ("sinusoid", 0)]
+        ("lji", 0), ("lji", 1), ("ipopt", 0), ("ipopt", 1), ("sinusoid", 0)]
     energies = [row["energy"] for row in rows if row["energy"] is not None]
     assert r.energy == pytest.approx(min(energies), rel=1e-12)
     chosen = r.extra["chosen"]
@@ -36,8 +37,7 @@ def test_the_portfolio_returns_the_least_energy_verified_attempt(best):
 
 def test_the_portfolio_is_deterministic(best):
     problem, r = best
-    again = solve(problem, "best", {"planners": ["lji", "ipopt", "sinusoid"], "starts": 2,
-                                    "seed": 3})
+    again = solve(problem, "best", SETTINGS)
     assert np.array_equal(again.control.params, r.control.params)
     assert [row["energy"] for row in again.extra["portfolio"]] == \
         [row["energy"] for row in r.extra["portfolio"]]
@@ -47,9 +47,6 @@ def test_the_portfolio_names_unknown_members():
     problem = load_problem(ROOT / "problems" / "src_paper.yaml")
     with pytest.raises(ProblemError, match=r"solver.settings.planners: 'ipopd' is not another planner"):
         solve(problem, "best", {"planners": ["ipopd"]})
-
-
-SETTINGS = {"planners": ["lji", "ipopt", "sinusoid"], "starts": 2, "seed": 3}
 
 
 def _table(result):
