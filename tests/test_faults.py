@@ -17,10 +17,20 @@ from conftest import SRC_PAPER
 from workbench.cli import main
 
 NHPLAN = [sys.executable, "-m", "workbench"]
-FEW_FRAMES = [sys.executable, "-c", "import sys\nfrom workbench.report import animation\n"
-              "animation.FRAMES = 4\nfrom workbench.cli import main\nsys.exit(main(sys.argv[1:]))"]
+
+
+def _nhplan(*setup: str) -> list[str]:
+    """``nhplan`` in a fresh interpreter after the lines ``setup``."""
+    return [sys.executable, "-c", "\n".join(["import sys", *setup, "from workbench.cli import "
+                                             "main", "sys.exit(main(sys.argv[1:]))"])]
+
+
+FEW_FRAMES = _nhplan("from workbench.report import animation", "animation.FRAMES = 4")
 """``nhplan`` with GIFs of 4 frames instead of 60 (the frames are most of the time of
 --animate; how many there are does not change how the GIF is written)."""
+PNG_ONLY = _nhplan("import workbench.cli as cli", "cli._formats = lambda args: ('png',)")
+"""``nhplan`` writing the figures as PNG only, not also as SVG (a third of a report's time;
+the formats do not change how the report's folder is staged and renamed)."""
 
 
 def _kill_when(cmd, ready, cwd) -> int:
@@ -95,15 +105,19 @@ def _listed(out):
     return (out / ".nhplan-files").read_text().split()
 
 
-def test_kill_9_during_compare_out_leaves_the_old_report_or_the_new(tmp_path, capsys):
+def test_kill_9_during_compare_out_leaves_the_old_report_or_the_new(tmp_path, capsys,
+                                                                    monkeypatch):
     """A report exists (sinusoid); compare --out is killed while it writes the figures of
     the next (ipopt and sinusoid) in its staging folder: the folder holds the old report,
     whole; the next run replaces it and removes the killed run's staging folder."""
+    import workbench.cli as cli
+    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))         # as PNG_ONLY
     out = tmp_path / "report"
     assert main(["compare", str(SRC_PAPER), "--solvers", "sinusoid", "--out", str(out)]) == 0
     old = _listed(out)
     argv = ["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]
-    code = _kill_when(NHPLAN + argv, _has(tmp_path, ".report.partial-*/figures/*.png"), tmp_path)
+    code = _kill_when(PNG_ONLY + argv, _has(tmp_path, ".report.partial-*/figures/*.png"),
+                      tmp_path)
     assert code == -signal.SIGKILL, code                       # killed in the middle
     assert _listed(out) == old and all((out / f).is_file() for f in old)     # the old, whole
     _files_whole(out)
