@@ -234,21 +234,36 @@ SCHEMA = Schema(
 )
 
 
+def hoisted_dynamics(model) -> tuple[ca.Function, ca.Function]:
+    """((q, u, k) -> f + G u, p -> k): k the model's parameters and the subexpressions of
+    its dynamics that depend on them alone (``casadi.extract_parametric``), computed once
+    per evaluation of the NLP rather than in each of the 4 M evaluations of the dynamics
+    in every interval (SRC: 445 instructions per interval against 907)."""
+    rhs = model.parametric_dynamics(model.q, model.u, model.params)
+    expr, symbols, derived = ca.extract_parametric(rhs, model.params)
+    k = ca.vertcat(model.params, *symbols)
+    return (ca.Function("dynamics_k", [model.q, model.u, k], [expr], ["q", "u", "k"],
+                        ["qdot"]),
+            ca.Function("derived", [model.params], [ca.vertcat(model.params, *derived)],
+                        ["p"], ["k"]))
+
+
 def rk4_interval(model, degree: int, steps: int) -> ca.Function:
-    """(x, c, h, p) -> (x after one interval of length h, the states after each of the M
-    sub-steps, shape (n, M)) with u(tau) = C [1, tau, .., tau^d] and the model's
-    parameters p."""
+    """(x, c, h, k) -> (x after one interval of length h, the states after each of the M
+    sub-steps, shape (n, M)) with u(tau) = C [1, tau, .., tau^d] and k the model's
+    parameters with what depends on them alone (:func:`hoisted_dynamics`)."""
+    dynamics, derived = hoisted_dynamics(model)
     x = ca.SX.sym("x", model.n)
     c = ca.SX.sym("c", model.m * (degree + 1))
     h = ca.SX.sym("h")
-    p = ca.SX.sym("p", model.params.numel())
+    p = ca.SX.sym("k", derived.size1_out(0))
     C = ca.reshape(c, model.m, degree + 1)
 
     def u_at(tau):
         return ca.mtimes(C, ca.vertcat(*[tau ** j for j in range(degree + 1)]))
 
     def f(state, control):
-        return model.parametric_dynamics(state, control, p)
+        return dynamics(state, control, p)
 
     dt = h / steps
     xk, sub = x, []
@@ -261,20 +276,20 @@ def rk4_interval(model, degree: int, steps: int) -> ca.Function:
         xk = xk + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         sub.append(xk)
     return ca.Function("rk4_interval", [x, c, h, p], [xk, ca.horzcat(*sub)],
-                       ["x", "c", "h", "p"], ["xf", "sub"])
+                       ["x", "c", "h", "k"], ["xf", "sub"])
 
 
 def cvodes_interval(model, degree: int) -> ca.Function:
-    """(x, c, h, p) -> x after one interval, integrated by CVODES."""
+    """(x, c, h, k) -> x after one interval, integrated by CVODES (k as for RK4)."""
+    dynamics, derived = hoisted_dynamics(model)
     x = ca.SX.sym("x", model.n)
     c = ca.SX.sym("c", model.m * (degree + 1))
     h = ca.SX.sym("h")
-    p = ca.SX.sym("p", model.params.numel())
+    p = ca.SX.sym("k", derived.size1_out(0))
     s = ca.SX.sym("s")
     C = ca.reshape(c, model.m, degree + 1)
     u = ca.mtimes(C, ca.vertcat(*[s ** j for j in range(degree + 1)]))
-    dae = {"x": x, "t": s, "p": ca.vertcat(c, h, p),
-           "ode": h * model.parametric_dynamics(x, u, p)}
+    dae = {"x": x, "t": s, "p": ca.vertcat(c, h, p), "ode": h * dynamics(x, u, p)}
     F = ca.integrator("interval", "cvodes", dae, 0.0, 1.0,
                       {"abstol": 1e-12, "reltol": 1e-12, "disable_internal_warnings": True,
                        "show_eval_warnings": False})
@@ -403,8 +418,10 @@ class IpoptPlanner(Planner):
             U = ca.MX.sym("U", nc, N)
         x = ca.SX.sym("x", n)
         gq = ca.Function("gq", [x], [pb.constraints.state_g(model, x)])
+        self._derived = hoisted_dynamics(model)[1]
         stage = stage_function(step, gq, self._substeps, self.free)
-        gaps, g_node, g_inner, sub = stage.map(N)(X[:, :-1], U, X[:, 1:], h, P)
+        gaps, g_node, g_inner, sub = stage.map(N)(X[:, :-1], U, X[:, 1:], h,
+                                                  self._derived(P))
         self.expanded = self._expands(stage, g_node.shape[0] > 0)
         hilbert = np.array([[1.0 / (i + j + 1) for j in range(d + 1)] for i in range(d + 1)])
         objective = pb.objective
@@ -614,7 +631,7 @@ class IpoptPlanner(Planner):
         coeffs = u0.params[:, 2:].T                          # (m (d+1), N)
         h = pb.T / N
         params = self._parameter_values()
-        X = np.array(self.step.mapaccum(N)(pb.q0, coeffs, h, params)[0])
+        X = np.array(self.step.mapaccum(N)(pb.q0, coeffs, h, self._derived(params))[0])
         simulated = np.hstack([pb.q0[:, None], X])
         starts = [self._start(simulated, coeffs, params)]
         self._states_from = "the simulation"
@@ -727,8 +744,8 @@ class IpoptPlanner(Planner):
         coeffs = w[n * (N + 1):n * (N + 1) + m * (d + 1) * N].reshape(m * (d + 1), N, order="F")
         grid = np.linspace(0.0, T, N + 1)
         control = controls.piecewise_polynomial(grid, coeffs.T.reshape(N, d + 1, m))
-        x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, T / N,
-                                               self._parameter_values())[0])[:, -1]
+        x_end = np.array(self.step.mapaccum(N)(pb.q0, coeffs, T / N, self._derived(
+            self._parameter_values()))[0])[:, -1]
         its = stats.get("iterations", {})
         history = [{"iteration": k, "objective": float(o), "infeasibility": float(i)}
                    for k, (o, i) in enumerate(zip(its.get("obj", []), its.get("inf_pr", [])))]
