@@ -148,7 +148,9 @@ def test_version(capsys):
     assert info.value.code == 0 and capsys.readouterr().out.startswith("nhplan ")
 
 
-def test_compare_clears_what_an_earlier_report_left(tmp_path, capsys):
+def test_compare_clears_what_an_earlier_report_left(tmp_path, capsys, monkeypatch):
+    import workbench.cli as cli
+    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))   # SVG: tests/test_report.py
     out = tmp_path / "report"
     assert main(["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]) == 0
     assert (out / "sinusoid" / "result.json").exists()
