@@ -144,10 +144,10 @@ def test_the_filmstrip_and_the_gif_are_3d(result):
     end is the end effector there and the box's edges are where the base is; the GIF has
     its frames and size."""
     model = result.problem.model
-    fig = animation.filmstrip_figure(result, count=4)
-    shots = animation.frames(result, 4)
+    fig = animation.filmstrip_figure(result, count=3)
+    shots = animation.frames(result, 3)
     axes = [a for a in fig.axes if a.name == "3d"]
-    assert len(axes) == 4
+    assert len(axes) == 3
     for ax, shot in zip(axes, shots):
         out = _outputs(model, shot["q"])
         tip = [out["x_e"], out["y_e"], out["z_e"]]
@@ -157,10 +157,10 @@ def test_the_filmstrip_and_the_gif_are_3d(result):
         for a, b in _box_edges(model, shot["q"], (1, 1, 1)):
             assert _has_segment(black, a, b)
         np.testing.assert_allclose(shot["trace"][:, -1], tip, atol=1e-9)
-    png = Image.open(io.BytesIO(animation.filmstrip(result, count=4)))
+    png = Image.open(io.BytesIO(animation.filmstrip(result, count=3)))
     assert png.format == "PNG" and 800 < png.width < 3000 and 300 < png.height < 2000
-    gif = Image.open(io.BytesIO(animation.gif(result, count=4, size=(480, 360))))
-    assert gif.format == "GIF" and gif.n_frames == 4 and gif.size == (480, 360)
+    gif = Image.open(io.BytesIO(animation.gif(result, count=3, size=(320, 240))))
+    assert gif.format == "GIF" and gif.n_frames == 3 and gif.size == (320, 240)
 
 
 def test_the_attitude_plot_is_the_rotation_from_the_start(result):

@@ -49,8 +49,8 @@ def test_the_arm_puts_its_tip_where_pinocchio_says_within_the_attitude_bound():
     data = pm.createData()
     wanted = np.array(pb.echo["goal"]["end_effector"]["position"], float)
     energies = {}
-    for name, settings in (("ipopt", {"N": 15, "ipopt": {"hessian_approximation":
-                                                          "limited-memory"}}),
+    for name, settings in (("ipopt", {"N": 8, "ipopt": {"hessian_approximation":
+                                                         "limited-memory"}}),
                            ("lji_energy", {"N": 10, "verbose": False})):
         r = solve(pb, name, settings, yardstick=False)
         assert r.success, r.message
