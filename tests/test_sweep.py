@@ -39,7 +39,7 @@ axes:
   goal.x3: {uniform: [0.3, 0.7]}
 planners: [{name: lji, settings: {N: 10}}, {name: sinusoid, label: sin}]
 """
-"""Eight runs on the chained form (a few milliseconds each): what these tests check is the
+"""Eight runs on the chained form (tens of milliseconds each): what these tests check is the
 sweep machinery, not the planners."""
 
 
@@ -154,15 +154,15 @@ def _count_rows(db) -> int:
 
 
 def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
-    """Killed when the database holds 2, 9 and 17 of its 24 rows (closed-form and IPOPT
-    runs of a few milliseconds on the chained form): every row seen before the kill is
+    """Killed when the database holds 2, 8 and 15 of its 24 rows (closed-form and IPOPT
+    runs of tens of milliseconds on the chained form): every row seen before the kill is
     there, whole, and the resumed sweep runs only the rest and gives the rows of a sweep
     never killed."""
     path = random8(tmp_path, samples=12, planners="[sinusoid, {name: ipopt, settings: {N: 20}}]")
     db = tmp_path / "runs.sqlite"
     cmd = [sys.executable, "-m", "workbench", "sweep", str(path), "--db", str(db),
            "--workers", "1", "--no-progress"]
-    for wait_rows in (2, 9, 17):
+    for wait_rows in (2, 8, 15):
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 cwd=tmp_path)
         deadline = time.time() + 120
