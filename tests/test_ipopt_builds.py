@@ -169,3 +169,21 @@ def test_the_compiled_library_serves_every_horizon_and_parameter_value(src_paper
     base = key(src_task(src_paper, 20.0, 0.02))
     assert key(src_task(src_paper, 16.0, 0.05)) == base
     assert key(src_task(src_paper, 20.0, 0.02), N=11) != base
+
+
+def test_the_hoisted_dynamics_are_the_models_at_every_parameter_value(src_paper):
+    """(q, u, k(p)) -> f + G u with the parametric parts hoisted equals the model's own
+    dynamics with the numbers substituted, at seeded states, controls and parameter sets."""
+    from workbench.planners.ipopt import hoisted_dynamics
+    rng = np.random.default_rng(3)
+    base = src_paper.model
+    dynamics, derived = hoisted_dynamics(base)
+    assert derived.size1_out(0) > base.params.numel()       # something was hoisted
+    for scale in (1.0, 0.7, 1.3):
+        model = base.with_parameters({k: scale * v for k, v in base.parameter_values.items()})
+        k = derived([float(v) for v in model.parameter_values.values()])
+        for _ in range(5):
+            q, u = rng.uniform(-2, 2, model.n), rng.uniform(-1, 1, model.m)
+            np.testing.assert_allclose(np.array(dynamics(q, u, k)).ravel(),
+                                       np.array(model.dynamics(q, u)).ravel(),
+                                       rtol=1e-12, atol=1e-14)
