@@ -47,6 +47,8 @@ succeeds.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 
@@ -234,11 +236,13 @@ SCHEMA = Schema(
 )
 
 
+@lru_cache(maxsize=32)
 def hoisted_dynamics(model) -> tuple[ca.Function, ca.Function]:
     """((q, u, k) -> f + G u, p -> k): k the model's parameters and the subexpressions of
     its dynamics that depend on them alone (``casadi.extract_parametric``), computed once
     per evaluation of the NLP rather than in each of the 4 M evaluations of the dynamics
-    in every interval (SRC: 445 instructions per interval against 907)."""
+    in every interval (SRC: 456 instructions per interval against 907).  One pair per model
+    (cached), so the step and the NLP agree on k's layout."""
     rhs = model.parametric_dynamics(model.q, model.u, model.params)
     expr, symbols, derived = ca.extract_parametric(rhs, model.params)
     k = ca.vertcat(model.params, *symbols)
