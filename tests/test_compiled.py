@@ -108,7 +108,10 @@ def planner_key(problem, **settings) -> str:
                                 compiled.compiler_command())
 
 
-def test_another_horizon_or_model_parameter_gives_another_key():
+def test_another_grid_gives_another_key_another_horizon_or_parameter_the_same():
+    """The fixed horizon and the model's parameter values are inputs of the built NLP
+    (a57dbf5): one compiled library serves a sweep over them; another grid is another
+    NLP, another library."""
     import yaml
     from dataclasses import replace
     from workbench.solve import problem_from_dict
@@ -117,10 +120,10 @@ def test_another_horizon_or_model_parameter_gives_another_key():
     problem = problem_from_dict(data, PAPER.parent)
     base = planner_key(problem)
     assert planner_key(problem_from_dict(data, PAPER.parent)) == base    # deterministic
-    assert planner_key(replace(problem, T=2 * problem.T)) != base
     assert planner_key(problem, N=11) != base
+    assert planner_key(replace(problem, T=2 * problem.T)) == base
     data["model"]["parameters"]["p"] = 0.03
-    assert planner_key(problem_from_dict(data, PAPER.parent)) != base
+    assert planner_key(problem_from_dict(data, PAPER.parent)) == base
 
 
 @pytest.mark.parametrize("damage", ["truncate", "flip", "other key"])
