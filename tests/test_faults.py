@@ -25,10 +25,12 @@ def _nhplan(*setup: str) -> list[str]:
                                              "main", "sys.exit(main(sys.argv[1:]))"])]
 
 
-FEW_FRAMES = _nhplan("from workbench.report import animation", "animation.FRAMES = 4")
+FEW_FRAMES = _nhplan("from workbench.report import animation",
+                     "animation.FRAMES = min(animation.FRAMES, 4)")
 """``nhplan`` with GIFs of 4 frames instead of 60 (the frames are most of the time of
 --animate; how many there are does not change how the GIF is written)."""
-PNG_ONLY = _nhplan("import workbench.cli as cli", "cli._formats = lambda args: ('png',)")
+PNG_ONLY = _nhplan("import workbench.cli as cli", "assert callable(cli._formats)",
+                   "cli._formats = lambda args: ('png',)")
 """``nhplan`` writing the figures as PNG only, not also as SVG (a third of a report's time;
 the formats do not change how the report's folder is staged and renamed)."""
 
