@@ -41,6 +41,7 @@ def test_the_gif_has_its_frames_and_the_filmstrip_its_snapshots(plan):
 
 def test_compare_embeds_the_animations(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(animation, "FRAMES", 4)          # the property is not the length
+    monkeypatch.setattr(animation, "SNAPSHOTS", 2)
     out = tmp_path / "r"
     problem = ROOT / "problems" / "library" / "unicycle.yaml"
     assert main(["compare", str(problem), "--solvers", "ipopt,sinusoid", "--out", str(out),
@@ -51,7 +52,8 @@ def test_compare_embeds_the_animations(tmp_path, capsys, monkeypatch):
         gif = (out / "animation" / f"{name}.gif").read_bytes()
         assert base64.b64encode(gif).decode("ascii") in html
         assert Image.open(io.BytesIO(gif)).n_frames == 4
-    assert (out / "animation" / "sinusoid_filmstrip.png").exists()
+    strip = Image.open(out / "animation" / "sinusoid_filmstrip.png")
+    assert strip.format == "PNG" and strip.width > strip.height        # two side by side
     assert "--animate" in next(l for l in capsys.readouterr().out.splitlines()
                                if "reproduce:" in l)
 

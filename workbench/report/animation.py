@@ -29,6 +29,8 @@ DPI = 100
 FRAMES = 60
 """Frames of a GIF (4 s at 15 frames a second); :func:`save_animations` reads it when
 called, so a caller (a test) may set fewer."""
+SNAPSHOTS = 6
+"""Snapshots of a filmstrip; read by :func:`save_animations` when called, like FRAMES."""
 
 
 def can_animate(model) -> bool:
@@ -216,7 +218,7 @@ def gif(result, count: int = FRAMES, fps: int = 15, size: tuple = SIZE, lims=Non
     return data
 
 
-def filmstrip_figure(result, count: int = 6, lims=None, view=robot3d.VIEW):
+def filmstrip_figure(result, count: int = SNAPSHOTS, lims=None, view=robot3d.VIEW):
     """``count`` snapshots side by side with the same limits ``lims`` (default: this
     plan's), as a figure; a 3-D drawing in 3-D, seen from ``view``."""
     import matplotlib.pyplot as plt
@@ -244,7 +246,7 @@ def filmstrip_figure(result, count: int = 6, lims=None, view=robot3d.VIEW):
     return fig
 
 
-def filmstrip(result, count: int = 6, lims=None, view=robot3d.VIEW) -> bytes:
+def filmstrip(result, count: int = SNAPSHOTS, lims=None, view=robot3d.VIEW) -> bytes:
     """:func:`filmstrip_figure` as PNG bytes."""
     import matplotlib.pyplot as plt
     fig = filmstrip_figure(result, count, lims, view)
@@ -268,6 +270,6 @@ def save_animations(results, folder, size: tuple = SIZE) -> dict:
     for r in shown:
         gif_path, strip_path = folder / f"{r.solver}.gif", folder / f"{r.solver}_filmstrip.png"
         write_atomic_bytes(gif_path, gif(r, FRAMES, size=size, lims=lims))
-        write_atomic_bytes(strip_path, filmstrip(r, lims=lims))
+        write_atomic_bytes(strip_path, filmstrip(r, SNAPSHOTS, lims=lims))
         written[r.solver] = {"gif": gif_path, "filmstrip": strip_path}
     return written
