@@ -22,9 +22,10 @@ PROBLEMS = {
     "across_boundary": lambda: load_problem(ROOT / "problems" / "hard" / "across_theta2_zero.yaml"),
 }
 
-# the portfolio runs every member from the initial control and one random start, not its
-# default four (5x the time); the members' own defaults are checked by their own cases
-SETTINGS = {"best": {"starts": 1}}
+# the portfolio runs every member once, from the initial control, not from four random
+# starts more (5x the time): its promises are the same; its random starts are checked in
+# tests/test_portfolio.py
+SETTINGS = {"best": {"starts": 0}}
 
 
 @pytest.fixture(scope="module")
