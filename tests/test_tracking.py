@@ -51,10 +51,11 @@ def test_the_closed_loop_equals_an_independent_scipy_simulation(paper):
         for a, b, corr in ((t0, t0 + 0.03, v_prev), (t0 + 0.03, t1, v)):
             p = segment_params(control, a, b)
             x = solve_ivp(lambda t, q, p=p, corr=corr: np.array(rate(t, q, p, corr)).ravel(),
-                          (a, b), x, method="DOP853", rtol=1e-11, atol=1e-13,
-                          max_step=0.01).y[:, -1]
+                          (a, b), x, method="DOP853", rtol=1e-11, atol=1e-13).y[:, -1]
         v_prev = v
-    np.testing.assert_allclose(ours.end, x, atol=1e-6)   # the clipped command's kinks bound both
+    # the plan is piecewise constant, so the clipped command is constant on each piece (no
+    # max_step needed: the end state is the same to 1e-15 with max_step 0.01); 3.4e-7 apart
+    np.testing.assert_allclose(ours.end, x, atol=1e-6)
 
 
 def test_tv_lqr_holds_the_paper_plan_against_mass_errors(paper):
