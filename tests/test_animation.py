@@ -9,6 +9,7 @@ import pytest
 from PIL import Image
 
 from shared_plans import unicycle_plan
+import workbench.cli as cli
 from workbench.cli import main
 from workbench.report import animation
 from workbench.report.robot import polylines
@@ -42,6 +43,7 @@ def test_the_gif_has_its_frames_and_the_filmstrip_its_snapshots(plan):
 def test_compare_embeds_the_animations(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(animation, "FRAMES", 4)          # the property is not the length
     monkeypatch.setattr(animation, "SNAPSHOTS", 2)
+    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))   # SVG: tests/test_report.py
     out = tmp_path / "r"
     problem = ROOT / "problems" / "library" / "unicycle.yaml"
     assert main(["compare", str(problem), "--solvers", "ipopt,sinusoid", "--out", str(out),

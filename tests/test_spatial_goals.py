@@ -150,10 +150,12 @@ def test_a_pose_goal_of_a_planar_model_is_refused():
                            "start": [0, 0, 0], "goal": {"joints": {"theta1": 0}}})
 
 
-def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys):
+def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys, monkeypatch):
     """nhplan solve writes the pose goal and a goal state meeting it; nhplan compare plans
     it with every planner that applies (the sinusoid says why not).  ipopt on few
     intervals: it is its own energy yardstick (no second, coarse run)."""
+    import workbench.cli as cli
+    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))   # SVG: tests/test_report.py
     data = yaml.safe_load(EE_POSE.read_text())
     data["solver"] = {"name": "ipopt", "settings": {
         "N": 6, "ipopt": {"hessian_approximation": "limited-memory"}}}
