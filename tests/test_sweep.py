@@ -154,7 +154,7 @@ def _count_rows(db) -> int:
 
 
 def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
-    """Killed when the database holds 2, 8 and 15 of its 24 rows (closed-form and IPOPT
+    """Killed when the database holds 2, 6 and 10 of its 24 rows (closed-form and IPOPT
     runs of tens of milliseconds on the chained form): every row seen before the kill is
     there, whole, and the resumed sweep runs only the rest and gives the rows of a sweep
     never killed."""
@@ -162,7 +162,7 @@ def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
     db = tmp_path / "runs.sqlite"
     cmd = [sys.executable, "-m", "workbench", "sweep", str(path), "--db", str(db),
            "--workers", "1", "--no-progress"]
-    for wait_rows in (2, 8, 15):
+    for wait_rows in (2, 6, 10):
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 cwd=tmp_path)
         deadline = time.time() + 120
