@@ -220,10 +220,11 @@ SCHEMA = Schema(
     Field("ipopt", _ipopt_options, {}, "IPOPT options passed to casadi.nlpsol (checked by "
           "IPOPT at load; its file options are refused) "
           f"(defaults: {DEFAULT_IPOPT_OPTIONS})"),
-    Field("time_limit", positive_number, 120.0, "a safety net: the longest one IPOPT solve "
+    Field("time_limit", positive_number, 600.0, "a safety net: the longest one IPOPT solve "
           "may run, in seconds of wall-clock time (IPOPT's max_wall_time; then status "
           "time_limit); the work is bounded by IPOPT's max_iter, so a busy machine does not "
-          "change the plan"),
+          "change the plan (the hard suite's slowest task takes 117 s of 3000 iterations "
+          "alone on this 2-core machine, 190 s under load: the net is five times that)"),
     Field("initial_guess", _guess, None, "{planner: NAME}: start from that planner's verified "
           "plan; {result: FILE}: from a result file; default: the problem's initial control"),
     Field("constraint_margin", nonnegative_number, 1e-4, "with constraints: state and path "
