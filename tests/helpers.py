@@ -51,3 +51,13 @@ def run_doc(name: str, folder, shared=("problems", "configs")) -> dict:
     finally:
         os.chdir(here)
     return namespace
+
+
+def run_here(capsys, *args):
+    """The command line's entry point in this process, as a finished process would report
+    it: its exit code, stdout and stderr."""
+    from types import SimpleNamespace
+    from workbench.cli import main
+    code = main(list(map(str, args)))
+    out, err = capsys.readouterr()
+    return SimpleNamespace(returncode=code, stdout=out, stderr=err)

@@ -4,12 +4,12 @@ import csv
 import json
 import subprocess
 import sys
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from conftest import ROOT, SRC_PAPER, paper_text
+from helpers import run_here
 from workbench.cli import main
 
 
@@ -17,13 +17,6 @@ def run(*args):
     """The CLI as a user runs it, in a fresh interpreter."""
     return subprocess.run([sys.executable, "-m", "workbench", *map(str, args)], cwd=ROOT,
                           capture_output=True, text=True, timeout=300)
-
-
-def run_here(capsys, *args):
-    """The CLI's entry point in this process: its exit code, stdout and stderr."""
-    code = main(list(map(str, args)))
-    out, err = capsys.readouterr()
-    return SimpleNamespace(returncode=code, stdout=out, stderr=err)
 
 
 def test_solve_writes_verified_results(tmp_path, capsys):

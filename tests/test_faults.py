@@ -11,9 +11,9 @@ import signal
 import subprocess
 import sys
 import time
-from types import SimpleNamespace
 
 from conftest import SRC_PAPER
+from helpers import run_here
 from workbench.cli import main
 
 NHPLAN = [sys.executable, "-m", "workbench"]
@@ -137,22 +137,15 @@ def _one_line_failure(done, *phrases):
     assert "Traceback" not in done.stderr
 
 
-def _in_process(argv, capsys):
-    """The command line run here, as a finished process would report it."""
-    code = main(argv)
-    out, err = capsys.readouterr()
-    return SimpleNamespace(returncode=code, stdout=out, stderr=err)
-
-
 def test_a_read_only_filesystem_is_one_line(tmp_path, capsys):
-    done = _in_process(["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out",
-                        "/proc/nhplan-out"], capsys)
+    done = run_here(capsys, "solve", SRC_PAPER, "--solver", "sinusoid", "--out",
+                    "/proc/nhplan-out")
     _one_line_failure(done, "--out", "/proc/nhplan-out")
 
 
 def test_out_naming_a_file_fails_before_the_solve(tmp_path, capsys):
     (tmp_path / "taken").write_text("mine")
-    done = _in_process(["solve", str(SRC_PAPER), "--out", str(tmp_path / "taken")], capsys)
+    done = run_here(capsys, "solve", SRC_PAPER, "--out", tmp_path / "taken")
     _one_line_failure(done, "exists and is not a folder")
     assert "status" not in done.stdout and (tmp_path / "taken").read_text() == "mine"
 
