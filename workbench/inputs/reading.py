@@ -184,8 +184,8 @@ def _safe_loader(parser: type) -> type:
 
 
 _Loader = _safe_loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader))
-"""libyaml's parser where PyYAML was built with it (ten times faster than the pure-Python
-one on nhplan's files), else PyYAML's own; both refuse the same control characters."""
+"""libyaml's parser where PyYAML was built with it (six times faster than the pure-Python
+one on nhplan's files, the checks included), else PyYAML's own; both refuse the same control characters."""
 
 
 def _children(node) -> list:
