@@ -223,8 +223,8 @@ SCHEMA = Schema(
     Field("time_limit", positive_number, 600.0, "a safety net: the longest one IPOPT solve "
           "may run, in seconds of wall-clock time (IPOPT's max_wall_time; then status "
           "time_limit); the work is bounded by IPOPT's max_iter, so a busy machine does not "
-          "change the plan (the hard suite's slowest task takes 117 s of 3000 iterations "
-          "alone on this 2-core machine, 190 s under load: the net is five times that)"),
+          "change the plan (the hard suite's base rotation by -pi, 2401 iterations, takes 26 s "
+          "on an idle 2-core machine and passed the former 120 s at load 8)"),
     Field("initial_guess", _guess, None, "{planner: NAME}: start from that planner's verified "
           "plan; {result: FILE}: from a result file; default: the problem's initial control"),
     Field("constraint_margin", nonnegative_number, 1e-4, "with constraints: state and path "
