@@ -9,12 +9,12 @@ import pytest
 from PIL import Image
 
 from shared_plans import unicycle_plan
-import workbench.cli as cli
 from workbench.cli import main
 from workbench.report import animation
 from workbench.report.robot import polylines
 
 from conftest import ROOT
+from _t2_reports import fewer_figures
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +43,7 @@ def test_the_gif_has_its_frames_and_the_filmstrip_its_snapshots(plan):
 def test_compare_embeds_the_animations(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(animation, "FRAMES", 4)          # the property is not the length
     monkeypatch.setattr(animation, "SNAPSHOTS", 2)
-    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))   # SVG: tests/test_report.py
+    fewer_figures(monkeypatch)         # the figures: tests/test_report.py
     out = tmp_path / "r"
     problem = ROOT / "problems" / "library" / "unicycle.yaml"
     assert main(["compare", str(problem), "--solvers", "ipopt,sinusoid", "--out", str(out),
@@ -67,6 +67,7 @@ def test_animate_needs_an_output_folder(capsys):
 
 def test_the_gif_size_is_an_option_of_solve(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(animation, "FRAMES", 5)
+    monkeypatch.setattr(animation, "SNAPSHOTS", 2)       # the property is the GIF's size
     out = tmp_path / "run"
     assert main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--solver", "sinusoid",
                  "--out", str(out), "--animate", "--gif-size", "640x400", "--quiet"]) == 0

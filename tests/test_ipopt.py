@@ -86,7 +86,10 @@ def test_fatrop_finds_ipopts_minimum_on_the_double_integrator(settings):
 
 def test_fatrop_meets_the_constraints_like_ipopt(src_paper):
     """A joint limit, actuator limits and a keep-out circle (rows at nodes and sub-steps,
-    Bernstein rows) sorted into fatrop's stages: the same minimum as IPOPT's, verified."""
+    Bernstein rows) sorted into fatrop's stages: the same minimum as IPOPT's, verified.
+    N = 60, the smallest grid tried (40, 50, 60, 70, 80, 100) whose plans verify at the first
+    margin (on 50 both raise it to 1e-3; on 40 fatrop ends in another local minimum);
+    expanded, as the shipped settings' ``expand: auto`` does under constraints."""
     import yaml
     from conftest import ROOT
     from workbench import problem_from_dict
@@ -96,7 +99,7 @@ def test_fatrop_meets_the_constraints_like_ipopt(src_paper):
                            "path": [{"name": "keep_out",
                                      "circle": {"center": [0.4, 1.0], "radius": 0.15}}]}
     pb = problem_from_dict(data, base_dir=ROOT / "problems")
-    settings = {"N": 100, "retry_from": []}
+    settings = {"N": 60, "retry_from": [], "expand": True}
     a = solve(pb, solver="ipopt", settings=settings)
     b = solve(pb, solver="ipopt", settings={**settings, "solver": "fatrop"})
     assert a.success and b.success, (a.message, b.message)

@@ -263,9 +263,9 @@ def test_a_version_1_run_database_is_read_and_upgraded_in_place(tmp_path):
 
 
 def test_solve_and_compare_state_the_objective(tmp_path, capsys, monkeypatch):
-    import workbench.cli as cli
     from workbench.cli import main
-    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))   # SVG: tests/test_report.py
+    from _t2_reports import fewer_figures
+    fewer_figures(monkeypatch)         # the figures: tests/test_report.py
     path = tmp_path / "free.yaml"
     path.write_text(yaml.safe_dump({
         "model": "brockett", "horizon": {"min": 0.2, "max": 5}, "start": [0, 0, 0],

@@ -12,8 +12,10 @@ from scipy.spatial.transform import Rotation
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from conftest import ROOT
+from _t2_reports import fewer_figures
 from workbench import load_problem
 from workbench.dynamics.controls import fourier
+from workbench.models import build_model
 from workbench.planners.status import Status
 from workbench.report import animation, compare, plots, robot, robot3d
 from workbench.results import PlanResult
@@ -72,8 +74,8 @@ def test_the_3d_drawing_is_the_models_kinematics():
     R(q) (scipy), the body frame's axes are R(q)'s columns, and the arm leaves the box on
     its surface."""
     rng = np.random.default_rng(3)
-    for name, edge in (("reorient_arm3", 1.0), ("reorient_iiwa14", 1.2)):
-        model = load_problem(SPATIAL / f"{name}.yaml").model
+    for name, edge in (("space_arm3", 1.0), ("space_iiwa14", 1.2)):
+        model = build_model(name)        # no problem file: its initial control's Gramian
         for _ in range(3):
             att = rng.normal(size=4)
             q = np.concatenate([att / np.linalg.norm(att), rng.uniform(-2, 2, model.m)])
@@ -183,8 +185,9 @@ def test_the_attitude_plot_is_the_rotation_from_the_start(result):
     assert axes[0].get_ylabel() == "angle [rad]" and axes[-1].get_xlabel() == "time t [s]"
 
 
-def test_compare_writes_the_attitude_and_the_3d_robot_for_spatial_models_only(result,
-                                                                             tmp_path, src_paper):
+def test_compare_writes_the_attitude_and_the_3d_robot_for_spatial_models_only(
+        result, tmp_path, src_paper, monkeypatch):
+    fewer_figures(monkeypatch, "attitude", "robot")      # which apply is still figures()'s
     entry = compare.Entry(result.solver, result, result.status.value, result.message)
     compare.write(result.problem, [entry], tmp_path / "r", "reorient_arm3.yaml",
                   formats=("png",))

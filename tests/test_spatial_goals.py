@@ -16,6 +16,7 @@ from workbench.cli import main
 from workbench.models.spatial import from_axis_angle
 
 from conftest import ROOT
+from _t2_reports import fewer_figures
 from test_spatial import random_tree
 
 pin = pytest.importorskip("pinocchio")
@@ -154,8 +155,7 @@ def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys, monkeypatch):
     """nhplan solve writes the pose goal and a goal state meeting it; nhplan compare plans
     it with every planner that applies (the sinusoid says why not).  ipopt on few
     intervals: it is its own energy yardstick (no second, coarse run)."""
-    import workbench.cli as cli
-    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))   # SVG: tests/test_report.py
+    fewer_figures(monkeypatch, "path")         # the figures: tests/test_spatial_figures.py
     data = yaml.safe_load(EE_POSE.read_text())
     data["solver"] = {"name": "ipopt", "settings": {
         "N": 6, "ipopt": {"hessian_approximation": "limited-memory"}}}

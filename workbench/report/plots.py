@@ -280,24 +280,23 @@ states, control_signals = _figure(plot_states), _figure(plot_controls)
 energy_history, homotopy_error = _figure(plot_energy_history), _figure(plot_homotopy_error)
 
 
-def figures(results) -> dict:
-    """All figures that apply to the results' model, by file stem."""
+def figures(results, only=None) -> dict:
+    """All figures that apply to the results' model, by file stem (``only``: a collection
+    of stems, the others not drawn)."""
     model = results[0].problem.model
-    out = {}
-    if "orientation" in model.roles and model.roles["orientation"] not in model.state_names:
-        out["orientation"] = orientation(results)          # a state is in the states figure
-    if model.quaternion is not None:
-        out["attitude"] = attitude(results)
-    if "path" in model.roles:
-        out["path"] = planar_path(results)
-    if model.drawing or robot3d.is_spatial(model):
-        out["robot"] = snapshots(results)
-    out["states"] = states(results)
-    out["controls"] = control_signals(results)
-    out["energy_history"] = energy_history(results)
-    if any("error" in h for r in results for h in r.history):
-        out["homotopy_error"] = homotopy_error(results)
-    return out
+    applies = {
+        "orientation": "orientation" in model.roles
+        and model.roles["orientation"] not in model.state_names,   # a state: in "states"
+        "attitude": model.quaternion is not None,
+        "path": "path" in model.roles,
+        "robot": bool(model.drawing) or robot3d.is_spatial(model),
+        "states": True, "controls": True, "energy_history": True,
+        "homotopy_error": any("error" in h for r in results for h in r.history)}
+    draw = {"orientation": orientation, "attitude": attitude, "path": planar_path,
+            "robot": snapshots, "states": states, "controls": control_signals,
+            "energy_history": energy_history, "homotopy_error": homotopy_error}
+    return {stem: draw[stem](results) for stem, yes in applies.items()
+            if yes and (only is None or stem in only)}
 
 
 def save_figures(figs: dict, folder, formats=("png", "svg")) -> dict:
