@@ -13,20 +13,22 @@ HARD = ROOT / "problems" / "hard"
 
 def opti_minimum_energy(pb, N: int, M: int = 4):
     """Minimum int |u|^2 by multiple shooting, written from scratch with casadi.Opti: RK4
-    with M steps per interval, piecewise-constant u, zero initial guess, IPOPT defaults."""
+    with M steps per interval (one function of the interval's start and control, called on
+    each interval), piecewise-constant u, zero initial guess, IPOPT defaults."""
     model, h = pb.model, pb.T / N
+    x, u = ca.SX.sym("x", model.n), ca.SX.sym("u", model.m)
+    f, dt, end = model.dynamics, h / M, x
+    for _ in range(M):
+        k1 = f(end, u)
+        k2 = f(end + dt / 2 * k1, u)
+        k3 = f(end + dt / 2 * k2, u)
+        k4 = f(end + dt * k3, u)
+        end = end + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    step = ca.Function("rk4_interval", [x, u], [end])
     opti = ca.Opti()
     X, U = opti.variable(model.n, N + 1), opti.variable(model.m, N)
-    f = model.dynamics
     for k in range(N):
-        x, dt = X[:, k], h / M
-        for _ in range(M):
-            k1 = f(x, U[:, k])
-            k2 = f(x + dt / 2 * k1, U[:, k])
-            k3 = f(x + dt / 2 * k2, U[:, k])
-            k4 = f(x + dt * k3, U[:, k])
-            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        opti.subject_to(X[:, k + 1] == x)
+        opti.subject_to(X[:, k + 1] == step(X[:, k], U[:, k]))
     opti.subject_to(X[:, 0] == pb.q0)
     opti.subject_to(X[:, N] == pb.qd)
     opti.minimize(h * ca.sumsqr(U))
@@ -44,9 +46,9 @@ def test_the_issues_base_rotation_is_solved_like_a_plain_opti_script():
     plan passes the verification at the file's tolerance), at the minimum that a plain Opti
     script from a zero guess finds (63.09 both; on the issue's N = 200, 4x the time, the
     script finds a neighbouring local minimum, 62.90 against 63.37: the NLP is not
-    convex)."""
+    convex).  Expanded to SX: the same iterations and minimum in 30 % less time."""
     pb = load_problem(HARD / "base_rotation_minus_pi.yaml")
-    ours = solve(pb, solver="ipopt", settings={"N": 60})
+    ours = solve(pb, solver="ipopt", settings={"N": 60, "expand": True})
     reference = opti_minimum_energy(pb, 60)
     assert reference is not None and ours.success, ours.message
     assert ours.energy == pytest.approx(reference, rel=0.01)

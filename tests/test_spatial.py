@@ -208,15 +208,18 @@ def test_the_lji_reorients_the_spacecraft_in_the_lie_algebra():
     assert not any("Gramian" in w for w in r.warnings)
 
 
-def test_lji_energy_finds_ipopts_minimum_energy_reorientation():
+def test_lji_energy_finds_ipopts_minimum_energy_reorientation(ipopt_reorientation):
     """Without joint limits (the LJI's free homotopy and its null-space energy descent),
-    lji_energy's verified energy is ipopt's on the same task within 2 %."""
+    lji_energy's verified energy is ipopt's on the same task within 2 %: ipopt's plan under
+    the joint limits, which it keeps by 0.28 rad and more (inactive inequalities: the
+    constrained minimum is a local minimum without them, the same 1.18336 measured)."""
     data = yaml.safe_load((ROOT / "problems" / "spatial" / "reorient_arm3.yaml").read_text())
     pb = problem_from_dict({**data, "constraints": {"joint_limits": False}})
     lji = solve(pb, "lji_energy", {"N": 20, "verbose": False}, yardstick=False)
     # ipopt's piecewise-constant controls: its energy exceeds the minimum by O(1/N^2),
     # 1.1 % at N = 15 (0.4 % at N = 25)
-    ipopt = solve(pb, "ipopt", IPOPT_SPATIAL, yardstick=False)
+    _, ipopt = ipopt_reorientation
+    assert min(m["margin"] for m in ipopt.verification.margins) > 0.1
     assert lji.success and ipopt.success, (lji.message, ipopt.message)
     assert lji.verification.energy == pytest.approx(ipopt.verification.energy, rel=0.02)
     assert np.abs(np.linalg.norm(lji.verification.q[:, :4], axis=1) - 1).max() < 1e-10
@@ -281,7 +284,10 @@ def test_an_end_effector_keep_out_sphere_is_honoured(ipopt_reorientation):
     (inside,) = [m for m in verify(pb, unconstrained.control).margins
                  if m["constraint"] == "antenna"]     # the URDF's joint limits are the rest
     assert inside["margin"] < -0.005
-    r = solve(replace(pb, initial_control=unconstrained.control), "ipopt", IPOPT_SPATIAL)
+    # at the margin 1e-3 at once (from 1e-4 the verification finds the tool inside between
+    # the points and ipopt solves again at 1e-3)
+    r = solve(replace(pb, initial_control=unconstrained.control), "ipopt",
+              {**IPOPT_SPATIAL, "constraint_margin": 1e-3})
     assert r.success, r.message
     (m,) = [m for m in r.verification.margins if m["constraint"] == "antenna"]
     tr = r.trajectory
