@@ -141,10 +141,13 @@ def test_a_planner_that_does_not_apply_gets_a_row():
     assert "| sinusoid | not_applicable |" in table
 
 
-def test_solve_plot_writes_figures(tmp_path, capsys):
+def test_solve_plot_writes_figures(tmp_path, capsys, monkeypatch):
+    from _t2_reports import fewer_figures
+    fewer_figures(monkeypatch, "path", formats=("png", "svg"))   # all of them: report below
     assert main(["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out", str(tmp_path),
                  "--plot", "--quiet"]) == 0
     assert (tmp_path / "figures" / "path.svg").exists()
+    assert (tmp_path / "figures" / "path.png").exists()
     assert main(["solve", str(SRC_PAPER), "--plot"]) == 2
     assert "--plot: give --out DIR" in capsys.readouterr().err
 
