@@ -142,14 +142,17 @@ def test_version(capsys):
 
 
 def test_compare_clears_what_an_earlier_report_left(tmp_path, capsys, monkeypatch):
+    """On the chained form (three figures a report, against the SRC's five: the figures are
+    most of a report's time, and what is cleared does not depend on them)."""
     import workbench.cli as cli
     monkeypatch.setattr(cli, "_formats", lambda args: ("png",))   # SVG: tests/test_report.py
-    out = tmp_path / "report"
-    assert main(["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]) == 0
-    assert (out / "sinusoid" / "result.json").exists()
+    out, problem = tmp_path / "report", ROOT / "problems" / "library" / "chained_3.yaml"
+    assert main(["compare", str(problem), "--solvers", "ipopt,sinusoid", "--out", str(out)]) == 0
+    assert (out / "sinusoid" / "result.json").exists() and (out / "ipopt" / "result.json").exists()
     (out / "notes.txt").write_text("mine")                 # not nhplan's: kept
-    assert main(["compare", str(SRC_PAPER), "--solvers", "ipopt", "--out", str(out)]) == 0
+    assert main(["compare", str(problem), "--solvers", "ipopt", "--out", str(out)]) == 0
     assert not (out / "sinusoid").exists() and (out / "notes.txt").exists()
+    assert (out / "ipopt" / "result.json").exists() and (out / "report.html").exists()
     text = capsys.readouterr().out
     line = next(l for l in text.splitlines() if "reproduce:" in l)
-    assert str(SRC_PAPER.resolve()) in line and str(out.resolve()) in line
+    assert str(problem.resolve()) in line and str(out.resolve()) in line

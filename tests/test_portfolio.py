@@ -57,17 +57,14 @@ def _energies(result):
     return [row["energy"] or 0.0 for row in result.extra["portfolio"]]
 
 
-def test_attempts_on_a_pool_and_on_dask_give_the_plan_of_one_process(best):
+def test_attempts_on_a_pool_and_on_dask_give_the_plan_of_one_process(best, dask_scheduler):
     """The attempts spread over a local pool of 2 and over a Dask LocalCluster on loopback:
     the same table, in the order of the attempts, and the same chosen plan (each worker
     rebuilds the problem from its file's mapping and verifies its attempts; another
     process's BLAS may round differently, so numbers agree to 1e-9, not bit for bit)."""
-    from distributed import LocalCluster
     problem, r = best
     pooled = solve(problem, "best", {**SETTINGS, "workers": 2})
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
-                      dashboard_address=None, processes=True) as cluster:
-        on_dask = solve(problem, "best", {**SETTINGS, "scheduler": cluster.scheduler_address})
+    on_dask = solve(problem, "best", {**SETTINGS, "scheduler": dask_scheduler})
     for other in (pooled, on_dask):
         assert other.success and _table(other) == _table(r)
         np.testing.assert_allclose(_energies(other), _energies(r), rtol=1e-9)

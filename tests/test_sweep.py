@@ -108,17 +108,13 @@ def _same(a, b):
             assert abs(a[k]["energy"] - b[k]["energy"]) <= 1e-9 * max(1, a[k]["energy"]), k
 
 
-def test_serial_pool_and_dask_localcluster_give_the_same_rows(tmp_path):
-    from distributed import LocalCluster
+def test_serial_pool_and_dask_localcluster_give_the_same_rows(tmp_path, dask_scheduler):
     sweep = load_sweep(random8(tmp_path))
     assert len(jobs(sweep)) == 8
     run_sweep(sweep, tmp_path / "serial.sqlite", workers=1, log=lambda s: None)
     run_sweep(sweep, tmp_path / "pool.sqlite", workers=2, log=lambda s: None)
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
-                      dashboard_address=None, processes=True) as cluster:
-        run_sweep(sweep, tmp_path / "dask.sqlite", scheduler=cluster.scheduler_address,
-                  log=lambda s: None)
-        workers = {r["worker"] for r in _rows(tmp_path / "dask.sqlite").values()}
+    run_sweep(sweep, tmp_path / "dask.sqlite", scheduler=dask_scheduler, log=lambda s: None)
+    workers = {r["worker"] for r in _rows(tmp_path / "dask.sqlite").values()}
     serial_rows = _rows(tmp_path / "serial.sqlite")
     _same(serial_rows, _rows(tmp_path / "pool.sqlite"))
     _same(serial_rows, _rows(tmp_path / "dask.sqlite"))

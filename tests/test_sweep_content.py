@@ -101,7 +101,7 @@ def test_an_edited_urdf_runs_its_tasks_again(tmp_path, capsys):
     assert urdf.read_text().count(mass) == 1
     path = sweep(tmp_path, THREE_LINK, """axes:
   goal.theta1: {values: [0.9, 0.8]}
-planners: [{name: ipopt, settings: {N: 20}}]
+planners: [{name: ipopt, settings: {N: 10, M: 6}}]
 """)
     assert_rerun_gives_new_energies(
         path, tmp_path / "runs.sqlite",

@@ -67,13 +67,10 @@ def test_a_study_is_resumed_and_equals_the_in_process_monte_carlo(setup, tmp_pat
     assert len(_rows(db)) == 10
 
 
-def test_pool_and_dask_write_the_rows_this_process_writes(setup, tmp_path):
-    from distributed import LocalCluster
+def test_pool_and_dask_write_the_rows_this_process_writes(setup, tmp_path, dask_scheduler):
     _study(setup, tmp_path / "serial.sqlite", 4, workers=1)
     _study(setup, tmp_path / "pool.sqlite", 4, workers=2)
-    with LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
-                      dashboard_address=None, processes=True) as cluster:
-        _study(setup, tmp_path / "dask.sqlite", 4, scheduler=cluster.scheduler_address)
+    _study(setup, tmp_path / "dask.sqlite", 4, scheduler=dask_scheduler)
     serial = _rows(tmp_path / "serial.sqlite")
     for other in ("pool", "dask"):
         rows = _rows(tmp_path / f"{other}.sqlite")

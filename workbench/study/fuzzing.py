@@ -787,6 +787,24 @@ def _orphans(data: bytes) -> int:
             return -1
 
 
+SHARED_MODULES = ("yourdfpy", "sympy", "matplotlib.pyplot", "workbench.models.urdf",
+                  "workbench.analysis.describe", "workbench.analysis.equivalence",
+                  "workbench.analysis.paper", "workbench.study.sweep.report")
+"""Modules the commands of the cases import on first use (URDF reading, SymPy, the figures):
+imported once in the parent, before any child is forked, instead of once in every forked
+child that needs them (2.3 s for yourdfpy, 1 s for pyplot).  The children run the same code;
+the real command-line processes of a run still import everything themselves."""
+
+
+def _import_shared_modules() -> None:
+    import importlib
+    for name in SHARED_MODULES:
+        try:
+            importlib.import_module(name)
+        except ImportError:                 # an optional extra not installed: the case says so
+            pass
+
+
 def run(corpus: Corpus, cases: int, seed: int = 0, jobs: int = 2, cli_cases: int = 0,
         time_limit: float = 60.0, progress=None, *, main, kinds: dict | None = None,
         first: int = 0) -> list[Outcome]:
@@ -796,6 +814,8 @@ def run(corpus: Corpus, cases: int, seed: int = 0, jobs: int = 2, cli_cases: int
     ``main`` is the command line's entry point (argv -> exit code), run in the forked child
     of each in-process case; the command line passes its own, so that this module does not
     import the layer above it."""
+    if cases:
+        _import_shared_modules()
     todo = [(make_case(corpus, seed, first + i, kinds), False) for i in range(cases)]
     todo += [(make_case(corpus, seed, first + cases + i, kinds), True) for i in range(cli_cases)]
     todo.reverse()
