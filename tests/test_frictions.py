@@ -128,8 +128,11 @@ def test_library_descriptions_are_quick_and_small(capsys):
 
 
 def test_a_long_description_is_cut_saying_so_and_all_prints_it(capsys, monkeypatch):
+    """The cut and --all, on the formulas as they are (simplifying them, seconds here, is
+    what the test above checks)."""
     from workbench.analysis import describe
     monkeypatch.setattr(describe, "MAX_LINES", 10)
+    monkeypatch.setattr(describe, "SIMPLE", 0)
     assert main(["models", "three_link"]) == 0
     cut = capsys.readouterr().out
     assert len(cut.splitlines()) == 11 and "more lines" in cut.splitlines()[-1]

@@ -17,8 +17,10 @@ NEW_KINDS = {"database": 4, "urdf": 2, "sweep": 1, "cli": 2}
 
 def test_a_seeded_fuzz_run_finds_no_defect():
     """60 in-process cases and 4 processes, every kind of case among them (this test ran
-    240 and 8 before; long runs are ``nhplan bench-fuzz``, over the spatial files too)."""
-    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
+    240 and 8 before; long runs are ``nhplan bench-fuzz``, over the spatial and hard
+    problems too: their valid mutants take seconds to minutes to plan, a third of this
+    run's time with the hard ones in it)."""
+    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial", "hard"))
     # 300 s a case: the slowest valid ones (ipopt from a wild start, restarting from the
     # constrained LJI) take about 120 s on a busy 2-core machine
     outcomes = fuzzing.run(corpus, cases=60, seed=2026, jobs=2, cli_cases=4, time_limit=300,

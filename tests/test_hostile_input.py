@@ -189,8 +189,9 @@ def test_a_state_named_by_a_mapping_in_a_model_file(tmp_path):
 def test_a_start_far_outside_the_model_gives_statuses_not_exceptions():
     """A start at the largest magnitude accepted (10^9; 2^63 is refused at load, issue 26):
     the load goes on and the planners report what happens (a singular discrete Gramian, an
-    IPOPT failure or its time limit): a status, and no plan passed off as verified.  Most of
-    the time is the re-simulation of each plan from 10^9 failing (CVODES: too much work)."""
+    IPOPT failure or its time limit, here 0.1 s): a status, and no plan passed off as verified.
+    Most of the time is the re-simulation of each plan from 10^9 failing (CVODES: too much
+    work)."""
     from workbench import solve
     from workbench import problem_from_dict
     with pytest.raises(ProblemError, match="limited to"):
@@ -199,7 +200,7 @@ def test_a_start_far_outside_the_model_gives_statuses_not_exceptions():
     problem = problem_from_dict({"model": {"name": "three_link"}, "horizon": 20,
                                  "start": [0, 0.3, 0.6, 1e9], "goal": [-0.3, 0.9, 0.2, 1.0]})
     for name in ("lji", "ipopt"):
-        result = solve(problem, name, {"time_limit": 1} if name == "ipopt" else {"verbose": False})
+        result = solve(problem, name, {"time_limit": 0.1} if name == "ipopt" else {"verbose": False})
         assert not result.success and result.status.remedy and result.message, result
 
 
