@@ -12,11 +12,15 @@ import subprocess
 import sys
 import time
 
-from conftest import SRC_PAPER
+from conftest import ROOT, SRC_PAPER
 from helpers import run_here
 from workbench.cli import main
 
 NHPLAN = [sys.executable, "-m", "workbench"]
+UNICYCLE = ROOT / "problems" / "library" / "unicycle.yaml"
+"""A model with a drawing (figures and GIFs of the robot) cheaper to draw than the SRC's."""
+CHAINED = ROOT / "problems" / "library" / "chained_3.yaml"
+"""Three figures a report, against the SRC's five (no path, no drawing)."""
 
 
 def _nhplan(*setup: str) -> list[str]:
@@ -83,7 +87,7 @@ def test_kill_9_during_solve_out_leaves_complete_files_or_none(tmp_path, capsys,
     trajectory and result.json next): every file there is whole, and a result.json there
     has all it lists; the next run completes and leaves no temporary file."""
     out = tmp_path / "out"
-    argv = ["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out", str(out), "--animate",
+    argv = ["solve", str(UNICYCLE), "--solver", "sinusoid", "--out", str(out), "--animate",
             "--quiet"]
     for flags, ready in ((["--plot"], _has(out, "figures/*.png")),      # during the figures,
                          ([], _has(out, "animation/*.gif"))):           # the animation
@@ -115,9 +119,9 @@ def test_kill_9_during_compare_out_leaves_the_old_report_or_the_new(tmp_path, ca
     import workbench.cli as cli
     monkeypatch.setattr(cli, "_formats", lambda args: ("png",))         # as PNG_ONLY
     out = tmp_path / "report"
-    assert main(["compare", str(SRC_PAPER), "--solvers", "sinusoid", "--out", str(out)]) == 0
+    assert main(["compare", str(CHAINED), "--solvers", "sinusoid", "--out", str(out)]) == 0
     old = _listed(out)
-    argv = ["compare", str(SRC_PAPER), "--solvers", "ipopt,sinusoid", "--out", str(out)]
+    argv = ["compare", str(CHAINED), "--solvers", "ipopt,sinusoid", "--out", str(out)]
     code = _kill_when(PNG_ONLY + argv, _has(tmp_path, ".report.partial-*/figures/*.png"),
                       tmp_path)
     assert code == -signal.SIGKILL, code                       # killed in the middle
