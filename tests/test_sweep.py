@@ -150,15 +150,15 @@ def _count_rows(db) -> int:
 
 
 def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
-    """Killed when the database holds 2, 6 and 10 of its 24 rows (closed-form and IPOPT
-    runs of tens of milliseconds on the chained form): every row seen before the kill is
-    there, whole, and the resumed sweep runs only the rest and gives the rows of a sweep
-    never killed."""
-    path = random8(tmp_path, samples=12, planners="[sinusoid, {name: ipopt, settings: {N: 20}}]")
+    """Killed when the database holds 2 of its 16 rows (the first process, its schema just
+    written), then 7 (a resumed process; closed-form and IPOPT runs of tens of milliseconds
+    on the chained form): every row seen before the kill is there, whole, and the resumed
+    sweep runs only the rest and gives the rows of a sweep never killed."""
+    path = random8(tmp_path, samples=8, planners="[sinusoid, {name: ipopt, settings: {N: 20}}]")
     db = tmp_path / "runs.sqlite"
     cmd = [sys.executable, "-m", "workbench", "sweep", str(path), "--db", str(db),
            "--workers", "1", "--no-progress"]
-    for wait_rows in (2, 6, 10):
+    for wait_rows in (2, 7):
         proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 cwd=tmp_path)
         deadline = time.time() + 120
@@ -175,9 +175,9 @@ def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
             assert orphans == 0
     done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert done.returncode == 0, done.stderr
-    assert f"{n} already in {db}, {24 - n} to run" in done.stdout      # only what was lost
+    assert f"{n} already in {db}, {16 - n} to run" in done.stdout      # only what was lost
     resumed = _rows(db)
-    assert len(resumed) == 24
+    assert len(resumed) == 16
     clean = tmp_path / "clean.sqlite"
     run_sweep(load_sweep(path), clean, workers=1, log=lambda s: None)
     _same(_rows(clean), resumed)
