@@ -24,10 +24,12 @@ def test_every_library_model_has_a_problem_file():
 
 @pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.stem)
 def test_library_problem_is_planned_and_verified(path):
+    """ipopt on 40 intervals: its default 100 costs three_link 3x the time (exact Hessian,
+    50 iterations) and every file verifies on 40."""
     pb = load_problem(path)
     planners = ["ipopt", "lji"] + (["sinusoid"] if SinusoidPlanner.applies(pb) is None else [])
     for name in planners:
-        r = solve(pb, solver=name)
+        r = solve(pb, solver=name, settings={"N": 40} if name == "ipopt" else None)
         assert r.success, (name, r.status, r.message)
         assert r.endpoint_error <= pb.tolerance
 

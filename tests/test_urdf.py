@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
+from _t2_trig import vanishes_identically
 from workbench.analysis.equivalence import sympy_symbols
 from workbench.inputs.errors import InputError
 from workbench.models import build_model, load_model
 from workbench.models.urdf import load_urdf_model
-from workbench.analysis.symbolic import is_zero, to_sympy
+from workbench.analysis.symbolic import to_sympy
 
 ROBOTS = ROOT / "configs" / "robots"
 
@@ -40,7 +41,7 @@ def test_the_src_urdf_gives_exactly_21_as_derived_from_19():
         return ca.horzcat(a_phi, -G[0, :] * a_phi)
     difference = to_sympy(constraint(same(urdf.f_sym), same(urdf.G_sym))
                           - constraint(src.f_sym, src.G_sym), symbols)
-    assert all(is_zero(e) for e in difference), difference
+    assert all(vanishes_identically(e) for e in difference), difference
     fields = ca.Function("fg", [src.q], [numeric(same(urdf.f_sym) - src.f_sym),
                                          numeric(same(urdf.G_sym) - src.G_sym)])
     for q in np.random.default_rng(1).uniform(-3, 3, (5, 3)):     # hence the same f and G
@@ -49,6 +50,19 @@ def test_the_src_urdf_gives_exactly_21_as_derived_from_19():
                                        for k in ("x_e", "y_e")])
     for q in np.random.default_rng(0).uniform(-3, 3, (5, 3)):        # the end effector too
         assert max(abs(float(d)) for d in tip(q)) < 1e-12
+
+
+def test_the_identity_check_tells_zero_from_nonzero():
+    """tests/_t2_trig.vanishes_identically, the proof above: identities of sums of angles
+    and of rational functions hold, expressions that vanish at some angles only do not."""
+    import sympy as sp
+    a, b, m = sp.symbols("theta1 theta2 m", real=True)
+    assert vanishes_identically(sp.sin(a + b) ** 2 + sp.cos(a + b) ** 2 - 1)
+    assert vanishes_identically(m / (2 + sp.cos(a)) - m * (2 - sp.cos(a)) / (4 - sp.cos(a) ** 2))
+    assert vanishes_identically(sp.cos(2 * a + b) - sp.cos(a) * sp.cos(a + b)
+                                + sp.sin(a) * sp.sin(a + b))
+    assert not vanishes_identically(sp.sin(a + b) - sp.sin(a) - sp.sin(b))
+    assert not vanishes_identically(m * sp.sin(a) ** 2 - m * sp.cos(a) ** 2)
 
 
 def test_the_three_link_urdf_is_the_library_model():
