@@ -24,7 +24,6 @@ from functools import cached_property
 from .dynamics.controls import Control
 from .dynamics.simulate import DEFAULT_TOLERANCE
 from .planners.status import Status
-from .storage.run_database import import_pandas
 from .storage.writing import remove_stale_temporaries, write_atomic
 from .verification.verify import Verification
 
@@ -142,15 +141,37 @@ class PlanResult:
 def versions() -> dict:
     import casadi
     import yaml
-    from importlib.metadata import PackageNotFoundError, version
     # matplotlib's version read from its metadata, not by importing it: a result written
     # without figures does not load matplotlib (tests/test_startup.py)
+    return {"nhplan": installed_version("nhplan") or "unknown",
+            "python": platform.python_version(), "casadi": casadi.__version__,
+            "numpy": np.__version__, "matplotlib": installed_version("matplotlib"),
+            "pyyaml": yaml.__version__}
+
+
+def installed_version(distribution: str) -> str | None:
+    """The version of an installed distribution, from the name of its ``NAME-VERSION.dist-info``
+    folder on ``sys.path`` (the first, as the import system finds packages); importlib.metadata
+    where there is none.  Reading the folder's name spares a solve importlib.metadata's
+    email parser (a tenth of a second of CPU, a third of ``import casadi``)."""
+    import os
+    import re
+    import sys
+    wanted = re.sub(r"[-_.]+", "_", distribution).lower()
+    for entry in sys.path:
+        try:
+            names = os.listdir(entry or ".")
+        except OSError:
+            continue
+        for name in names:
+            found = re.fullmatch(r"(.+?)-([^-]+)\.dist-info", name)
+            if found and re.sub(r"[-_.]+", "_", found[1]).lower() == wanted:
+                return found[2]
+    from importlib.metadata import PackageNotFoundError, version
     try:
-        own = version("nhplan")
+        return version(distribution)
     except PackageNotFoundError:
-        own = "unknown"
-    return {"nhplan": own, "python": platform.python_version(), "casadi": casadi.__version__,
-            "numpy": np.__version__, "matplotlib": version("matplotlib"), "pyyaml": yaml.__version__}
+        return None
 
 
 @dataclass(frozen=True, repr=False)
@@ -208,6 +229,7 @@ class Trajectory(Mapping):
     def to_dataframe(self):
         """A pandas DataFrame with one column per name of :meth:`keys`, one row per sample
         (pandas is optional: ``pip install 'nhplan[notebook]'``)."""
+        from .storage.run_database import import_pandas
         return import_pandas().DataFrame({name: self[name] for name in self})
 
 

@@ -20,7 +20,6 @@ from . import controls
 from ..inputs.errors import ProblemError
 from ..inputs.reading import read_json
 from ..inputs.validation import MAX_MAGNITUDE, check_keys, matrix, vector
-from ..storage.run_database import read_control, split_run_reference
 
 DEFAULT_SEGMENTS = 40
 MAX_SEGMENTS = 100_000
@@ -87,6 +86,7 @@ def from_result(spec: Any, m: int, T: float, base_dir: Path, where: str) -> cont
     sweep's run database, ``runs.sqlite#ID``."""
     if not isinstance(spec, str):
         raise ProblemError(f"{where}: expected the path of a result.json or runs.sqlite#ID")
+    from ..storage.run_database import read_control, split_run_reference   # sqlite3 on use
     reference = split_run_reference(spec, where)
     if reference is not None:
         name, run = reference

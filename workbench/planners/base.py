@@ -23,7 +23,9 @@ Contract (:func:`workbench.solve.solve` runs it; a planner implements 2-4 only):
 
 from __future__ import annotations
 
+import importlib
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable, ClassVar
 
@@ -36,7 +38,39 @@ from ..inputs.validation import Schema, did_you_mean
 if TYPE_CHECKING:
     from ..problem.task import Problem
 
-PLANNERS: dict[str, type["Planner"]] = {}
+class Registry(Mapping):
+    """Planner classes by name, each module imported on first use: a solve with one
+    planner does not import the others.  :func:`register` adds a class; a package declares
+    which module registers a name (``declare``), and looking that name up imports it."""
+
+    def __init__(self):
+        self._classes: dict[str, type["Planner"]] = {}
+        self._modules: dict[str, str] = {}
+
+    def declare(self, name: str, module: str) -> None:
+        self._modules[name] = module
+
+    def __getitem__(self, name: str) -> type["Planner"]:
+        if name not in self._classes and name in self._modules:
+            importlib.import_module(self._modules[name])
+        return self._classes[name]
+
+    def __contains__(self, name) -> bool:
+        return name in self._classes or name in self._modules
+
+    def __iter__(self):
+        return iter(sorted(set(self._classes) | set(self._modules)))
+
+    def __len__(self) -> int:
+        return len(set(self._classes) | set(self._modules))
+
+    def pop(self, name: str) -> type["Planner"]:
+        """Remove a planner (one a test registered for a while)."""
+        self._modules.pop(name, None)
+        return self._classes.pop(name)
+
+
+PLANNERS = Registry()
 
 
 def settings_key(settings: dict) -> str:
@@ -48,7 +82,7 @@ def register(name: str):
     """Class decorator: make a planner available as ``solver: name``."""
     def decorate(cls):
         cls.name = name
-        PLANNERS[name] = cls
+        PLANNERS._classes[name] = cls
         return cls
     return decorate
 
