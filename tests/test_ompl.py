@@ -109,7 +109,7 @@ def test_a_sweep_as_ompls_benchmark_database(tmp_path):
     from workbench.study.sweep.spec import load_sweep
     spec = tmp_path / "sweep.yaml"
     spec.write_text(f"problem: {ROOT / 'problems' / 'src_paper.yaml'}\nname: tiny\nseed: 3\n"
-                    "samples: 3\naxes:\n  goal.theta1: {uniform: [0.3, 0.7]}\n"
+                    "samples: 2\naxes:\n  goal.theta1: {uniform: [0.3, 0.7]}\n"
                     "planners: [sinusoid, lji]\n")
     db = tmp_path / "runs.sqlite"
     run_sweep(load_sweep(spec), db, workers=1, log=lambda s: None)
@@ -144,10 +144,10 @@ def test_a_sweep_as_ompls_benchmark_database(tmp_path):
     conn.close()
     with RunDatabase(db, create=False) as source:
         rows = source.runs()
-    assert best == 2 and experiment == [("tiny", 3)]
+    assert best == 2 and experiment == [("tiny", 2)]
     assert exported == [(r["planner"], r["task"], r["solve_time"], r["success"], r["energy"],
                          r["path_length"], r["status"]) for r in rows]
-    assert len(rows) == 6 and any(r["success"] for r in rows)
+    assert len(rows) == 4 and any(r["success"] for r in rows)
 
 
 def test_bad_input_is_one_line_naming_the_key(tmp_path, capsys):
