@@ -14,11 +14,12 @@ from workbench.planners import PLANNERS, Planner, PlanOutcome, register
 from workbench.report import plots
 from workbench.results import result_dict
 
+import shared_plans
 from conftest import ROOT, SRC_PAPER
 
 CONSTRAINED = ROOT / "problems" / "src_constrained.yaml"
 SMALL_IPOPT = {"N": 40}           # the file's N = 100 is a benchmark (nhplan bench)
-SMALL_PORTFOLIO = {"starts": 1}   # every member from the initial and one random start
+SMALL_PORTFOLIO = {"starts": 0}   # every member from the initial control, no random start
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +41,8 @@ def paper_plan(src_paper):
     def plan(name, settings=None):
         key = (name, repr(settings))
         if key not in plans:
-            plans[key] = solve(src_paper, solver=name, settings=settings)
+            plans[key] = shared_plans.paper_plan(name) if settings is None else \
+                solve(src_paper, solver=name, settings=settings)
         return plans[key]
     return plan
 
@@ -55,7 +57,8 @@ def test_every_unconstrained_plan_violates_the_constrained_file(src_paper, const
                                                                  paper_plan):
     """So that the constrained problem is not satisfied by accident: each of today's
     unconstrained plans breaks the joint limit and crosses the keep-out circle (the
-    portfolio's on one random start per member, not its default four)."""
+    portfolio's from its members' initial controls, not from its default four random
+    starts each; the plans of the other planners shared with the other test modules)."""
     applied = [name for name in sorted(PLANNERS) if not PLANNERS[name].refuses(src_paper)]
     assert {"ipopt", "lji", "lji_energy", "sinusoid", "best"} <= set(applied)
     for name in applied:
