@@ -300,7 +300,9 @@ def figures(results, only=None) -> dict:
 
 
 def save_figures(figs: dict, folder, formats=("png", "svg")) -> dict:
-    """Write each figure in each format, atomically; returns {stem: {format: path}}."""
+    """Write each figure in each format, atomically; returns {stem: {format: path}}.  The
+    layout (constrained) is computed for the first format and kept for the others (each
+    would otherwise lay the figure out again: a third of an SVG's time)."""
     import io
     from pathlib import Path
     from ..storage.writing import write_atomic_bytes
@@ -311,6 +313,7 @@ def save_figures(figs: dict, folder, formats=("png", "svg")) -> dict:
         for fmt in formats:
             buf = io.BytesIO()
             fig.savefig(buf, format=fmt, dpi=150)
+            fig.set_layout_engine("none")            # the axes stay where the first put them
             path = folder / f"{stem}.{fmt}"
             write_atomic_bytes(path, buf.getvalue())
             written[stem][fmt] = path
