@@ -26,14 +26,6 @@ def src_paper():
     return load_problem(SRC_PAPER)
 
 
-@pytest.fixture(scope="session")
-def dask_scheduler():
-    """The address of one Dask LocalCluster (a worker process) shared by this process's tests."""
-    from _t1_dask import local_cluster
-    with local_cluster() as address:
-        yield address
-
-
 @pytest.fixture
 def write_problem(tmp_path):
     """Write a problem YAML text to a file and return its path."""

@@ -7,6 +7,7 @@ import pytest
 from workbench import ProblemError, Status, load_problem, solve
 from workbench.verification.verify import verify
 
+from _t1_dask import local_cluster
 from conftest import ROOT
 
 # three planners, the initial control and one seeded random start each: every kind of row
@@ -57,14 +58,15 @@ def _energies(result):
     return [row["energy"] or 0.0 for row in result.extra["portfolio"]]
 
 
-def test_attempts_on_a_pool_and_on_dask_give_the_plan_of_one_process(best, dask_scheduler):
+def test_attempts_on_a_pool_and_on_dask_give_the_plan_of_one_process(best):
     """The attempts spread over a local pool of 2 and over a Dask LocalCluster on loopback:
     the same table, in the order of the attempts, and the same chosen plan (each worker
     rebuilds the problem from its file's mapping and verifies its attempts; another
     process's BLAS may round differently, so numbers agree to 1e-9, not bit for bit)."""
     problem, r = best
     pooled = solve(problem, "best", {**SETTINGS, "workers": 2})
-    on_dask = solve(problem, "best", {**SETTINGS, "scheduler": dask_scheduler})
+    with local_cluster() as address:
+        on_dask = solve(problem, "best", {**SETTINGS, "scheduler": address})
     for other in (pooled, on_dask):
         assert other.success and _table(other) == _table(r)
         np.testing.assert_allclose(_energies(other), _energies(r), rtol=1e-9)

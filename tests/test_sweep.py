@@ -11,6 +11,7 @@ import time
 import numpy as np
 import pytest
 
+from _t1_dask import local_cluster
 from conftest import ROOT
 from workbench.cli import main
 from workbench.inputs.errors import InputError
@@ -108,12 +109,13 @@ def _same(a, b):
             assert abs(a[k]["energy"] - b[k]["energy"]) <= 1e-9 * max(1, a[k]["energy"]), k
 
 
-def test_serial_pool_and_dask_localcluster_give_the_same_rows(tmp_path, dask_scheduler):
+def test_serial_pool_and_dask_localcluster_give_the_same_rows(tmp_path):
     sweep = load_sweep(random8(tmp_path))
     assert len(jobs(sweep)) == 8
     run_sweep(sweep, tmp_path / "serial.sqlite", workers=1, log=lambda s: None)
     run_sweep(sweep, tmp_path / "pool.sqlite", workers=2, log=lambda s: None)
-    run_sweep(sweep, tmp_path / "dask.sqlite", scheduler=dask_scheduler, log=lambda s: None)
+    with local_cluster() as address:
+        run_sweep(sweep, tmp_path / "dask.sqlite", scheduler=address, log=lambda s: None)
     workers = {r["worker"] for r in _rows(tmp_path / "dask.sqlite").values()}
     serial_rows = _rows(tmp_path / "serial.sqlite")
     _same(serial_rows, _rows(tmp_path / "pool.sqlite"))

@@ -117,7 +117,11 @@ def test_bad_perturbation_files_name_the_key(tmp_path):
             perturbation_from_dict(bad, problem.model)
 
 
-def test_track_on_the_command_line(tmp_path, capsys):
+def test_track_on_the_command_line(tmp_path, capsys, monkeypatch):
+    from workbench.report import plots
+    real = plots.save_figures                  # PNG only (SVG: tests/test_report.py), as
+    monkeypatch.setattr(plots, "save_figures",  # the other report tests write them
+                        lambda figs, folder, formats=("png",): real(figs, folder, ("png",)))
     out = tmp_path / "track"
     assert main(["track", str(ROOT / "problems" / "src_paper.yaml"), "--perturb", str(MASSES),
                  "--draws", "2", "--rate", "2", "--out", str(out)]) == 0

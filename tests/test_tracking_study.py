@@ -17,6 +17,7 @@ from workbench.inputs.reading import record_reads
 from workbench.storage.run_database import RunDatabase
 from workbench.study.tracking import run_study
 
+from _t1_dask import local_cluster
 from conftest import ROOT
 
 PROBLEM = ROOT / "problems" / "src_paper.yaml"
@@ -67,10 +68,11 @@ def test_a_study_is_resumed_and_equals_the_in_process_monte_carlo(setup, tmp_pat
     assert len(_rows(db)) == 10
 
 
-def test_pool_and_dask_write_the_rows_this_process_writes(setup, tmp_path, dask_scheduler):
+def test_pool_and_dask_write_the_rows_this_process_writes(setup, tmp_path):
     _study(setup, tmp_path / "serial.sqlite", 4, workers=1)
     _study(setup, tmp_path / "pool.sqlite", 4, workers=2)
-    _study(setup, tmp_path / "dask.sqlite", 4, scheduler=dask_scheduler)
+    with local_cluster() as address:
+        _study(setup, tmp_path / "dask.sqlite", 4, scheduler=address)
     serial = _rows(tmp_path / "serial.sqlite")
     for other in ("pool", "dask"):
         rows = _rows(tmp_path / f"{other}.sqlite")
