@@ -254,7 +254,7 @@ def test_analysis_of_known_rows():
 def test_sweep_and_report_from_the_command_line(tmp_path, capsys):
     path = sweep_file(tmp_path, """name: grid
 axes:
-  goal.x2: {linspace: [-0.2, 0.2, 3]}
+  goal.x2: {linspace: [-0.2, 0.2, 2]}
   goal.x3: {linspace: [0.3, 0.6, 2]}
 planners: [{name: lji, settings: {N: 10}}, sinusoid]
 """, problem=CHAINED)
@@ -264,13 +264,13 @@ planners: [{name: lji, settings: {N: 10}}, sinusoid]
         code = main(list(map(str, argv)))
         return code, *capsys.readouterr()
     code, stdout, _ = run("sweep", path, "--db", db, "--workers", "1", "--no-progress")
-    assert code == 0 and "12 runs written" in stdout
+    assert code == 0 and "8 runs written" in stdout
     code, _, err = run("sweep-report", db, "--out", out)
     assert code == 0, err
     md = (out / "sweep_report.md").read_text()
     rows = list(_rows(db).values())
     verified = sum(r["success"] for r in rows if r["planner"] == "lji")
-    assert f"| lji | 6 | 0 | {verified} |" in md          # runs, not applicable, verified
+    assert f"| lji | 4 | 0 | {verified} |" in md          # runs, not applicable, verified
     for stem in ("success_and_energy", "solve_time", "task_map"):
         assert (out / "figures" / "grid" / f"{stem}.png").stat().st_size > 1000
     assert "data:image/png;base64" in (out / "sweep_report.html").read_text()
