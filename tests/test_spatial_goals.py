@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from workbench import ProblemError, Status, load_problem, problem_from_dict, solve
+from workbench import ProblemError, load_problem, problem_from_dict, solve
 from workbench.cli import main
 from workbench.models.spatial import from_axis_angle
 
