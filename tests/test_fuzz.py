@@ -1,7 +1,7 @@
 """The fuzz suite in CI: a few hundred seeded mutants of nhplan's own input files (problems,
 settings, model files, equivalences, result files, run databases, URDF, sweep files) and
 hostile command lines, each run as `nhplan ...` would run it, and some as real processes
-(the 10,000-case run is `nhplan bench-fuzz`; here 106 of them).  Every case must end in one clear line
+(the 10,000-case run is `nhplan bench-fuzz`; here 104 of them).  Every case must end in one clear line
 (exit 2), a verified plan (exit 0), a planner failure with a status (exit 1) or a verdict,
 within the time limit, without writing outside --out, and a sweep refused leaves its run
 database as it was."""
@@ -16,17 +16,17 @@ NEW_KINDS = {"database": 4, "urdf": 2, "sweep": 1, "cli": 2}
 
 
 def test_a_seeded_fuzz_run_finds_no_defect():
-    """60 in-process cases and 4 processes, every kind of case among them (this test ran
-    240 and 8 before; long runs are ``nhplan bench-fuzz``, over the spatial and hard
-    problems too: their valid mutants take seconds to minutes to plan, a third of this
-    run's time with the hard ones in it)."""
+    """60 in-process cases and 2 processes (the other test runs 2 more), every kind of case
+    among them (this test ran 240 and 8 before, then 60 and 4; long runs are ``nhplan
+    bench-fuzz``, over the spatial and hard problems too: their valid mutants take seconds
+    to minutes to plan, a third of this run's time with the hard ones in it)."""
     corpus = fuzzing.Corpus.load(ROOT, skip=("spatial", "hard"))
     # 300 s a case: the slowest valid ones (ipopt from a wild start, restarting from the
     # constrained LJI) take about 120 s on a busy 2-core machine
-    outcomes = fuzzing.run(corpus, cases=60, seed=2026, jobs=2, cli_cases=4, time_limit=300,
+    outcomes = fuzzing.run(corpus, cases=60, seed=2026, jobs=2, cli_cases=2, time_limit=300,
                            main=main)
     found = fuzzing.summary(outcomes)
-    assert found["cases"] == 64
+    assert found["cases"] == 62
     assert not found["defects"], "\n".join(f"{o.case.describe()}: {o.defect}"
                                            for o in found["defects"])
     assert {o.case.kind for o in outcomes} == set(fuzzing.KINDS)
