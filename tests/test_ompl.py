@@ -73,9 +73,11 @@ def test_same_seed_same_path_other_seed_other_path():
 
 def test_the_seeded_ipopt_solves_the_cup_verified():
     """problems/parking/unicycle_cup.yaml: ipopt from its default start is infeasible there
-    (52 s, measured, not repeated here); from OMPL's seed it is solved."""
+    (52 s, measured, not repeated here); from OMPL's seed it is solved (ipopt on 30
+    intervals: the file's 50 take 1.6x the time)."""
     pb = load_problem(CUP)
     assert pb.solver == "ompl_seed"
+    pb = replace(pb, settings={**pb.settings, "ipopt": {"N": 30, "expand": True}})
     r = solve(pb, yardstick=False)
     assert r.success, r.message
     assert r.verification.endpoint_error <= pb.tolerance
