@@ -22,6 +22,15 @@ def segment_rate(dynamics: ca.Function, control, limit=None) -> ca.Function:
     return ca.Function("rate", [t, q, p, v], [dynamics(q, u)])
 
 
+def stacked(function: ca.Function) -> ca.Function:
+    """``function`` of one vector, its inputs one after the other: one argument to convert
+    per call, half the time of a call from Python on a small model."""
+    x = ca.SX.sym("x", sum(function.numel_in(i) for i in range(function.n_in())))
+    cuts = np.cumsum([0] + [function.numel_in(i) for i in range(function.n_in())])
+    return ca.Function(function.name(), [x], [function(*[x[a:b] for a, b in
+                                                        zip(cuts[:-1], cuts[1:])])])
+
+
 def segment_params(control, a: float, b: float) -> np.ndarray:
     """The parameters of the control's segment that holds [a, b] (an interval that crosses a
     breakpoint is an error of the caller)."""
@@ -35,12 +44,13 @@ class DenseMotion:
     """q(t) of ``q0`` under ``control`` by DOP853 segment by segment; call with times."""
 
     def __init__(self, dynamics, control, q0, rtol=1e-11, atol=1e-12, max_step=np.inf):
-        rate = segment_rate(dynamics, control)
+        rate = stacked(segment_rate(dynamics, control))
         self.control, self.pieces = control, []
         q, zero = np.asarray(q0, float), np.zeros(control.m)
         for k, (a, b) in enumerate(zip(control.breakpoints[:-1], control.breakpoints[1:])):
             p = control.params[k]
-            sol = solve_ivp(lambda t, x, p=p: np.array(rate(t, x, p, zero)).ravel(), (a, b), q,
+            sol = solve_ivp(lambda t, x, p=p: rate(np.concatenate(([t], x, p, zero))).full()
+                            .ravel(), (a, b), q,
                             method="DOP853", rtol=rtol, atol=atol, dense_output=True,
                             max_step=max_step)
             self.pieces.append(sol.sol)
