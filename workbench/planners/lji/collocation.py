@@ -21,6 +21,7 @@ import casadi as ca
 import numpy as np
 
 from ...dynamics import controls
+from ...dynamics.arrays import ArrayFunction
 from ...models import ControlAffineSystem
 
 
@@ -92,11 +93,11 @@ class CollocatedSystem:
         Zs = solver(ca.repmat(xs, d, 1), ca.vertcat(xs, Us))
         x_next_fn = ca.Function("x_next", [x, Z], [x_next])
         step = ca.Function("interval", [xs, Us], [x_next_fn(xs, Zs), Zs], ["x", "U"], ["x_next", "Z"])
-        self._simulate = step.mapaccum("collocated", self.N)
+        self._simulate = ArrayFunction(step.mapaccum("collocated", self.N))
         lin = ca.Function("linearisation", [x, U, Z],
                           [ca.jacobian(R, Z), ca.jacobian(R, ca.vertcat(x, U)),
                            ca.horzcat(*A_nodes), ca.horzcat(*B_nodes)])
-        self._linearise = lin.map(self.N)
+        self._linearise = ArrayFunction(lin.map(self.N))
 
     # -- controls on the grid ---------------------------------------------------
     def node_values(self, control: controls.Control) -> np.ndarray:

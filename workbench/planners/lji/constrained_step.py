@@ -19,12 +19,16 @@ polynomial, not only its values at the check points.  Only rows a trust-region s
 reach enter, and those lazily: the programme is solved with the local minima in time of
 each constraint's slack (and the rows already short), then again with every left-out row
 its step violates, until none is (row generation: the same step as with all rows, with a
-few dozen rows where there are hundreds; src_constrained's LJI 1.75 times faster).  Solved
-by DAQP (a dual active-set method, through CasADi's conic interface; on one of these
-programmes qpOASES took 26 s and OSQP 12 s against DAQP's 0.2 s; ProxQP is faster on
-feasible programmes but slow to give up on infeasible ones, which the homotopy meets when
-it shortens its step).  The driver's dense re-simulation decides whether the margin was
-enough between the check points.
+few dozen rows where there are hundreds; src_constrained's LJI 1.75 times faster).
+
+Solved by DAQP (a dense dual active-set method) or PIQP (a proximal interior-point method
+for sparse programmes), both CasADi conic plugins: the setting ``qp_solver``.  In a
+constrained plan most controls sit on their bounds, which an active-set method adds one at
+a time to a dense factorisation of all N d m unknowns; PIQP's cost grows with N, not N^3,
+but it stops at its iteration limit on an infeasible programme (and has called a feasible
+one infeasible), so DAQP solves again whatever PIQP fails on.  On qpOASES one of these
+programmes took 26 s and OSQP 12 s; HiGHS stopped the process on another.  The driver's
+dense re-simulation decides whether the margin was enough between the check points.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ...dynamics.arrays import ArrayFunction
 from ...dynamics.controls import bernstein_matrix
 from .collocation import CollocatedSystem
 
@@ -39,13 +44,15 @@ from .collocation import CollocatedSystem
 class ConstrainedStep:
     """Builds and solves the step's quadratic programme on one grid."""
 
-    def __init__(self, cs: CollocatedSystem, constraints, model, margin: float):
-        self.cs, self.model, self.margin = cs, model, margin
+    def __init__(self, cs: CollocatedSystem, constraints, model, margin: float,
+                 qp_solver: str = "daqp"):
+        self.cs, self.model, self.margin, self.qp_solver = cs, model, margin, qp_solver
         n, m, d, N = model.n, model.m, cs.scheme.degree, cs.N
         q = ca.SX.sym("q", n)
         gq = constraints.state_g(model, q)
         self.n_state = gq.numel()
         self.state_g = ca.Function("gq", [q], [gq, ca.jacobian(gq, q)]) if gq.numel() else None
+        self._state_maps = {}
         u = ca.SX.sym("u", m)
         gu = constraints.control_g(model, u)
         self.n_control = gu.numel()
@@ -91,8 +98,10 @@ class ConstrainedStep:
         return np.vstack([np.hstack([x[:-1, None, :], Z]).reshape(N * (d + 1), n), x[-1:]])
 
     def _state_g(self, P):
-        g, dg = self.state_g.map(len(P))(P.T)
-        return np.array(g).T, np.array(dg)                       # (P, ng), (ng, P n)
+        if len(P) not in self._state_maps:            # the check points' count, per grid
+            self._state_maps[len(P)] = ArrayFunction(self.state_g.map(len(P)))
+        g, dg = self._state_maps[len(P)](P.T)
+        return g.T, dg                                           # (P, ng), (ng, P n)
 
     def values(self, U, x, Z) -> np.ndarray:
         """Every constraint g >= 0 at the check points (state, then control)."""
@@ -180,12 +189,10 @@ class ConstrainedStep:
             A = _sparse(self._to_z(np.vstack([J.reshape(n, -1), G[chosen]])))
             lba = np.concatenate([-gamma * e, floor[chosen] - g[chosen]])
             uba = np.concatenate([-gamma * e, np.full(int(chosen.sum()), np.inf)])
-            qp = ca.conic("step", "daqp", {"h": self.H.sparsity(), "a": A.sparsity()},
-                          {"error_on_fail": False})
-            sol = qp(h=self.H, g=linear, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+            sol, solved = self._solve(dict(h=self.H, g=linear, a=A, lba=lba, uba=uba,
+                                           lbx=lbx, ubx=ubx))
             z = np.array(sol["x"]).reshape(self.cs.N, -1, self.model.m)
             dU = np.einsum("jp,kpc->kjc", self._T_inv, z).ravel()
-            solved = bool(qp.stats().get("success", False))
             rest = rows & ~chosen
             slack = G[rest] @ dU + g[rest] - floor[rest]
             broken = slack < -ROW_TOLERANCE * (1.0 + np.abs(floor[rest]))
@@ -193,6 +200,19 @@ class ConstrainedStep:
                 break
             chosen[np.flatnonzero(rest)[broken]] = True
         return dU, solved, int(keep.sum()), np.array(sol["lam_a"]).ravel()[:n]
+
+    def _solve(self, programme: dict):
+        """The programme's solution and whether it was solved: by ``qp_solver``, and again
+        by DAQP where another solver fails (PIQP stops at its iteration limit on an
+        infeasible programme, and has called a feasible one infeasible)."""
+        for name in dict.fromkeys((self.qp_solver, "daqp")):
+            qp = ca.conic("step", name, {"h": programme["h"].sparsity(),
+                                         "a": programme["a"].sparsity()},
+                          {"error_on_fail": False, **QP_OPTIONS.get(name, {})})
+            sol = qp(**programme)
+            if qp.stats().get("success", False):
+                return sol, True
+        return sol, False
 
     def _first_rows(self, slack: np.ndarray) -> np.ndarray:
         """The rows a step's programme starts from: of each state constraint, the check
@@ -221,6 +241,9 @@ class ConstrainedStep:
         return float(max(0.0, 0.5 * self.margin - g.min())) if g.size else 0.0
 
 
+QP_SOLVERS = ("daqp", "piqp")
+"""The solvers of the step's programme (CasADi conic plugins; ``qp_solver``)."""
+QP_OPTIONS = {"piqp": {"piqp": {"verbose": False}}}
 MAX_ROUNDS = 50
 """Rounds of row generation in a step's programme (each adds the rows it violated)."""
 ROW_TOLERANCE = 1e-9

@@ -48,7 +48,7 @@ import time
 import numpy as np
 
 from .collocation import CollocatedSystem, scheme
-from .constrained_step import ConstrainedStep
+from .constrained_step import QP_SOLVERS, ConstrainedStep
 from ...inputs.errors import ProblemError
 from .inverses import FORMULATIONS, INVERSES, residual_rows, weights
 from ...dynamics import controls
@@ -105,6 +105,9 @@ SCHEMA = Schema(
           "controls to try after the initial control, where the homotopy stops short"),
     Field("seed", int_between(0, 2 ** 32 - 1), 0, "with constraints: the seed of the random "
           "starts"),
+    Field("qp_solver", choice(list(QP_SOLVERS)), "daqp", "with constraints: the solver of "
+          "each step's quadratic programme (daqp: dense active set; piqp: sparse interior "
+          "point, faster on fine grids, DAQP where it fails)"),
     Field("initial_control", _any, None,
           "u0 as in the problem file ({constant: ..}, {fourier: ..}, {result: ..}); "
           "default: the problem's initial_control"),
@@ -143,6 +146,9 @@ def _check_custom(settings: dict, n: int, m: int, where: str) -> dict:
 
 POLISH = 10
 """Steps at the end of the iteration budget without the energy step."""
+STALL_STEPS, STALL_DECREASE = 5, 0.01
+"""A constrained start has stalled when |e| + 10 violation fell by less than 1 % in 5 steps
+(a Newton-like step that works removes most of the error in one)."""
 
 
 @register("lji")
@@ -481,16 +487,19 @@ class LJIPlanner(Planner):
     def _constrained(self, U, history, used, log, margin):
         """From U, steps of (18) that also take a fraction of every constraint's violation
         away: the step dU meets J dU = -gamma e and each linearised constraint relaxed to
-        (1 - gamma) times its present violation (:mod:`workbench.planners.lji.constrained_step`);
-        gamma = 1 is a Newton-like step for both, it is halved while the programme is
-        infeasible or the step raises |e| + violation, and doubled again after a good step."""
+        (1 - gamma) times its present violation (:mod:`workbench.planners.lji.constrained_step`).
+        gamma = 1 is a Newton-like step for both; it is halved while the programme fails or
+        the step raises |e| + violation, and doubled again after a good step.  A start
+        whose |e| + 10 violation falls by less than STALL_DECREASE in STALL_STEPS steps has
+        stalled at a local minimum of the error under the constraints, and the driver tries
+        the next."""
         s, pb, cs = self.settings, self.problem, self.cs
-        stepper = ConstrainedStep(cs, pb.constraints, pb.model, margin)
+        stepper = ConstrainedStep(cs, pb.constraints, pb.model, margin, s["qp_solver"])
         x, Z = cs.simulate(pb.q0, U)
         gamma = 1.0
         reference = self._reference() / np.sqrt(pb.T)
         viol = stepper.violation(U, x, Z)
-        descended = False
+        descended, merits = False, []
         while True:
             e, E = self._end(x[-1])
             err = float(np.linalg.norm(e))
@@ -516,6 +525,13 @@ class LJIPlanner(Planner):
             if used >= s["max_iter"]:
                 return (Status.MAX_ITERATIONS, f"|e| = {err:.3e}, violation {viol:.2e} after "
                         f"{used} steps; raise max_iter", U, used, err)
+            merits.append(err + 10 * viol)
+            if len(merits) > STALL_STEPS and \
+                    merits[-1] > (1 - STALL_DECREASE) * merits[-1 - STALL_STEPS]:
+                return (Status.STALLED, f"|e| + 10 violation fell by less than "
+                        f"{STALL_DECREASE:.0%} in {STALL_STEPS} steps (|e| = {err:.2e}, "
+                        f"violation {viol:.2e}): a local minimum of the end-point error "
+                        f"under the constraints", U, used, err)
             radius = s["trust"] * max(self._norm(U), reference)
             lin = cs.linearise(x, Z, U)
             J, (g, G) = residual_rows(cs.jacobian_rows(lin), E), stepper.rows(U, x, Z, lin)

@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ...dynamics.arrays import ArrayFunction
+
 
 @dataclass
 class RiccatiFactor:
@@ -94,7 +96,7 @@ def _columns(A: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=None)
-def recursion(N: int, n: int, dm: int, rows: int) -> ca.Function:
+def recursion(N: int, n: int, dm: int, rows: int) -> ArrayFunction:
     """The backward pass (H_k, G_k, P_k, Pi_k; the gains [Kx_k, Kn_k]) and the forward pass
     with nu = I (X_k, K_k, xi_N), mapaccum'd over the intervals.  pivots: per stage, the
     smallest pivot of H_k's Cholesky factorisation squared over its largest diagonal."""
@@ -131,8 +133,8 @@ def recursion(N: int, n: int, dm: int, rows: int) -> ca.Function:
     gains_all = gains_rev[:, list(range(N - 1, -1, -1))]    # stage k in column k
     xi_all, K_all, X_all = forward(ca.MX(n, rows), gains_all, Axs, Bus)
     xi_N = xi_all[:, (N - 1) * rows:]                    # the accumulator after the last step
-    return ca.Function("riccati", [stages, Fs, Axs, Bus, terminal],
-                       [K_all, X_all, ca.vec(xi_N.T), ca.mmin(piv)])
+    return ArrayFunction(ca.Function("riccati", [stages, Fs, Axs, Bus, terminal],
+                                     [K_all, X_all, ca.vec(xi_N.T), ca.mmin(piv)]))
 
 
 def _cholesky(H):
