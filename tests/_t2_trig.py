@@ -1,5 +1,5 @@
 """A quick exact test that a trigonometric rational expression vanishes identically, for the
-tests that prove identities with SymPy (trigsimp takes seconds where this takes a tenth)."""
+tests that prove identities with SymPy (on the SRC URDF's (21): 0.7 s where trigsimp takes 3)."""
 
 import sympy as sp
 
