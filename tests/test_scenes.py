@@ -241,7 +241,7 @@ def test_parking_problems_read_with_their_scenes():
         model = problem.model
         g = ca.Function("g", [model.q], [ca.vertcat(*[c.exact for c in scene])])
         for q in (problem.q0, problem.qd):
-            assert float(np.min(g(q))) > 0, path.name
+            assert float(np.min(np.array(g(q)))) > 0, path.name
 
 
 def test_scene_obstacles_are_drawn_once_each_with_their_names():
