@@ -79,7 +79,7 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     """The ratios of issue 22, each from runs in this one call (medians of ``repeat``; the
     constrained LJI, a minute or more, once): fatrop/ipopt solve time on src_paper and
     src_constrained, lji_energy/ipopt on src_paper, the constrained LJI/ipopt on
-    src_constrained (its step programmes by DAQP, and by PIQP over DAQP), ipopt/plain Opti script per iteration on src_constrained, the CPU
+    src_constrained, ipopt/plain Opti script per iteration on src_constrained, the CPU
     of ``nhplan solve src_paper.yaml`` over that of ``python -c 'import casadi'``, and
     compiled/plain (:func:`compiled_ratios`)."""
     paper, constrained = folder / "src_paper.yaml", folder / "src_constrained.yaml"
@@ -110,12 +110,7 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     out["constrained lji/ipopt src_constrained"] = t_cl / t_ci
     print(f"    {'constrained lji/ipopt src_constrained':<38} {t_cl / t_ci:6.2f}   ({t_cl:.1f} s, "
           f"{r_cl.status.value}, start {r_cl.extra.get('start')}, {r_cl.iterations} it / "
-          f"{t_ci:.2f} s; one LJI run, DAQP)")
-    t_cp, r_cp = _median_solve(pc, "lji", {**pc.settings.get("lji", {}), "qp_solver": "piqp"}, 1)
-    out["constrained lji PIQP/DAQP"] = t_cp / t_cl
-    print(f"    {'constrained lji PIQP/DAQP':<38} {t_cp / t_cl:6.2f}   ({t_cp:.1f} s, "
-          f"{r_cp.status.value}, start {r_cp.extra.get('start')}, {r_cp.iterations} it / "
-          f"{t_cl:.1f} s)")
+          f"{t_ci:.2f} s; one LJI run)")
     per_it = t_ci / max(1, r_ci.iterations)
     plain = [plain_opti(pc) for _ in range(max(1, repeat))]
     t_p = statistics.median(t / max(1, k) for t, k, _ in plain)

@@ -21,14 +21,12 @@ each constraint's slack (and the rows already short), then again with every left
 its step violates, until none is (row generation: the same step as with all rows, with a
 few dozen rows where there are hundreds; src_constrained's LJI 1.75 times faster).
 
-Solved by DAQP (a dense dual active-set method) or PIQP (a proximal interior-point method
-for sparse programmes), both CasADi conic plugins: the setting ``qp_solver``.  In a
-constrained plan most controls sit on their bounds, which an active-set method adds one at
-a time to a dense factorisation of all N d m unknowns; PIQP's cost grows with N, not N^3,
-but it stops at its iteration limit on an infeasible programme (and has called a feasible
-one infeasible), so DAQP solves again whatever PIQP fails on.  On qpOASES one of these
-programmes took 26 s and OSQP 12 s; HiGHS stopped the process on another.  The driver's
-dense re-simulation decides whether the margin was enough between the check points.
+Solved by DAQP (a dual active-set method, through CasADi's conic interface; on one of these
+programmes qpOASES took 26 s and OSQP 12 s against DAQP's 0.2 s; ProxQP and PIQP are faster
+on feasible programmes but slow to give up on infeasible ones, which the homotopy meets
+when it shortens its step: PIQP made src_constrained's LJI 6 times slower, and once called
+a feasible programme infeasible).  The driver's dense re-simulation decides whether the
+margin was enough between the check points.
 """
 
 from __future__ import annotations
@@ -44,15 +42,15 @@ from .collocation import CollocatedSystem
 class ConstrainedStep:
     """Builds and solves the step's quadratic programme on one grid."""
 
-    def __init__(self, cs: CollocatedSystem, constraints, model, margin: float,
-                 qp_solver: str = "daqp"):
-        self.cs, self.model, self.margin, self.qp_solver = cs, model, margin, qp_solver
+    def __init__(self, cs: CollocatedSystem, constraints, model, margin: float):
+        self.cs, self.model, self.margin = cs, model, margin
         n, m, d, N = model.n, model.m, cs.scheme.degree, cs.N
         q = ca.SX.sym("q", n)
         gq = constraints.state_g(model, q)
         self.n_state = gq.numel()
         self.state_g = ca.Function("gq", [q], [gq, ca.jacobian(gq, q)]) if gq.numel() else None
         self._state_maps = {}
+        self._needed = None            # the rows the last programme ended with
         u = ca.SX.sym("u", m)
         gu = constraints.control_g(model, u)
         self.n_control = gu.numel()
@@ -182,15 +180,21 @@ class ConstrainedStep:
         rows = keep & general
         linear = np.zeros(nz) if U is None else self._to_z((self.w * np.ravel(U))[None])[0]
         # rows generated lazily: the local minima in time of each state constraint's slack
-        # first, then every row the step's linearisation violates, until none does; the
-        # programme's solution is then that of all the rows (the others hold at it)
+        # first, with the rows the last programme needed (the halved steps of one
+        # linearisation, and the next steps, meet the same), then every row the step's
+        # linearisation violates, until none does; the programme's solution is then that
+        # of all the rows (the others hold at it)
         chosen = rows & self._first_rows(g - floor)
+        if self._needed is not None and len(self._needed) == len(rows):
+            chosen |= rows & self._needed
         for _ in range(MAX_ROUNDS):
             A = _sparse(self._to_z(np.vstack([J.reshape(n, -1), G[chosen]])))
             lba = np.concatenate([-gamma * e, floor[chosen] - g[chosen]])
             uba = np.concatenate([-gamma * e, np.full(int(chosen.sum()), np.inf)])
-            sol, solved = self._solve(dict(h=self.H, g=linear, a=A, lba=lba, uba=uba,
-                                           lbx=lbx, ubx=ubx))
+            qp = ca.conic("step", "daqp", {"h": self.H.sparsity(), "a": A.sparsity()},
+                          {"error_on_fail": False})
+            sol = qp(h=self.H, g=linear, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
+            solved = bool(qp.stats().get("success", False))
             z = np.array(sol["x"]).reshape(self.cs.N, -1, self.model.m)
             dU = np.einsum("jp,kpc->kjc", self._T_inv, z).ravel()
             rest = rows & ~chosen
@@ -199,20 +203,8 @@ class ConstrainedStep:
             if not solved or not broken.any():
                 break
             chosen[np.flatnonzero(rest)[broken]] = True
+        self._needed = chosen
         return dU, solved, int(keep.sum()), np.array(sol["lam_a"]).ravel()[:n]
-
-    def _solve(self, programme: dict):
-        """The programme's solution and whether it was solved: by ``qp_solver``, and again
-        by DAQP where another solver fails (PIQP stops at its iteration limit on an
-        infeasible programme, and has called a feasible one infeasible)."""
-        for name in dict.fromkeys((self.qp_solver, "daqp")):
-            qp = ca.conic("step", name, {"h": programme["h"].sparsity(),
-                                         "a": programme["a"].sparsity()},
-                          {"error_on_fail": False, **QP_OPTIONS.get(name, {})})
-            sol = qp(**programme)
-            if qp.stats().get("success", False):
-                return sol, True
-        return sol, False
 
     def _first_rows(self, slack: np.ndarray) -> np.ndarray:
         """The rows a step's programme starts from: of each state constraint, the check
@@ -241,9 +233,6 @@ class ConstrainedStep:
         return float(max(0.0, 0.5 * self.margin - g.min())) if g.size else 0.0
 
 
-QP_SOLVERS = ("daqp", "piqp")
-"""The solvers of the step's programme (CasADi conic plugins; ``qp_solver``)."""
-QP_OPTIONS = {"piqp": {"piqp": {"verbose": False}}}
 MAX_ROUNDS = 50
 """Rounds of row generation in a step's programme (each adds the rows it violated)."""
 ROW_TOLERANCE = 1e-9

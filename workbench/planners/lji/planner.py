@@ -48,7 +48,7 @@ import time
 import numpy as np
 
 from .collocation import CollocatedSystem, scheme
-from .constrained_step import QP_SOLVERS, ConstrainedStep
+from .constrained_step import ConstrainedStep
 from ...inputs.errors import ProblemError
 from .inverses import FORMULATIONS, INVERSES, residual_rows, weights
 from ...dynamics import controls
@@ -105,9 +105,6 @@ SCHEMA = Schema(
           "controls to try after the initial control, where the homotopy stops short"),
     Field("seed", int_between(0, 2 ** 32 - 1), 0, "with constraints: the seed of the random "
           "starts"),
-    Field("qp_solver", choice(list(QP_SOLVERS)), "daqp", "with constraints: the solver of "
-          "each step's quadratic programme (daqp: dense active set; piqp: sparse interior "
-          "point, faster on fine grids, DAQP where it fails)"),
     Field("initial_control", _any, None,
           "u0 as in the problem file ({constant: ..}, {fourier: ..}, {result: ..}); "
           "default: the problem's initial_control"),
@@ -494,7 +491,7 @@ class LJIPlanner(Planner):
         stalled at a local minimum of the error under the constraints, and the driver tries
         the next."""
         s, pb, cs = self.settings, self.problem, self.cs
-        stepper = ConstrainedStep(cs, pb.constraints, pb.model, margin, s["qp_solver"])
+        stepper = ConstrainedStep(cs, pb.constraints, pb.model, margin)
         x, Z = cs.simulate(pb.q0, U)
         gamma = 1.0
         reference = self._reference() / np.sqrt(pb.T)
