@@ -38,6 +38,7 @@ from ..inputs.validation import Schema, did_you_mean
 if TYPE_CHECKING:
     from ..problem.task import Problem
 
+
 class Registry(Mapping):
     """Planner classes by name, each module imported on first use: a solve with one
     planner does not import the others.  :func:`register` adds a class; a package declares
