@@ -1,17 +1,13 @@
-"""What a solve does not load (issue 22, startup): the planners it does not use, the run
-database's sqlite3, importlib.metadata's email parser; checked in ``sys.modules`` of a
-fresh interpreter, not timed.  The versions a result records are those importlib.metadata
-reports, read from the installed distributions' folders.
+"""The lazy planner registry and the versions a result records (issue 22, startup): every
+declared planner is found on lookup and registers under its name; the versions are those
+importlib.metadata reports, read from the installed distributions' folders.  What a fresh
+solve does not load is checked with the other module sets in tests/test_startup.py.
 """
 
-import json
-import subprocess
-import sys
 from importlib.metadata import version
 
 import pytest
 
-from conftest import SRC_PAPER
 from workbench.planners import PLANNERS
 from workbench.results import installed_version
 
@@ -27,26 +23,6 @@ def test_the_registry_declares_every_planner_and_imports_it_on_lookup():
     assert "no_such_planner" not in PLANNERS
     with pytest.raises(KeyError):
         PLANNERS["no_such_planner"]
-
-
-def test_an_ipopt_solve_loads_neither_the_other_planners_nor_sqlite_nor_the_metadata_parser(
-        tmp_path):
-    out = tmp_path / "run"
-    probe = (f"from workbench.cli import main\n"
-             f"assert main(['solve', {str(SRC_PAPER)!r}, '--out', {str(out)!r}, '--quiet']) == 0\n"
-             f"import json, sys\nprint(json.dumps(sorted(sys.modules)))")
-    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                         cwd=SRC_PAPER.parents[1])
-    assert run.returncode == 0, run.stderr
-    loaded = set(json.loads(run.stdout.splitlines()[-1]))
-    assert "workbench.planners.ipopt" in loaded
-    for module in ("workbench.planners.sinusoid", "workbench.planners.portfolio",
-                   "workbench.planners.ompl_seed", "sqlite3", "workbench.storage.run_database",
-                   "importlib.metadata", "email"):
-        assert module not in loaded, module
-    written = json.loads((out / "result.json").read_text())["versions"]
-    assert written["nhplan"] == version("nhplan")
-    assert written["matplotlib"] == version("matplotlib")
 
 
 @pytest.mark.parametrize("name", ["nhplan", "casadi", "numpy", "matplotlib", "PyYAML", "pyyaml"])

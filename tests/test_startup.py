@@ -17,13 +17,19 @@ from conftest import SRC_PAPER
 
 HEAVY = ("sympy", "matplotlib", "scipy", "pandas", "dask", "distributed", "yourdfpy", "tqdm",
          "markdown")
+UNUSED_BY_AN_IPOPT_SOLVE = ("workbench.planners.sinusoid", "workbench.planners.portfolio",
+                            "workbench.planners.ompl_seed", "sqlite3",
+                            "workbench.storage.run_database", "importlib.metadata", "email")
+"""Loaded on first use only: the other planners (a lazy registry), the run database, and
+importlib.metadata's email parser (a result's versions come from the dist-info folders)."""
 
 
 def loaded_after(code: str, env: dict | None = None) -> dict:
-    """The modules (of HEAVY, numpy and casadi) a fresh interpreter has loaded after ``code``,
-    and what ``code`` printed last (one JSON value, or null)."""
+    """The modules (of HEAVY, UNUSED_BY_AN_IPOPT_SOLVE, numpy and casadi) a fresh interpreter
+    has loaded after ``code``, and what ``code`` printed last (one JSON value, or null)."""
     probe = (f"{code}\nimport json, sys\n"
-             f"print(json.dumps(sorted(m for m in {(*HEAVY, 'numpy', 'casadi')!r} "
+             f"print(json.dumps(sorted(m for m in "
+             f"{(*HEAVY, *UNUSED_BY_AN_IPOPT_SOLVE, 'numpy', 'casadi')!r} "
              f"if m in sys.modules)))")
     run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                          env={**os.environ, **(env or {})}, cwd=SRC_PAPER.parents[1])
