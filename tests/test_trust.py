@@ -25,11 +25,15 @@ UNICYCLE_KEEP_OUT = {
 }
 
 
-def oracle_minimum(problem, control, g, samples=20000):
+def dense_motion(problem, control) -> DenseMotion:
+    return DenseMotion(problem.model.dynamics, control, problem.q0, max_step=problem.T / 400)
+
+
+def oracle_minimum(problem, control, g, samples=20000, motion=None):
     """min over t of g(q(t), u(t)) along the control, by scipy alone: (value, time).  ``g``
-    takes states of shape (n, K) and controls of shape (K, m) and returns K values."""
-    motion = DenseMotion(problem.model.dynamics, control, problem.q0,
-                         max_step=problem.T / 400)
+    takes states of shape (n, K) and controls of shape (K, m) and returns K values;
+    ``motion``: the control's dense_motion, if the caller has it already."""
+    motion = motion or dense_motion(problem, control)
     t = np.linspace(0.0, problem.T, samples)
     values = g(motion(t), control(t))
     k = int(np.argmin(values))
@@ -71,12 +75,17 @@ def test_a_planner_that_passes_passes_the_independent_check_too():
 
 
 def test_a_violation_between_rk4_sub_steps_is_found():
-    """Item 2: the constrained SRC task solved by ipopt with no back-off enters the keep-out
-    circle between its RK4 sub-steps (0.2 reported +1.5e-13 there); the verification finds
-    the depth and the time that scipy finds.  On N = 40 (the file's N = 100 costs 4x more;
-    it goes in by 1.9e-5 there, by 1.2e-4 here)."""
-    problem = load_problem(ROOT / "problems" / "src_constrained.yaml")
-    r = solve(problem, "ipopt", {"constraint_margin": 0, "N": 40})
+    """Item 2: the constrained SRC task solved by ipopt with no back-off meets the keep-out
+    circle at its nodes and RK4 sub-steps but enters it between them (0.2 reported +1.5e-13
+    there); the verification finds the depth and the time that scipy finds.  The task with
+    its joint limit and keep-out circle, without the actuator limits (with them ipopt needs
+    542 iterations, 4.2 s; without, 77, 0.7 s), on N = 40 (it goes in by 4.2e-3 at
+    t = 17.56, half-way between two sub-steps)."""
+    data = yaml.safe_load((ROOT / "problems" / "src_constrained.yaml").read_text())
+    data["constraints"].pop("controls")
+    problem = problem_from_dict(data, base_dir=ROOT / "problems")
+    N, M = 40, 4
+    r = solve(problem, "ipopt", {"constraint_margin": 0, "N": N, "M": M})
     assert r.status is Status.NOT_VERIFIED
     found = {m["constraint"]: m for m in r.verification.margins}["keep_out"]
     model = problem.model
@@ -87,10 +96,14 @@ def test_a_violation_between_rk4_sub_steps_is_found():
         out = xy.map(q.shape[1])(q=q)
         x, y = np.array(out["x_e"]).ravel(), np.array(out["y_e"]).ravel()
         return (x - cx) ** 2 + (y - cy) ** 2 - rad ** 2
-    value, when = oracle_minimum(problem, r.control, g)
+    motion = dense_motion(problem, r.control)
+    value, when = oracle_minimum(problem, r.control, g, motion=motion)
     assert value < -1e-5
     assert found["margin"] == pytest.approx(value, rel=1e-4)
     assert found["time"] == pytest.approx(when, abs=1e-3)
+    # met where ipopt imposed it: at the nodes and sub-steps, by the same oracle
+    grid = np.linspace(0.0, problem.T, N * M + 1)
+    assert g(motion(grid), r.control(grid)).min() >= -problem.constraints.tolerance
 
 
 def test_control_bounds_hold_on_the_whole_polynomial():
@@ -126,11 +139,11 @@ def test_a_goal_out_of_reach_of_the_control_bounds_says_so():
 
 
 def test_same_input_same_plan_for_every_planner():
-    """Item 4: two runs give the same plan to the last bit."""
+    """Item 4: two runs give the same plan to the last bit (the plan: no yardstick)."""
     problem = problem_from_dict(dict(UNICYCLE_KEEP_OUT))
     for name in ("ipopt", "lji", "lji_energy"):
         settings = {"N": 10} if name == "ipopt" else {"N": 10, "verbose": False, "max_iter": 30}
-        a, b = solve(problem, name, settings), solve(problem, name, settings)
+        a, b = (solve(problem, name, settings, yardstick=False) for _ in range(2))
         assert a.status == b.status and a.iterations == b.iterations, name
         if a.control is not None:
             assert np.array_equal(a.control.params, b.control.params), name
@@ -164,7 +177,7 @@ def test_lji_energy_descends_under_constraints():
             "initial_control": {"fourier": {"constant": [0.06, 0.0], "sines": [[0.0], [0.1]]}},
             "constraints": {"states": {"delta": [-0.4, 0.4]}}}
     problem = problem_from_dict(data)
-    plain = solve(problem, "lji", {"N": 20, "verbose": False})
+    plain = solve(problem, "lji", {"N": 20, "verbose": False}, yardstick=False)
     energy = solve(problem, "lji_energy", {"N": 20, "verbose": False})
     best = solve(problem, "ipopt", {"N": 80})
     assert plain.success and energy.success and best.success
@@ -174,10 +187,11 @@ def test_lji_energy_descends_under_constraints():
 
 
 def test_every_plan_has_a_yardstick():
-    """Item 7: the sinusoid's verified plan of a base rotation by 3 pi / 4 spends hundreds of
-    times the minimum; a yardstick that needs no second planner says so."""
+    """Item 7: the sinusoid's verified plan of a base rotation by pi / 2 spends hundreds of
+    times the minimum (430x); a yardstick that needs no second planner says so (by 3 pi / 4,
+    490x, its coarse run takes 1.6 s against 0.5 s)."""
     data = {"model": {"name": "src_manipulator", "parameters": {"p": 0.02}}, "horizon": 20,
-            "start": [0, 0, "pi/8"], "goal": ["-3*pi/4", 0, "pi/8"]}
+            "start": [0, 0, "pi/8"], "goal": ["-pi/2", 0, "pi/8"]}
     problem = problem_from_dict(data)
     r = solve(problem, "sinusoid")
     assert r.success and r.yardstick is not None
@@ -194,10 +208,10 @@ def test_a_plan_near_the_models_singular_set_is_warned():
     warned; 0.2 said nothing."""
     problem = problem_from_dict({"model": {"name": "kinematic_car"}, "horizon": 10,
                                  "start": [0, 0, 0, 0], "goal": [1, 0, 0, 1.565]})
-    r = solve(problem, "lji", {"verbose": False})
+    r = solve(problem, "lji", {"verbose": False}, yardstick=False)   # not about the energy
     assert r.success
     assert any("not defined (it needs cos(delta) != 0)" in w for w in r.warnings)
     calm = solve(problem_from_dict({"model": {"name": "kinematic_car"}, "horizon": 10,
                                     "start": [0, 0, 0, 0], "goal": [1, 0, 0, 0.5]}), "lji",
-                 {"verbose": False})
+                 {"verbose": False}, yardstick=False)
     assert calm.success and not any("not defined" in w for w in calm.warnings)
