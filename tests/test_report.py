@@ -82,13 +82,19 @@ def test_metrics_are_integrals_of_the_verified_trajectory(results, src_paper):
 def report(tmp_path_factory):
     """``nhplan compare`` of the paper's task by two iterative planners and the closed form,
     ipopt on a grid too coarse to verify (4 intervals, one RK4 step each): every kind of
-    row, a failure among them.  Written once, only read by the tests."""
+    row, a failure among them.  Written once, only read by the tests.  Every figure, in PNG
+    only (the command line's formats, which reach compare.write: the SVGs, a third of the
+    figures' time, are test_solve_plot_writes_figures')."""
+    import workbench.cli as cli
     folder = tmp_path_factory.mktemp("compare")
     path = folder / "problem.yaml"
     path.write_text(paper_text().replace(f"settings: {ROOT / 'configs'}/ipopt.yaml",
                                          "settings: {N: 4, M: 1}"))
     out = folder / "report"
-    code = main(["compare", str(path), "--solvers", "ipopt,lji,sinusoid", "--out", str(out)])
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(cli, "_formats", lambda args: ("png",))
+        code = main(["compare", str(path), "--solvers", "ipopt,lji,sinusoid", "--out",
+                     str(out)])
     return out, code
 
 
@@ -119,7 +125,7 @@ def test_compare_report_matches_the_result_files(report):
     assert "nhplan compare" in html and "nhplan compare" in md
     for stem in ("path", "energy_history", "homotopy_error"):
         assert (out / "figures" / f"{stem}.png").stat().st_size > 10000
-        assert (out / "figures" / f"{stem}.svg").exists()
+        assert not (out / "figures" / f"{stem}.svg").exists()     # the formats it was given
 
 
 def test_failures_do_not_stop_the_report(report):
@@ -143,6 +149,8 @@ def test_a_planner_that_does_not_apply_gets_a_row():
 
 def test_solve_plot_writes_figures(tmp_path, capsys, monkeypatch):
     from _t2_reports import fewer_figures
+    import workbench.cli as cli
+    assert cli._formats(cli.parser().parse_args(["compare", "x.yaml"])) == ("png", "svg")
     fewer_figures(monkeypatch, "path", formats=("png", "svg"))   # all of them: report below
     assert main(["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out", str(tmp_path),
                  "--plot", "--quiet"]) == 0
