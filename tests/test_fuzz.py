@@ -7,6 +7,9 @@ within the time limit, without writing outside --out, and a sweep refused leaves
 database as it was."""
 
 import sqlite3
+from dataclasses import replace
+
+import pytest
 
 from conftest import ROOT
 from workbench.cli import main
@@ -15,12 +18,21 @@ from workbench.study import fuzzing
 NEW_KINDS = {"database": 4, "urdf": 2, "sweep": 1, "cli": 2}
 
 
-def test_a_seeded_fuzz_run_finds_no_defect():
+@pytest.fixture(scope="module")
+def corpus():
+    """The corpus without the spatial problems, loaded once for the module (a load plans
+    the paper's task for its result file and writes a run database: 0.7 s); the tests only
+    read it (a case copies the files it changes)."""
+    return fuzzing.Corpus.load(ROOT, skip=("spatial",))
+
+
+def test_a_seeded_fuzz_run_finds_no_defect(corpus):
     """60 in-process cases and 2 processes (the other test runs 2 more), every kind of case
     among them (this test ran 240 and 8 before, then 60 and 4; long runs are ``nhplan
     bench-fuzz``, over the spatial and hard problems too: their valid mutants take seconds
     to minutes to plan, a third of this run's time with the hard ones in it)."""
-    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial", "hard"))
+    hard = ROOT / "problems" / "hard"                   # Corpus.load(skip=("spatial", "hard"))
+    corpus = replace(corpus, problems=[p for p in corpus.problems if hard not in p.parents])
     # 300 s a case: the slowest valid ones (ipopt from a wild start, restarting from the
     # constrained LJI) take about 120 s on a busy 2-core machine
     outcomes = fuzzing.run(corpus, cases=60, seed=2026, jobs=2, cli_cases=2, time_limit=300,
@@ -35,17 +47,15 @@ def test_a_seeded_fuzz_run_finds_no_defect():
     assert counts.get("verified", 0) >= 3              # some still valid, solved and verified
 
 
-def test_the_mutator_is_reproducible():
-    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
+def test_the_mutator_is_reproducible(corpus):
     a, b = fuzzing.make_case(corpus, 5, 17), fuzzing.make_case(corpus, 5, 17)
     assert a.files == b.files and a.argv == b.argv and a.mutations == b.mutations
     assert fuzzing.make_case(corpus, 5, 18).files != a.files
 
 
-def test_the_judge_catches_each_kind_of_defect(tmp_path):
+def test_the_judge_catches_each_kind_of_defect(corpus, tmp_path):
     """The harness must be able to fail: a traceback, a hang, a write outside --out, a
     multi-line error and an unverified exit 0 are each reported."""
-    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
     case = fuzzing.make_case(corpus, 0, 0)
     judge = lambda rc, err="", folder=tmp_path, before=None: fuzzing._judge(  # noqa: E731
         case, rc, "", err, 1.0, folder, fuzzing._snapshot(folder) if before is None else before)
@@ -59,14 +69,13 @@ def test_the_judge_catches_each_kind_of_defect(tmp_path):
     assert "wrote outside --out" in judge(2, "nhplan: error: x", before={}).defect
 
 
-def test_run_databases_urdf_sweep_files_and_arguments_find_no_defect():
+def test_run_databases_urdf_sweep_files_and_arguments_find_no_defect(corpus):
     """Issue 26: run databases of every shape (another schema, triggers, zeroed and truncated
     pages, flipped bytes, control JSON that is NULL, a blob, invalid, 10,000 deep or NaN,
     ids like #², # 1, #, #10^30) as warm starts, for sweep-report and appended to by sweep;
     URDF that is no tree or has NaN, 4-component or huge numbers, or 1100 links; sweep files;
     --db, --out, --scheduler, --workers, --control and names that cannot work.  40 cases
     and 2 processes (100 and 2 before), every kind and every use of a database among them."""
-    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
     outcomes = fuzzing.run(corpus, cases=40, seed=2626, jobs=2, cli_cases=2, time_limit=300,
                            main=main, kinds=NEW_KINDS)
     found = fuzzing.summary(outcomes)
@@ -79,16 +88,14 @@ def test_run_databases_urdf_sweep_files_and_arguments_find_no_defect():
     assert found["counts"].get("clean_error", 0) > 24
 
 
-def test_the_database_and_urdf_mutators_are_reproducible():
-    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
+def test_the_database_and_urdf_mutators_are_reproducible(corpus):
     for kind in ("database", "urdf", "sweep", "cli"):
         a = fuzzing.make_case(corpus, 9, 3, {kind: 1})
         b = fuzzing.make_case(corpus, 9, 3, {kind: 1})
         assert a.files == b.files and a.argv == b.argv and a.kind == kind
 
 
-def test_the_judge_catches_a_refused_sweep_that_changed_its_database(tmp_path):
-    corpus = fuzzing.Corpus.load(ROOT, skip=("spatial",))
+def test_the_judge_catches_a_refused_sweep_that_changed_its_database(corpus, tmp_path):
     case = fuzzing.make_case(corpus, 0, 1, {"sweep": 1})
     (tmp_path / "out").mkdir()
     db = tmp_path / "out" / "runs.sqlite"
