@@ -42,14 +42,18 @@ def opti_minimum_energy(pb, N: int, M: int = 4):
 
 def test_the_issues_base_rotation_is_solved_like_a_plain_opti_script():
     """Base rotation by -pi from u = 0: 0.1 stopped at its own 200-iteration cap.  With
-    IPOPT's own limits it is solved (1104 iterations measured on N = 60, the smallest grid whose
-    plan passes the verification at the file's tolerance), at the minimum that a plain Opti
-    script from a zero guess finds (63.09 both; on the issue's N = 200, 4x the time, the
-    script finds a neighbouring local minimum, 62.90 against 63.37: the NLP is not
-    convex).  Expanded to SX: the same iterations and minimum in 30 % less time."""
+    IPOPT's own limits (no max_iter of ours) it is solved, at the minimum that a plain Opti
+    script of the same transcription from a zero guess finds: on N = 30 intervals of 8 RK4
+    steps, 121 iterations, 63.690 both, 1 s for the two (N = 60, M = 4: 1104 iterations,
+    63.086 both, 6.5 s; N = 30, M = 4 ends in another local minimum, 79.5, that does not
+    verify: the NLP is not convex; on the issue's N = 200 the script finds a neighbouring
+    one, 62.90 against 63.37).  Expanded to SX: the same iterations and minimum in 30 %
+    less time."""
+    from workbench.planners.ipopt import DEFAULT_IPOPT_OPTIONS
     pb = load_problem(HARD / "base_rotation_minus_pi.yaml")
-    ours = solve(pb, solver="ipopt", settings={"N": 60, "expand": True})
-    reference = opti_minimum_energy(pb, 60)
+    ours = solve(pb, solver="ipopt", settings={"N": 30, "M": 8, "expand": True})
+    assert "max_iter" not in {**DEFAULT_IPOPT_OPTIONS, **ours.settings["ipopt"]}
+    reference = opti_minimum_energy(pb, 30, M=8)
     assert reference is not None and ours.success, ours.message
     assert ours.energy == pytest.approx(reference, rel=0.01)
 
