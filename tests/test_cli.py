@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import pytest
 
+from _t2_reports import fewer_figures
 from conftest import ROOT, SRC_PAPER, paper_text
 from helpers import run_here
 from workbench.cli import main
@@ -142,10 +143,10 @@ def test_version(capsys):
 
 
 def test_compare_clears_what_an_earlier_report_left(tmp_path, capsys, monkeypatch):
-    """On the chained form (three figures a report, against the SRC's five: the figures are
-    most of a report's time, and what is cleared does not depend on them)."""
-    import workbench.cli as cli
-    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))   # SVG: tests/test_report.py
+    """On the chained form, one figure a report, as PNG (the figures are most of a report's
+    time, and what is cleared does not depend on how many there are; what they show and the
+    SVGs: tests/test_report.py)."""
+    fewer_figures(monkeypatch, "states")
     out, problem = tmp_path / "report", ROOT / "problems" / "library" / "chained_3.yaml"
     assert main(["compare", str(problem), "--solvers", "ipopt,sinusoid", "--out", str(out)]) == 0
     assert (out / "sinusoid" / "result.json").exists() and (out / "ipopt" / "result.json").exists()

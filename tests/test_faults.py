@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 
+from _t2_reports import fewer_figures
 from conftest import ROOT, SRC_PAPER
 from helpers import run_here
 from workbench.cli import main
@@ -30,9 +31,11 @@ def _nhplan(*setup: str) -> list[str]:
 
 
 FEW_FRAMES = _nhplan("from workbench.report import animation",
-                     "animation.FRAMES = min(animation.FRAMES, 4)")
-"""``nhplan`` with GIFs of 4 frames instead of 60 (the frames are most of the time of
---animate; how many there are does not change how the GIF is written)."""
+                     "animation.FRAMES = min(animation.FRAMES, 4)",
+                     "animation.SNAPSHOTS = min(animation.SNAPSHOTS, 2)")
+"""``nhplan`` with GIFs of 4 frames instead of 60 and filmstrips of 2 snapshots instead of 6
+(the frames are most of the time of --animate; how many there are does not change how the
+files are written)."""
 PNG_ONLY = _nhplan("import workbench.cli as cli", "assert callable(cli._formats)",
                    "cli._formats = lambda args: ('png',)")
 """``nhplan`` writing the figures as PNG only, not also as SVG (a third of a report's time;
@@ -98,7 +101,8 @@ def test_kill_9_during_solve_out_leaves_complete_files_or_none(tmp_path, capsys,
             data = json.loads((out / "result.json").read_text())
             assert all((out / f).is_file() for f in data["files"])
     from workbench.report import animation
-    monkeypatch.setattr(animation, "FRAMES", 4)
+    monkeypatch.setattr(animation, "FRAMES", 4)                   # as FEW_FRAMES
+    monkeypatch.setattr(animation, "SNAPSHOTS", 2)
     assert main(argv) == 0, capsys.readouterr().err          # the next run completes
     data = json.loads((out / "result.json").read_text())
     assert "trajectories.csv" in data["files"] and any(f.endswith(".gif") for f in data["files"])
@@ -115,9 +119,9 @@ def test_kill_9_during_compare_out_leaves_the_old_report_or_the_new(tmp_path, ca
                                                                     monkeypatch):
     """A report exists (sinusoid); compare --out is killed while it writes the figures of
     the next (ipopt and sinusoid) in its staging folder: the folder holds the old report,
-    whole; the next run replaces it and removes the killed run's staging folder."""
-    import workbench.cli as cli
-    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))         # as PNG_ONLY
+    whole; the next run replaces it and removes the killed run's staging folder.  The
+    reports here: one figure (the killed one: all three, to be killed among them)."""
+    fewer_figures(monkeypatch, "states")                              # PNG, as PNG_ONLY
     out = tmp_path / "report"
     assert main(["compare", str(CHAINED), "--solvers", "sinusoid", "--out", str(out)]) == 0
     old = _listed(out)
