@@ -13,6 +13,7 @@ import pytest
 
 from _t1_dask import local_cluster
 from conftest import ROOT
+from helpers import run_here
 from workbench.cli import main
 from workbench.inputs.errors import InputError
 from workbench import problem_from_dict
@@ -151,11 +152,12 @@ def _count_rows(db) -> int:
         return 0
 
 
-def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
+def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path, capsys):
     """Killed when the database holds 2 of its 16 rows (the first process, its schema just
     written), then 7 (a resumed process; closed-form and IPOPT runs of tens of milliseconds
     on the chained form): every row seen before the kill is there, whole, and the resumed
-    sweep runs only the rest and gives the rows of a sweep never killed."""
+    sweep (here, in this process: what it resumes from is the killed processes' database)
+    runs only the rest and gives the rows of a sweep never killed."""
     path = random8(tmp_path, samples=8, planners="[sinusoid, {name: ipopt, settings: {N: 20}}]")
     db = tmp_path / "runs.sqlite"
     cmd = [sys.executable, "-m", "workbench", "sweep", str(path), "--db", str(db),
@@ -175,7 +177,7 @@ def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path):
             orphans = conn.execute("SELECT count(*) FROM controls WHERE run_id NOT IN "
                                    "(SELECT id FROM runs)").fetchone()[0]
             assert orphans == 0
-    done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    done = run_here(capsys, *cmd[3:])
     assert done.returncode == 0, done.stderr
     assert f"{n} already in {db}, {16 - n} to run" in done.stdout      # only what was lost
     resumed = _rows(db)
@@ -220,7 +222,8 @@ planners: [sinusoid]
 def test_reused_builds_give_the_plans_of_fresh_builds(src_paper):
     """A built planner reused on another goal (after a grid refinement on the first: the
     LJI's grid goes from 25 to 50 intervals there) must give exactly what a fresh planner
-    gives."""
+    gives.  Without the energy yardstick (a coarse IPOPT run after each verified LJI plan,
+    half this test's time; the plans do not depend on it)."""
     cache, refined = BuildCache(), False
     base = inline_settings(src_paper)
     goals = ([-0.4, 0.3, 1.7], [-0.3, 0.5, 1.6], [-0.2, 0.7, 1.4])
@@ -228,8 +231,8 @@ def test_reused_builds_give_the_plans_of_fresh_builds(src_paper):
                            ("lji_energy", {"N": 25, "verbose": False})):
         for goal in goals:
             pb = problem_from_dict({**base, "goal": goal}, src_paper.base_dir)
-            reused = solve(pb, name, settings, cache=cache)
-            fresh = solve(pb, name, settings)
+            reused = solve(pb, name, settings, cache=cache, yardstick=False)
+            fresh = solve(pb, name, settings, yardstick=False)
             assert reused.status == fresh.status and reused.iterations == fresh.iterations
             assert reused.energy == pytest.approx(fresh.energy, rel=1e-12, abs=1e-14)
             assert reused.extra.get("grids") == fresh.extra.get("grids")
