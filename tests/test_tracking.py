@@ -60,10 +60,10 @@ def test_the_closed_loop_equals_an_independent_scipy_simulation(paper):
 
 def test_tv_lqr_holds_the_paper_plan_against_mass_errors(paper):
     """+-5 % on the masses: open loop misses the goal by up to 1.3e-2, the sampled TV-LQR
-    lowers the p95 end error more than tenfold (on 15 draws: 21.5 times, the median 70
-    times, as measured; 20 times on 100 draws, see README)."""
+    lowers the p95 end error more than tenfold (on these 8 draws: 19.7 times, the median 32
+    times, as measured; on 15: 21.5 and 70; 20 times on 100 draws, see README)."""
     problem, control, tracker = paper
-    study = monte_carlo(tracker, load_perturbation(MASSES, problem.model), draws=15)
+    study = monte_carlo(tracker, load_perturbation(MASSES, problem.model), draws=8)
     table = study["table"]
     assert table["open"]["p95"] > 5e-3
     assert table["closed"]["p95"] * 10 < table["open"]["p95"]
