@@ -141,12 +141,16 @@ def test_the_robot_panel_is_3d_and_draws_the_kinematics(result):
         t.get_text() for t in ax.get_legend().get_texts()}
 
 
-def test_the_filmstrip_and_the_gif_are_3d(result):
+def test_the_filmstrip_and_the_gif_are_3d(result, monkeypatch):
     """Every snapshot of the filmstrip draws the robot (black) at its instant: the chain's
-    end is the end effector there and the box's edges are where the base is; the GIF has
-    its frames and size."""
+    end is the end effector there and the box's edges are where the base is (the figure
+    that filmstrip() renders, kept); the GIF has its frames and size."""
     model = result.problem.model
-    fig = animation.filmstrip_figure(result, count=3)
+    drawn, draw = [], animation.filmstrip_figure
+    monkeypatch.setattr(animation, "filmstrip_figure",
+                        lambda *args, **kw: drawn.append(draw(*args, **kw)) or drawn[-1])
+    png = Image.open(io.BytesIO(animation.filmstrip(result, count=3)))
+    fig, = drawn
     shots = animation.frames(result, 3)
     axes = [a for a in fig.axes if a.name == "3d"]
     assert len(axes) == 3
@@ -159,10 +163,9 @@ def test_the_filmstrip_and_the_gif_are_3d(result):
         for a, b in _box_edges(model, shot["q"], (1, 1, 1)):
             assert _has_segment(black, a, b)
         np.testing.assert_allclose(shot["trace"][:, -1], tip, atol=1e-9)
-    png = Image.open(io.BytesIO(animation.filmstrip(result, count=3)))
     assert png.format == "PNG" and 800 < png.width < 3000 and 300 < png.height < 2000
-    gif = Image.open(io.BytesIO(animation.gif(result, count=3, size=(320, 240))))
-    assert gif.format == "GIF" and gif.n_frames == 3 and gif.size == (320, 240)
+    gif = Image.open(io.BytesIO(animation.gif(result, count=2, size=(320, 240))))
+    assert gif.format == "GIF" and gif.n_frames == 2 and gif.size == (320, 240)
 
 
 def test_the_attitude_plot_is_the_rotation_from_the_start(result):
