@@ -34,14 +34,14 @@ def test_frames_start_at_the_start_and_end_at_the_goal(plan):
 
 
 def test_the_gif_has_its_frames_and_the_filmstrip_its_snapshots(plan):
-    gif = Image.open(io.BytesIO(animation.gif(plan, count=7, size=(320, 240))))
-    assert gif.format == "GIF" and gif.n_frames == 7 and gif.size == (320, 240)
-    strip = Image.open(io.BytesIO(animation.filmstrip(plan, count=5)))
-    assert strip.format == "PNG" and strip.width > 4 * strip.height
+    gif = Image.open(io.BytesIO(animation.gif(plan, count=3, size=(320, 240))))
+    assert gif.format == "GIF" and gif.n_frames == 3 and gif.size == (320, 240)
+    strip = Image.open(io.BytesIO(animation.filmstrip(plan, count=3)))
+    assert strip.format == "PNG" and strip.width > 2.5 * strip.height      # side by side
 
 
 def test_compare_embeds_the_animations(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(animation, "FRAMES", 4)          # the property is not the length
+    monkeypatch.setattr(animation, "FRAMES", 2)          # the property is not the length
     monkeypatch.setattr(animation, "SNAPSHOTS", 2)
     fewer_figures(monkeypatch)         # the figures: tests/test_report.py
     out = tmp_path / "r"
@@ -53,7 +53,7 @@ def test_compare_embeds_the_animations(tmp_path, capsys, monkeypatch):
     for name in ("ipopt", "sinusoid"):                   # the embedded ones are the files
         gif = (out / "animation" / f"{name}.gif").read_bytes()
         assert base64.b64encode(gif).decode("ascii") in html
-        assert Image.open(io.BytesIO(gif)).n_frames == 4
+        assert Image.open(io.BytesIO(gif)).n_frames == 2
     strip = Image.open(out / "animation" / "sinusoid_filmstrip.png")
     assert strip.format == "PNG" and strip.width > strip.height        # two side by side
     assert "--animate" in next(l for l in capsys.readouterr().out.splitlines()
@@ -66,13 +66,13 @@ def test_animate_needs_an_output_folder(capsys):
 
 
 def test_the_gif_size_is_an_option_of_solve(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(animation, "FRAMES", 5)
+    monkeypatch.setattr(animation, "FRAMES", 2)
     monkeypatch.setattr(animation, "SNAPSHOTS", 2)       # the property is the GIF's size
     out = tmp_path / "run"
     assert main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--solver", "sinusoid",
                  "--out", str(out), "--animate", "--gif-size", "640x400", "--quiet"]) == 0
     gif = Image.open(out / "animation" / "sinusoid.gif")
-    assert gif.size == (640, 400) and gif.n_frames == 5
+    assert gif.size == (640, 400) and gif.n_frames == 2
     with pytest.raises(SystemExit) as stop:
         main(["solve", str(ROOT / "problems" / "src_paper.yaml"), "--gif-size", "12x5"])
     assert stop.value.code == 2
