@@ -20,6 +20,16 @@ def paper_text() -> str:
     return SRC_PAPER.read_text().replace("../configs/", f"{ROOT / 'configs'}/")
 
 
+@pytest.fixture(autouse=True)
+def _close_figures():
+    """Every figure a test drew closed after it (pyplot keeps them: memory, and its warning
+    past 20 open figures)."""
+    yield
+    import sys
+    if "matplotlib.pyplot" in sys.modules:
+        sys.modules["matplotlib.pyplot"].close("all")
+
+
 @pytest.fixture(scope="session")
 def src_paper():
     from workbench import load_problem
