@@ -658,6 +658,7 @@ class _Running:
             self.proc = subprocess.Popen([sys.executable, "-m", "workbench", *case.argv],
                                          cwd=self.folder, stdout=self.out, stderr=self.err,
                                          preexec_fn=_limit_memory)
+            self.events = [_exit_event(self.proc.pid)]
         else:
             ctx = get_context("fork")
             self.conn, send = ctx.Pipe(duplex=False)
@@ -665,6 +666,7 @@ class _Running:
                                     daemon=True)
             self.proc.start()
             send.close()
+            self.events = [self.conn, self.proc.sentinel]
 
     def done(self) -> bool:
         if time.perf_counter() > self.deadline:
@@ -683,6 +685,8 @@ class _Running:
                 self.out.seek(0), self.err.seek(0)
                 stdout, stderr = self.out.read()[-20000:], self.err.read()[-20000:]
                 self.out.close(), self.err.close(), self.logs.cleanup()
+                if self.events[0] is not None:
+                    os.close(self.events[0])
             else:
                 if self.conn.poll():
                     try:
@@ -698,6 +702,31 @@ class _Running:
             return _judge(self.case, rc, stdout, stderr, seconds, self.folder, self.before)
         finally:
             shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def _exit_event(pid: int) -> int | None:
+    """A file descriptor that becomes readable when process ``pid`` ends (a pidfd, Linux),
+    or None where the platform has none (the case is then polled)."""
+    try:
+        return os.pidfd_open(pid)
+    except (AttributeError, OSError):
+        return None
+
+
+POLL = 0.005
+"""Seconds between looks at a case that gives no event to wait on (a real process where
+there is no pidfd)."""
+
+
+def _wait_for_any(running: list) -> None:
+    """Sleep until a case in flight may have ended (its pipe or its process's end, waited
+    on as events) or its time limit passes."""
+    from multiprocessing.connection import wait
+    events = [e for r in running for e in r.events]
+    timeout = max(0.0, min(r.deadline for r in running) - time.perf_counter())
+    if None in events:
+        events, timeout = [e for e in events if e is not None], min(timeout, POLL)
+    wait(events, timeout)
 
 
 def _judge(case, rc, stdout, stderr, seconds, folder, before) -> Outcome:
@@ -826,7 +855,7 @@ def run(corpus: Corpus, cases: int, seed: int = 0, jobs: int = 2, cli_cases: int
             running.append(_Running(case, cli, time_limit, main))
         finished = [r for r in running if r.done()]
         if not finished:
-            time.sleep(0.005)
+            _wait_for_any(running)
             continue
         for r in finished:
             running.remove(r)
