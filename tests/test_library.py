@@ -25,11 +25,13 @@ def test_every_library_model_has_a_problem_file():
 @pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.stem)
 def test_library_problem_is_planned_and_verified(path):
     """ipopt on 40 intervals: its default 100 costs three_link 3x the time (exact Hessian,
-    50 iterations) and every file verifies on 40."""
+    50 iterations) and every file verifies on 40.  No energy yardstick (a coarse ipopt run
+    after every plan of the other planners: half of the LJI's time on three_link)."""
     pb = load_problem(path)
     planners = ["ipopt", "lji"] + (["sinusoid"] if SinusoidPlanner.applies(pb) is None else [])
     for name in planners:
-        r = solve(pb, solver=name, settings={"N": 40} if name == "ipopt" else None)
+        r = solve(pb, solver=name, settings={"N": 40} if name == "ipopt" else None,
+                  yardstick=False)
         assert r.success, (name, r.status, r.message)
         assert r.endpoint_error <= pb.tolerance
 
@@ -137,8 +139,18 @@ def test_three_link_with_a_massless_third_link_is_the_src_arm():
             float(src.fields(q)[0][0]), rel=1e-12)
 
 
-@pytest.mark.parametrize("name", [n for n in library() if build_model(n).feedbacks])
+def _declaring_feedbacks() -> list[str]:
+    """The library models whose files declare feedbacks (only a model file can: the robots'
+    URDFs cannot), read from the files: building every model at collection took 4 s, the
+    spatial robots 3 of them, in every process that collects the suite."""
+    import yaml
+    return [name for name, path in library().items()
+            if path.suffix == ".yaml" and yaml.safe_load(path.read_text()).get("feedbacks")]
+
+
+@pytest.mark.parametrize("name", _declaring_feedbacks())
 def test_declared_feedbacks_are_proved(name):
+    assert build_model(name).feedbacks
     for eq in declared(build_model(name)):
         report = check_equivalence(eq, points=50)
         assert report.residual.verdict == "proved", report.line()
