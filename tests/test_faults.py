@@ -3,7 +3,8 @@ read-only filesystem, a write limit (as a full disk fails a write): never a torn
 half set of files, never a temporary file left, one line and a non-zero exit code.
 
 The kills land at points the test sees (a figure written, the animation, a figure in a
-report's staging folder), not after fixed sleeps."""
+report's staging folder), not after fixed sleeps; the killed runs are forked children of
+this process (tests/_t3_fork.py), the write limit a fresh interpreter's."""
 
 import json
 import resource
@@ -13,6 +14,7 @@ import sys
 import time
 
 from _t2_reports import fewer_figures
+from _t3_fork import Forked
 from conftest import ROOT, SRC_PAPER
 from helpers import run_here
 from workbench.cli import main
@@ -24,28 +26,26 @@ CHAINED = ROOT / "problems" / "library" / "chained_3.yaml"
 """Three figures a report, against the SRC's five (no path, no drawing)."""
 
 
-def _nhplan(*setup: str) -> list[str]:
-    """``nhplan`` in a fresh interpreter after the lines ``setup``."""
-    return [sys.executable, "-c", "\n".join(["import sys", *setup, "from workbench.cli import "
-                                             "main", "sys.exit(main(sys.argv[1:]))"])]
+def _fewer_frames(monkeypatch) -> None:
+    """GIFs of 4 frames instead of 60 and filmstrips of 2 snapshots instead of 6 (the frames
+    are most of the time of --animate; how many there are does not change how the files are
+    written)."""
+    from workbench.report import animation
+    monkeypatch.setattr(animation, "FRAMES", min(animation.FRAMES, 4))
+    monkeypatch.setattr(animation, "SNAPSHOTS", min(animation.SNAPSHOTS, 2))
 
 
-FEW_FRAMES = _nhplan("from workbench.report import animation",
-                     "animation.FRAMES = min(animation.FRAMES, 4)",
-                     "animation.SNAPSHOTS = min(animation.SNAPSHOTS, 2)")
-"""``nhplan`` with GIFs of 4 frames instead of 60 and filmstrips of 2 snapshots instead of 6
-(the frames are most of the time of --animate; how many there are does not change how the
-files are written)."""
-PNG_ONLY = _nhplan("import workbench.cli as cli", "assert callable(cli._formats)",
-                   "cli._formats = lambda args: ('png',)")
-"""``nhplan`` writing the figures as PNG only, not also as SVG (a third of a report's time;
-the formats do not change how the report's folder is staged and renamed)."""
+def _png_only(monkeypatch) -> None:
+    """The figures as PNG only, not also as SVG (a third of a report's time; the formats do
+    not change how the report's folder is staged and renamed)."""
+    import workbench.cli as cli
+    monkeypatch.setattr(cli, "_formats", lambda args: ("png",))
 
 
-def _kill_when(cmd, ready, cwd) -> int:
-    """Start ``cmd``, kill -9 it once ``ready()`` holds (polled every 5 ms); its exit code
-    (-9 if it was killed before it ended)."""
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=cwd)
+def _kill_when(argv, ready, cwd) -> int:
+    """Start ``nhplan ARGV`` (a forked child: tests/_t3_fork.py), kill -9 it once ``ready()``
+    holds (polled every 5 ms); its exit code (-9 if it was killed before it ended)."""
+    proc = Forked(argv, cwd)
     deadline = time.time() + 300
     while not ready() and proc.poll() is None and time.time() < deadline:
         time.sleep(0.005)
@@ -92,17 +92,15 @@ def test_kill_9_during_solve_out_leaves_complete_files_or_none(tmp_path, capsys,
     out = tmp_path / "out"
     argv = ["solve", str(UNICYCLE), "--solver", "sinusoid", "--out", str(out), "--animate",
             "--quiet"]
+    _fewer_frames(monkeypatch)
     for flags, ready in ((["--plot"], _has(out, "figures/*.png")),      # during the figures,
                          ([], _has(out, "animation/*.gif"))):           # the animation
-        code = _kill_when(FEW_FRAMES + argv + flags, ready, tmp_path)
+        code = _kill_when(argv + flags, ready, tmp_path)
         assert code == -signal.SIGKILL, code                         # killed in the middle
         _files_whole(out)
         if (out / "result.json").exists():                 # complete, with all it lists
             data = json.loads((out / "result.json").read_text())
             assert all((out / f).is_file() for f in data["files"])
-    from workbench.report import animation
-    monkeypatch.setattr(animation, "FRAMES", 4)                   # as FEW_FRAMES
-    monkeypatch.setattr(animation, "SNAPSHOTS", 2)
     assert main(argv) == 0, capsys.readouterr().err          # the next run completes
     data = json.loads((out / "result.json").read_text())
     assert "trajectories.csv" in data["files"] and any(f.endswith(".gif") for f in data["files"])
@@ -120,18 +118,21 @@ def test_kill_9_during_compare_out_leaves_the_old_report_or_the_new(tmp_path, ca
     """A report exists (sinusoid); compare --out is killed while it writes the figures of
     the next (ipopt and sinusoid) in its staging folder: the folder holds the old report,
     whole; the next run replaces it and removes the killed run's staging folder.  The
-    reports here: one figure (the killed one: all three, to be killed among them)."""
-    fewer_figures(monkeypatch, "states")                              # PNG, as PNG_ONLY
+    reports in this process: one figure (the killed run: all three, PNG, to be killed
+    among them)."""
+    _png_only(monkeypatch)
     out = tmp_path / "report"
-    assert main(["compare", str(CHAINED), "--solvers", "sinusoid", "--out", str(out)]) == 0
+    with monkeypatch.context() as one:
+        fewer_figures(one, "states")
+        assert main(["compare", str(CHAINED), "--solvers", "sinusoid", "--out", str(out)]) == 0
     old = _listed(out)
     argv = ["compare", str(CHAINED), "--solvers", "ipopt,sinusoid", "--out", str(out)]
-    code = _kill_when(PNG_ONLY + argv, _has(tmp_path, ".report.partial-*/figures/*.png"),
-                      tmp_path)
+    code = _kill_when(argv, _has(tmp_path, ".report.partial-*/figures/*.png"), tmp_path)
     assert code == -signal.SIGKILL, code                       # killed in the middle
     assert _listed(out) == old and all((out / f).is_file() for f in old)     # the old, whole
     _files_whole(out)
     assert _temporaries(out)                                   # the killed run's staging
+    fewer_figures(monkeypatch, "states")
     assert main(argv) == 0, capsys.readouterr().err
     assert "ipopt/result.json" in _listed(out)
     assert _temporaries(out) == []                  # the killed run's staging folder gone
