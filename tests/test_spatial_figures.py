@@ -198,7 +198,7 @@ def test_compare_writes_the_attitude_and_the_3d_robot_for_spatial_models_only(
         image = Image.open(tmp_path / "r" / "figures" / f"{stem}.png")
         assert image.width > 500 and image.height > 400
     assert "attitude.png" in (tmp_path / "r" / "report.md").read_text()
-    planar = plots.figures([_simulated(src_paper, 0.05)])
+    planar = plots.figures([_simulated(src_paper, 0.05)], only={"attitude", "robot"})
     assert "attitude" not in planar and planar["robot"].axes[0].name == "rectilinear"
 
 
