@@ -4,14 +4,13 @@ Dask LocalCluster on loopback), warm starts from a database and the sweep report
 import os
 import signal
 import sqlite3
-import subprocess
-import sys
 import time
 
 import numpy as np
 import pytest
 
 from _t1_dask import local_cluster
+from _t3_fork import Forked
 from conftest import ROOT
 from helpers import run_here
 from workbench.cli import main
@@ -157,14 +156,13 @@ def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path, capsys):
     written), then 7 (a resumed process; closed-form and IPOPT runs of tens of milliseconds
     on the chained form): every row seen before the kill is there, whole, and the resumed
     sweep (here, in this process: what it resumes from is the killed processes' database)
-    runs only the rest and gives the rows of a sweep never killed."""
+    runs only the rest and gives the rows of a sweep never killed.  The killed processes are
+    forked children of this one (tests/_t3_fork.py)."""
     path = random8(tmp_path, samples=8, planners="[sinusoid, {name: ipopt, settings: {N: 20}}]")
     db = tmp_path / "runs.sqlite"
-    cmd = [sys.executable, "-m", "workbench", "sweep", str(path), "--db", str(db),
-           "--workers", "1", "--no-progress"]
+    argv = ["sweep", str(path), "--db", str(db), "--workers", "1", "--no-progress"]
     for wait_rows in (2, 7):
-        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                cwd=tmp_path)
+        proc = Forked(argv, tmp_path)
         deadline = time.time() + 120
         while _count_rows(db) < wait_rows and proc.poll() is None and time.time() < deadline:
             time.sleep(0.005)
@@ -177,7 +175,7 @@ def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path, capsys):
             orphans = conn.execute("SELECT count(*) FROM controls WHERE run_id NOT IN "
                                    "(SELECT id FROM runs)").fetchone()[0]
             assert orphans == 0
-    done = run_here(capsys, *cmd[3:])
+    done = run_here(capsys, *argv)
     assert done.returncode == 0, done.stderr
     assert f"{n} already in {db}, {16 - n} to run" in done.stdout      # only what was lost
     resumed = _rows(db)
