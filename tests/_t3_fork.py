@@ -7,14 +7,19 @@ began does not change how nhplan writes."""
 
 import os
 import sys
+import tempfile
+from types import SimpleNamespace
 
 
 class Forked:
-    """The command line's ``main(argv)`` run in a forked child, in the folder ``cwd``, its
-    output thrown away; like :class:`subprocess.Popen`: ``poll``, ``send_signal``, ``wait``
-    (the exit code, minus the signal for a killed child)."""
+    """The command line's ``main(argv)`` run in a forked child, in the folder ``cwd``, after
+    ``before()`` (in the child: e.g. a resource limit), its output written to the file
+    descriptors ``stdout`` and ``stderr`` (default: thrown away); like
+    :class:`subprocess.Popen`: ``poll``, ``send_signal``, ``wait`` (the exit code, minus the
+    signal for a killed child)."""
 
-    def __init__(self, argv: list[str], cwd):
+    def __init__(self, argv: list[str], cwd, before=None, stdout: int | None = None,
+                 stderr: int | None = None):
         sys.stdout.flush(), sys.stderr.flush()
         self.returncode = None
         self.pid = os.fork()
@@ -23,11 +28,16 @@ class Forked:
             try:
                 os.chdir(cwd)
                 null = os.open(os.devnull, os.O_WRONLY)
-                os.dup2(null, 1), os.dup2(null, 2)
-                sys.stdout = sys.stderr = open(os.devnull, "w")
+                os.dup2(null if stdout is None else stdout, 1)
+                os.dup2(null if stderr is None else stderr, 2)
+                sys.stdout = open(1, "w", closefd=False)
+                sys.stderr = open(2, "w", closefd=False)
+                if before is not None:
+                    before()
                 from workbench.cli import main
                 code = main(list(map(str, argv)))
             finally:
+                sys.stdout.flush(), sys.stderr.flush()
                 os._exit(code if isinstance(code, int) else 3)   # no clean-up of the parent's
 
     def _reaped(self, flags: int):
@@ -46,3 +56,12 @@ class Forked:
 
     def wait(self) -> int:
         return self._reaped(0)
+
+
+def run_forked(argv: list[str], cwd, before=None) -> SimpleNamespace:
+    """``nhplan ARGV`` to its end in a forked child (:class:`Forked`): its exit code, stdout
+    and stderr, as :func:`subprocess.run` reports them."""
+    with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
+        code = Forked(argv, cwd, before, out.fileno(), err.fileno()).wait()
+        out.seek(0), err.seek(0)
+        return SimpleNamespace(returncode=code, stdout=out.read(), stderr=err.read())

@@ -3,23 +3,20 @@ read-only filesystem, a write limit (as a full disk fails a write): never a torn
 half set of files, never a temporary file left, one line and a non-zero exit code.
 
 The kills land at points the test sees (a figure written, the animation, a figure in a
-report's staging folder), not after fixed sleeps; the killed runs are forked children of
-this process (tests/_t3_fork.py), the write limit a fresh interpreter's."""
+report's staging folder), not after fixed sleeps.  The killed runs and those under a write
+limit are forked children of this process (tests/_t3_fork.py)."""
 
 import json
 import resource
 import signal
-import subprocess
-import sys
 import time
 
 from _t2_reports import fewer_figures
-from _t3_fork import Forked
+from _t3_fork import Forked, run_forked
 from conftest import ROOT, SRC_PAPER
 from helpers import run_here
 from workbench.cli import main
 
-NHPLAN = [sys.executable, "-m", "workbench"]
 UNICYCLE = ROOT / "problems" / "library" / "unicycle.yaml"
 """A model with a drawing (figures and GIFs of the robot) cheaper to draw than the SRC's."""
 CHAINED = ROOT / "problems" / "library" / "chained_3.yaml"
@@ -166,17 +163,16 @@ def _limit_writes():
 
 
 def test_a_write_that_fails_half_way_leaves_nothing_half_written(tmp_path):
+    """In forked children (tests/_t3_fork.py), which the limit applies to alone."""
     out = tmp_path / "out"
-    done = subprocess.run(NHPLAN + ["solve", str(SRC_PAPER), "--solver", "sinusoid", "--out",
-                                    str(out), "--quiet"], capture_output=True, text=True,
-                          cwd=tmp_path, preexec_fn=_limit_writes)
+    done = run_forked(["solve", SRC_PAPER, "--solver", "sinusoid", "--out", out, "--quiet"],
+                      tmp_path, _limit_writes)
     _one_line_failure(done, "--out: cannot write", "trajectories.csv")
     assert "verified error" in done.stdout               # the solve ran; only the write failed
     assert not (out / "result.json").exists() and not (out / "trajectories.csv").exists()
     assert _temporaries(out) == []
     report = tmp_path / "report"
-    done = subprocess.run(NHPLAN + ["compare", str(SRC_PAPER), "--solvers", "sinusoid", "--out",
-                                    str(report)], capture_output=True, text=True, cwd=tmp_path,
-                          preexec_fn=_limit_writes)
+    done = run_forked(["compare", SRC_PAPER, "--solvers", "sinusoid", "--out", report],
+                      tmp_path, _limit_writes)
     _one_line_failure(done, "--out: cannot write")
     assert not report.exists() and _temporaries(report) == []
