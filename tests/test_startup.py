@@ -13,6 +13,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from conftest import SRC_PAPER
 
 HEAVY = ("sympy", "matplotlib", "scipy", "pandas", "dask", "distributed", "yourdfpy", "tqdm",
@@ -24,34 +26,52 @@ UNUSED_BY_AN_IPOPT_SOLVE = ("workbench.planners.sinusoid", "workbench.planners.p
 importlib.metadata's email parser (a result's versions come from the dist-info folders)."""
 
 
-def loaded_after(code: str, env: dict | None = None) -> dict:
-    """The modules (of HEAVY, UNUSED_BY_AN_IPOPT_SOLVE, numpy and casadi) a fresh interpreter
-    has loaded after ``code``, and what ``code`` printed last (one JSON value, or null)."""
-    probe = (f"{code}\nimport json, sys\n"
-             f"print(json.dumps(sorted(m for m in "
-             f"{(*HEAVY, *UNUSED_BY_AN_IPOPT_SOLVE, 'numpy', 'casadi')!r} "
-             f"if m in sys.modules)))")
+PRINT_LOADED = (f"import json, sys\nprint('loaded:', json.dumps(sorted(m for m in "
+                f"{(*HEAVY, *UNUSED_BY_AN_IPOPT_SOLVE, 'numpy', 'casadi')!r} "
+                f"if m in sys.modules)))")
+"""Code that prints the modules of HEAVY, UNUSED_BY_AN_IPOPT_SOLVE, numpy and casadi loaded."""
+
+
+def loaded_along(*steps: str) -> list[set]:
+    """The modules (of HEAVY, UNUSED_BY_AN_IPOPT_SOLVE, numpy and casadi) one fresh
+    interpreter has loaded after each of the pieces of code ``steps``, run in turn."""
+    probe = "\n".join(f"{code}\n{PRINT_LOADED}" for code in steps)
     run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                         env={**os.environ, **(env or {})}, cwd=SRC_PAPER.parents[1])
+                         env=os.environ, cwd=SRC_PAPER.parents[1])
     assert run.returncode == 0, run.stderr
-    return set(json.loads(run.stdout.splitlines()[-1]))
+    return [set(json.loads(line.removeprefix("loaded:"))) for line in run.stdout.splitlines()
+            if line.startswith("loaded:")]
+
+
+def loaded_after(code: str) -> set:
+    """The modules a fresh interpreter has loaded after ``code``."""
+    return loaded_along(code)[0]
 
 
 def test_the_command_line_module_imports_neither_numpy_nor_casadi():
-    assert loaded_after("import workbench.cli") == set()
-    assert loaded_after("import workbench") == set()
+    # one interpreter: workbench.cli imports the package first, so the second set is that
+    # of a fresh ``import workbench.cli``
+    assert loaded_along("import workbench", "import workbench.cli") == [set(), set()]
 
 
-def test_the_solve_path_imports_no_heavy_library():
-    loaded = loaded_after("import workbench.solve, workbench.results, workbench.planners")
-    assert loaded == {"numpy", "casadi"}
+@pytest.fixture(scope="module")
+def solve_process(tmp_path_factory):
+    """One fresh interpreter: the modules loaded after importing the solve path, then after
+    a whole ``nhplan solve --out`` (which imports that path first), and its folder."""
+    out = tmp_path_factory.mktemp("startup") / "run"
+    imported, solved = loaded_along(
+        "import workbench.solve, workbench.results, workbench.planners",
+        f"from workbench.cli import main\nassert main(['solve', {str(SRC_PAPER)!r}, '--out', "
+        f"{str(out)!r}, '--quiet']) == 0")
+    return imported, solved, out
 
 
-def test_a_solve_without_figures_imports_no_heavy_library(tmp_path):
-    out = tmp_path / "run"
-    loaded = loaded_after(f"from workbench.cli import main\n"
-                          f"assert main(['solve', {str(SRC_PAPER)!r}, '--out', {str(out)!r}, "
-                          f"'--quiet']) == 0")
+def test_the_solve_path_imports_no_heavy_library(solve_process):
+    assert solve_process[0] == {"numpy", "casadi"}
+
+
+def test_a_solve_without_figures_imports_no_heavy_library(solve_process):
+    _, loaded, out = solve_process
     assert loaded == {"numpy", "casadi"}
     written = json.loads((out / "result.json").read_text())
     assert written["versions"]["matplotlib"]      # its version is read without importing it
