@@ -62,14 +62,17 @@ def test_the_issues_base_rotation_is_solved_like_a_plain_opti_script():
                                   "three_link_rotation"])
 def test_ipopt_solves_what_opti_solves(task):
     """Both on N = 50 (the files' N = 100 doubles the time and finds the same minima to
-    1e-3)."""
+    1e-3), three_link_rotation on N = 30 (its costlier model: 1.1 s against 1.7 s on 50;
+    large_momentum's plan on 30 does not verify)."""
     pb = load_problem(HARD / f"{task}.yaml")
-    reference = opti_minimum_energy(pb, 50)
-    ours = solve(pb, solver="ipopt", settings={"N": 50})
+    N = 30 if task == "three_link_rotation" else 50
+    reference = opti_minimum_energy(pb, N)
+    ours = solve(pb, solver="ipopt", settings={"N": N})
     if reference is not None:
         assert ours.success, ours.message
-        # different initial guesses may end in different local minima (three_link_rotation:
-        # 4.61 here, 3.19 from Opti's zero states); both are verified plans of the task
+        # different initial guesses may end in different local minima (three_link_rotation
+        # on N = 50: 4.61 here, 3.19 from Opti's zero states; on 30: 4.62 and 4.83); both
+        # are verified plans of the task
         assert ours.energy <= 2 * reference
 
 
