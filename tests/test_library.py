@@ -43,7 +43,8 @@ def test_brockett_minimum_energy_is_the_circle():
     pb = load_problem(ROOT / "problems" / "library" / "brockett.yaml")
     a, T = pb.qd[2], pb.T
     best = 2 * np.pi * abs(a) / T
-    assert solve(pb, solver="sinusoid").energy == pytest.approx(best, rel=1e-6)
+    assert solve(pb, solver="sinusoid", yardstick=False).energy == pytest.approx(best,
+                                                                                rel=1e-6)
     ipopt = solve(pb, solver="ipopt").energy
     assert best <= ipopt <= best * (1 + 1e-3)
 

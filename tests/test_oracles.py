@@ -81,9 +81,11 @@ def test_ipopt_solves_what_opti_solves(task):
                          ids=lambda p: p.stem)
 def test_the_energy_aware_lji_is_within_one_percent_of_the_ipopt_minimum(task):
     """The null-space descent makes the LJI a minimum-energy planner: its verified energy is
-    within 1 % of IPOPT's (its degree-2 controls can even do slightly better)."""
+    within 1 % of IPOPT's (its degree-2 controls can even do slightly better).  IPOPT is
+    the yardstick here: no coarse one after the LJIs' plans."""
     pb = load_problem(task)
-    lji, ipopt = solve(pb, solver="lji_energy"), solve(pb, solver="ipopt")
+    lji, ipopt = solve(pb, solver="lji_energy", yardstick=False), solve(pb, solver="ipopt")
     assert lji.success and ipopt.success
     assert abs(lji.energy - ipopt.energy) <= 0.01 * ipopt.energy
-    assert solve(pb, solver="lji").energy > lji.energy       # the paper's LJI spends more
+    plain = solve(pb, solver="lji", yardstick=False)
+    assert plain.energy > lji.energy                         # the paper's LJI spends more

@@ -113,7 +113,8 @@ def test_control_bounds_hold_on_the_whole_polynomial():
     data = {"model": "unicycle", "horizon": 10, "start": [0, 0, 0], "goal": [1, 0.5, 0],
             "initial_control": {"fourier": {"constant": [0.1, 0.0], "sines": [[0.0], [0.1]]}},
             "constraints": {"controls": {"omega": [-0.12, 0.12]}}}
-    r = solve(problem_from_dict(data), "lji", {"N": 20, "degree": 3, "verbose": False})
+    r = solve(problem_from_dict(data), "lji", {"N": 20, "degree": 3, "verbose": False},
+              yardstick=False)
     assert r.success, r.message
     c = r.control                  # each segment's polynomial on its closed interval
     tau = np.linspace(0.0, 1.0, 2001)
@@ -178,7 +179,7 @@ def test_lji_energy_descends_under_constraints():
             "constraints": {"states": {"delta": [-0.4, 0.4]}}}
     problem = problem_from_dict(data)
     plain = solve(problem, "lji", {"N": 20, "verbose": False}, yardstick=False)
-    energy = solve(problem, "lji_energy", {"N": 20, "verbose": False})
+    energy = solve(problem, "lji_energy", {"N": 20, "verbose": False}, yardstick=False)
     best = solve(problem, "ipopt", {"N": 80})
     assert plain.success and energy.success and best.success
     assert energy.energy < 0.9 * plain.energy
