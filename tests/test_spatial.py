@@ -17,6 +17,7 @@ from workbench.models.spatial import rotation_between
 from workbench.verification.verify import verify
 
 from conftest import ROOT
+from _t4_problems import loaded
 
 pin = pytest.importorskip("pinocchio")
 ROBOTS = ROOT / "workbench" / "library" / "robots"
@@ -169,7 +170,7 @@ quasi-Newton Hessian of the shipped problems."""
 @pytest.fixture(scope="module")
 def ipopt_reorientation():
     """ipopt's plan of reorient_arm3 (only read by the tests)."""
-    pb = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
+    pb = loaded(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
     return pb, solve(pb, "ipopt", IPOPT_SPATIAL)
 
 
@@ -186,7 +187,7 @@ def test_ipopt_reorients_the_spacecraft_with_the_joints_back(ipopt_reorientation
 
 
 def test_the_sinusoid_says_it_does_not_apply():
-    pb = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
+    pb = loaded(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
     r = solve(pb, "sinusoid")
     assert r.status is Status.NOT_APPLICABLE and "declares no feedback" in r.message
 
@@ -196,7 +197,7 @@ def test_the_lji_reorients_the_spacecraft_in_the_lie_algebra():
     limits as constraints) verified by the driver; an integration of the plan's joint rates
     independent of nhplan's model reaches the goal attitude, the joints come back, the
     quaternion stays unit, and each step's Gramian E W E^T had full rank n - 1."""
-    pb = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
+    pb = loaded(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
     r = solve(pb, "lji", {"N": 20, "verbose": False}, yardstick=False)
     assert r.success and r.endpoint_error <= pb.tolerance, r.message
     reached = pinocchio_attitude(ROBOTS / "space_arm3.urdf", pb.q0, r.control, pb.T)
@@ -279,7 +280,7 @@ def test_an_end_effector_keep_out_sphere_is_honoured(ipopt_reorientation):
     started from that plan, goes around it, and the verification's margin is the true
     distance (squared) outside."""
     from dataclasses import replace
-    pb = load_problem(ROOT / "problems" / "spatial" / "keep_out_arm3.yaml")
+    pb = loaded(ROOT / "problems" / "spatial" / "keep_out_arm3.yaml")
     _, unconstrained = ipopt_reorientation
     (inside,) = [m for m in verify(pb, unconstrained.control).margins
                  if m["constraint"] == "antenna"]     # the URDF's joint limits are the rest

@@ -12,8 +12,8 @@ from scipy.spatial.transform import Rotation
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from conftest import ROOT
+from _t4_problems import loaded
 from _t2_reports import fewer_figures
-from workbench import load_problem
 from workbench.dynamics.controls import fourier
 from workbench.models import build_model
 from workbench.planners.status import Status
@@ -35,7 +35,7 @@ def _simulated(problem, amplitude=0.3):
 
 @pytest.fixture(scope="module")
 def result():
-    return _simulated(load_problem(SPATIAL / "reorient_arm3.yaml"))
+    return _simulated(loaded(SPATIAL / "reorient_arm3.yaml"))
 
 
 def _rotation(q):
@@ -208,7 +208,7 @@ def test_keep_out_spheres_are_drawn_where_the_constraint_is():
     states g(q) = |p_e(q) - c|^2 - r^2 with the drawn centre c and radius r; the 3-D axes
     hold it whole."""
     import casadi as ca
-    problem = load_problem(SPATIAL / "keep_out_arm3.yaml")
+    problem = loaded(SPATIAL / "keep_out_arm3.yaml")
     model = problem.model
     (name, centre, radius), = robot3d.keep_out_spheres(problem, model.roles["point"])
     constraint, = [c for c in problem.constraints.path if c.name == name]

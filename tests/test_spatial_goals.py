@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 import yaml
 
-from workbench import ProblemError, load_problem, problem_from_dict, solve
+from workbench import ProblemError, problem_from_dict, solve
 from workbench.cli import main
 from workbench.models.spatial import from_axis_angle
 
 from conftest import ROOT
+from _t4_problems import loaded
 from _t2_reports import fewer_figures
 from test_spatial import random_tree
 
@@ -45,7 +46,7 @@ def test_the_arm_puts_its_tip_where_pinocchio_says_within_the_attitude_bound():
     plan it; Pinocchio's forward kinematics of the end states reach the point within the
     tolerance, the base stays within the bound, the quaternion stays unit, and the LJI's
     minimum energy is ipopt's within 2 % (both on 6 intervals: 0.0378138 and 0.0378137)."""
-    pb = load_problem(EE_POSE)
+    pb = loaded(EE_POSE)
     pm = pin.buildModelFromUrdf(str(ROBOTS / "space_arm3.urdf"), pin.JointModelFreeFlyer())
     data = pm.createData()
     wanted = np.array(pb.echo["goal"]["end_effector"]["position"], float)
@@ -109,7 +110,7 @@ def test_attitude_and_every_joint_by_parts_is_the_state_goal():
 
 
 def test_a_pose_goal_is_met_exactly_at_its_state_and_its_error_is_distance_and_angle():
-    pb = load_problem(EE_POSE)
+    pb = loaded(EE_POSE)
     assert pb.goal.error(pb.qd) < 1e-12
     out = pb.model.output_function(q=pb.q0)
     tip = np.array([float(out[k]) for k in ("x_e", "y_e", "z_e")])
@@ -185,7 +186,7 @@ def test_a_pose_goal_follows_the_model_of_a_replaced_problem():
     position moves with the centre of mass, and the goal's error is measured on the new
     model's outputs."""
     from dataclasses import replace
-    pb = load_problem(EE_POSE)
+    pb = loaded(EE_POSE)
     heavier = pb.model.with_parameters({"m_bus": 150.0})
     moved = replace(pb, model=heavier)
     assert moved.goal.model is heavier and pb.goal.model is pb.model
