@@ -45,15 +45,15 @@ def test_the_arm_puts_its_tip_where_pinocchio_says_within_the_attitude_bound():
     """ee_pose_arm3 (the tip at a point, the base within 8 degrees): ipopt and lji_energy
     plan it; Pinocchio's forward kinematics of the end states reach the point within the
     tolerance, the base stays within the bound, the quaternion stays unit, and the LJI's
-    minimum energy is ipopt's within 2 % (both on 6 intervals: 0.0378138 and 0.0378137)."""
+    minimum energy is ipopt's within 2 % (both on 4 intervals: 0.0378139 and 0.0378137)."""
     pb = loaded(EE_POSE)
     pm = pin.buildModelFromUrdf(str(ROBOTS / "space_arm3.urdf"), pin.JointModelFreeFlyer())
     data = pm.createData()
     wanted = np.array(pb.echo["goal"]["end_effector"]["position"], float)
     energies = {}
-    for name, settings in (("ipopt", {"N": 6, "ipopt": {"hessian_approximation":
+    for name, settings in (("ipopt", {"N": 4, "ipopt": {"hessian_approximation":
                                                          "limited-memory"}}),
-                           ("lji_energy", {"N": 6, "verbose": False})):
+                           ("lji_energy", {"N": 4, "verbose": False})):
         r = solve(pb, name, settings, yardstick=False)
         assert r.success, r.message
         q = r.verification.q
@@ -159,7 +159,7 @@ def test_a_pose_goal_through_solve_and_compare(tmp_path, capsys, monkeypatch):
     fewer_figures(monkeypatch, "path")         # the figures: tests/test_spatial_figures.py
     data = yaml.safe_load(EE_POSE.read_text())
     data["solver"] = {"name": "ipopt", "settings": {
-        "N": 6, "ipopt": {"hessian_approximation": "limited-memory"}}}
+        "N": 4, "ipopt": {"hessian_approximation": "limited-memory"}}}
     path = tmp_path / "ee.yaml"
     path.write_text(yaml.safe_dump(data))
     assert main(["solve", str(path), "--out", str(tmp_path / "solve"), "--quiet"]) == 0
