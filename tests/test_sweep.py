@@ -186,8 +186,9 @@ def test_kill_9_loses_at_most_the_runs_in_flight(tmp_path, capsys):
 
 
 def test_a_run_in_the_database_is_a_warm_start(tmp_path):
+    """Two LJI runs in the database (the warm start reads one)."""
     db = tmp_path / "runs.sqlite"
-    sweep = load_sweep(random8(tmp_path))
+    sweep = load_sweep(random8(tmp_path, samples=2, planners="[{name: lji, settings: {N: 10}}]"))
     run_sweep(sweep, db, workers=1, log=lambda s: None)
     with RunDatabase(db, create=False) as conn:
         run = next(r for r in conn.runs() if r["planner"] == "lji" and r["success"])
