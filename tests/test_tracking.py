@@ -33,8 +33,10 @@ def paper():
 
 def test_the_closed_loop_equals_an_independent_scipy_simulation(paper):
     """One draw (masses, initial offset, noise, saturation, a delay) by nhplan's CVODES loop
-    and by scipy's DOP853 with the same gains and the same draws: the same end state."""
-    problem, control, tracker = paper
+    and by scipy's DOP853 with the same gains and the same draws: the same end state.  At
+    5 Hz: a sample period is one piece of the plan (10 Hz, the other tests', is half of one)."""
+    problem, control, _ = paper
+    tracker = Tracker(problem, control, 5.0, **WEIGHTS)
     spec = {"seed": 4, "parameters": {"m1": {"uniform": 0.05, "relative": True}},
             "initial_state": {"normal": 1e-3}, "control_noise": {"normal": 1e-3},
             "saturation": {"dtheta1": 0.3, "dtheta2": 0.3}, "delay": 0.03}
@@ -54,7 +56,7 @@ def test_the_closed_loop_equals_an_independent_scipy_simulation(paper):
                           (a, b), x, method="DOP853", rtol=1e-11, atol=1e-13).y[:, -1]
         v_prev = v
     # the plan is piecewise constant, so the clipped command is constant on each piece (no
-    # max_step needed: the end state is the same to 1e-15 with max_step 0.01); 3.4e-7 apart
+    # max_step needed: the end state is the same to 1e-15 with max_step 0.01); 4.9e-8 apart
     np.testing.assert_allclose(ours.end, x, atol=1e-6)
 
 
