@@ -56,7 +56,7 @@ def test_the_closed_loop_equals_an_independent_scipy_simulation(paper):
                           (a, b), x, method="DOP853", rtol=1e-11, atol=1e-13).y[:, -1]
         v_prev = v
     # the plan is piecewise constant, so the clipped command is constant on each piece (no
-    # max_step needed: the end state is the same to 1e-15 with max_step 0.01); 4.9e-8 apart
+    # max_step needed: the end state is the same to 1e-14 with max_step 0.01); 4.9e-8 apart
     np.testing.assert_allclose(ours.end, x, atol=1e-6)
 
 
