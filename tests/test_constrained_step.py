@@ -2,10 +2,12 @@
 constraint near, its step is the closed-form minimum-norm step of (18) in the energy metric;
 it is solved exactly for the step lengths gamma where SciPy's linprog finds a step of (18)
 within the bounds, and says it is not for the others; starting the row generation from the
-rows an earlier programme needed gives the step that all the rows give.
+rows an earlier programme needed gives the step that all the rows give; with the step length
+an unknown, it finds the largest that linprog finds and that length's step.
 """
 
 import numpy as np
+import pytest
 from scipy.optimize import linprog
 
 from workbench import problem_from_dict
@@ -39,7 +41,7 @@ def _floor(step, g, gamma=1.0):
 
 def test_with_no_constraint_near_the_step_is_the_minimum_norm_step_of_18():
     step, g, G, J, e, _ = _linearised(bound=10.0)
-    dU, ok, _, _ = step(g, G, J, e, 1.0, 10.0)
+    dU, ok, _, _, _ = step(g, G, J, e, 1.0, 10.0)
     assert ok
     w = step.w                                # the energy metric's weights per node value
     minimum_norm = -(J / w).T @ np.linalg.solve((J / w) @ J.T, e)
@@ -55,7 +57,7 @@ def test_the_programme_is_solved_exactly_where_linprog_finds_a_step_of_18():
         floor = _floor(step, g, gamma)
         exists = linprog(np.zeros(J.shape[1]), A_ub=-G, b_ub=g - floor, A_eq=J,
                          b_eq=-gamma * e, bounds=(None, None)).status == 0
-        dU, ok, _, _ = step(g, G, J, e, gamma, 10.0)
+        dU, ok, _, _, _ = step(g, G, J, e, gamma, 10.0)
         assert ok == exists, gamma
         if ok:
             assert np.allclose(J @ dU, -gamma * e, atol=1e-8)
@@ -67,12 +69,36 @@ def test_the_programme_is_solved_exactly_where_linprog_finds_a_step_of_18():
 def test_rows_carried_over_from_an_earlier_programme_give_the_step_of_all_the_rows():
     step, g, G, J, e, (cs, pb) = _linearised(bound=10.0, heading_limit=True)
     fresh = ConstrainedStep(cs, pb.constraints, pb.model, 1e-4)
-    first, ok_first, _, _ = fresh(g, G, J, e, 0.25, 10.0)       # leaves its rows behind
-    again, ok_again, _, _ = fresh(g, G, J, e, 0.5, 10.0)
-    alone, ok_alone, _, _ = step(g, G, J, e, 0.5, 10.0)
+    first, ok_first, _, _, _ = fresh(g, G, J, e, 0.25, 10.0)       # leaves its rows behind
+    again, ok_again, _, _, _ = fresh(g, G, J, e, 0.5, 10.0)
+    alone, ok_alone, _, _, _ = step(g, G, J, e, 0.5, 10.0)
     assert ok_first and ok_again and ok_alone
     assert np.abs(again - alone).max() <= 1e-7 * (1 + np.abs(alone).max())
     floor = _floor(step, g, 0.5)
     slack = G @ again + g - floor
     assert slack.min() >= -1e-7 and slack.min() <= 1e-6               # a row is active
     assert np.allclose(J @ again, -0.5 * e, atol=1e-8)
+
+
+@pytest.mark.parametrize("bound", [0.12, 0.09])
+def test_the_largest_step_length_is_the_one_linprog_finds(bound):
+    """|u| <= 0.12 (and 0.09, which the start's v = 0.1 violates) admits no step of (18) at
+    gamma = 1; the largest step length is the one SciPy's linprog finds (maximise gamma over
+    the linearised end point and constraints), and the programme has a step just below it."""
+    step, g, G, J, e, _ = _linearised(bound=bound)
+    assert not step(g, G, J, e, 1.0, 10.0).solved
+    shortfall = np.maximum(0.0, step.margin - g)
+    assert (shortfall > 0).any() == (bound < 0.1)
+    # unknowns [dU, gamma]: J dU + gamma e = 0, G dU - gamma v >= margin - v - g
+    lp = linprog(np.r_[np.zeros(J.shape[1]), -1.0],
+                 A_ub=-np.hstack([G, -shortfall[:, None]]), b_ub=-(step.margin - shortfall - g),
+                 A_eq=np.hstack([J, e[:, None]]), b_eq=np.zeros(len(e)),
+                 bounds=[(None, None)] * J.shape[1] + [(0.0, 1.0)])
+    assert lp.status == 0 and 0 < lp.x[-1] < 0.5
+    largest = step.largest_gamma(g, G, J, e, 1.0, 10.0)
+    assert abs(largest - lp.x[-1]) <= 1e-7 * lp.x[-1]
+    below = step(g, G, J, e, largest * (1 - 1e-6), 10.0)
+    assert below.solved
+    assert np.allclose(J @ below.dU, -below.gamma * e, atol=1e-8)
+    assert (G @ below.dU + g - _floor(step, g, below.gamma)).min() >= -1e-7
+    assert not step(g, G, J, e, min(1.0, largest * 1.01), 10.0).solved

@@ -21,6 +21,13 @@ each constraint's slack (and the rows already short), then again with every left
 its step violates, until none is (row generation: the same step as with all rows, with a
 few dozen rows where there are hundreds; src_constrained's LJI 1.75 times faster).
 
+The step length: where the linearised constraints admit no step of the gamma asked for,
+:meth:`ConstrainedStep.largest_gamma` finds the largest they admit, gamma*, by one linear
+programme in (dU, gamma) (the relaxed rows are linear in gamma, the admitted lengths the
+interval [0, gamma*]), so the homotopy steps at nearly gamma* instead of trying every power
+of two above it: on src_constrained 250 of the 464 programmes had no solution, 30 of the
+solve's 56 s, with halving (a programme without solution costs DAQP more than one with).
+
 Solved by DAQP (a dual active-set method, through CasADi's conic interface; on one of these
 programmes qpOASES took 26 s and OSQP 12 s against DAQP's 0.2 s; ProxQP and PIQP are faster
 on feasible programmes but slow to give up on infeasible ones, which the homotopy meets
@@ -30,6 +37,8 @@ margin was enough between the check points.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -49,7 +58,7 @@ class ConstrainedStep:
         gq = constraints.state_g(model, q)
         self.n_state = gq.numel()
         self.state_g = ca.Function("gq", [q], [gq, ca.jacobian(gq, q)]) if gq.numel() else None
-        self._state_maps = {}
+        self._state_maps, self._solvers = {}, {}
         self._needed = None            # the rows the last programme ended with
         u = ca.SX.sym("u", m)
         gu = constraints.control_g(model, u)
@@ -64,12 +73,14 @@ class ConstrainedStep:
         self.basis = bernstein_matrix(d - 1) @ cs.scheme.to_monomial          # (d, d)
         self.nu = N * d * m
         self.w = cs.metric_weights()                                          # W, per node value
-        # The programme's unknowns are the Bernstein coefficients z of dU (z_k = basis dU_k
-        # per control): the control bounds, rows +-u_i + c >= 0, are then simple bounds on z,
-        # which DAQP keeps out of its constraint matrix
+        # With control bounds, the programme's unknowns are the Bernstein coefficients z of
+        # dU (z_k = basis dU_k per control): the bounds, rows +-u_i + c >= 0, are then
+        # simple bounds on z, which DAQP keeps out of its constraint matrix.  Without, they
+        # are the node values dU themselves, in which H = W is diagonal: DAQP factorises a
+        # diagonal H at the cost of its diagonal (N = 200: 15 ms, the (d, d) blocks 313 ms)
         self.box = self.n_control and all(np.count_nonzero(r) == 1 and abs(r).max() == 1
                                           for r in self.Cu)
-        self._T_inv = np.linalg.inv(self.basis)              # dU_k = T_inv z_k, per control
+        self._T_inv = np.linalg.inv(self.basis) if self.box else np.eye(d)   # dU_k = T_inv z_k
         block = self._T_inv.T @ np.diag(cs.h * cs.scheme.weights) @ self._T_inv   # (d, d)
         # H = T_inv^T W T_inv: one (d, d) block per interval and control
         k, c, p, q = np.meshgrid(np.arange(N), np.arange(m), np.arange(d), np.arange(d),
@@ -151,60 +162,123 @@ class ConstrainedStep:
         return rows.reshape(N * P * self.n_control, self.nu)
 
     # -- the programme ----------------------------------------------------------------
-    def __call__(self, g, G, J, e, gamma: float, radius: float, U=None):
+    def __call__(self, g, G, J, e, gamma: float, radius: float, U=None) -> "Step":
         """The variation dU (flat), whether the programme was solved, the number of
-        constraint rows in it and the multipliers of the end-point rows.  The rows (g, G
-        from :meth:`rows`) are relaxed to (1 - gamma) times their present shortfall below
-        the margin; only those a step of energy norm ``radius`` could make active enter,
-        g_i - floor_i <= |dg_i/dU|_(W^-1) radius (the others cannot be reached within the
-        trust region; leaving them out keeps the programme small).
+        constraint rows in it, the multipliers of the end-point rows and the step length
+        gamma it is for.  The rows (g, G from :meth:`rows`) are relaxed to (1 - gamma)
+        times their present shortfall below the margin; only those a step of energy norm
+        ``radius`` could make active enter, g_i - floor_i <= |dg_i/dU|_(W^-1) radius (the
+        others cannot be reached within the trust region; leaving them out keeps the
+        programme small).
 
         With ``U`` given, the objective is the energy after the step, 1/2 |U + dU|_W^2,
         instead of the step's: a step of sequential quadratic programming for minimum
         energy under the linearised end point and constraints (the LJI's energy variant
         under constraints)."""
-        floor = self.margin - (1.0 - gamma) * np.maximum(0.0, self.margin - g)
+        rows, lbx, ubx, shortfall, keep = self._layout(g, G, gamma, radius, False)
+        linear = np.zeros(self.nu) if U is None else \
+            self._to_z((self.w * np.ravel(U))[None])[0]
+        n = len(e)
+
+        def solve(chosen):
+            A = self._to_z(np.vstack([J.reshape(n, -1), G[chosen]]))
+            floor = self.margin - (1.0 - gamma) * shortfall[chosen]
+            lba = np.concatenate([-gamma * e, floor - g[chosen]])
+            uba = np.concatenate([-gamma * e, np.full(len(floor), np.inf)])
+            qp = self._solver("daqp", len(A))
+            sol = qp.named(h=self.H.nonzeros(), g=linear, a=A, lba=lba, uba=uba, lbx=lbx,
+                           ubx=ubx)
+            return sol["x"].ravel(), gamma, bool(qp.stats().get("success", False)), \
+                sol["lam_a"].ravel()[:n]
+
+        dU, solved, lam = self._generate(solve, g, G, rows, shortfall, gamma)
+        return Step(dU, solved, int(keep.sum()), lam, gamma)
+
+    def largest_gamma(self, g, G, J, e, gamma: float, radius: float) -> float:
+        """The largest step length gamma' <= gamma for which the programme of
+        :meth:`__call__` has a solution: a linear programme in (dU, gamma'),
+
+            max gamma'  s.t.  J dU + gamma' e = 0,  G dU - gamma' v >= margin - v - g,
+                              0 <= gamma' <= gamma,
+
+        v the rows' shortfall below the margin (the relaxed rows are linear in gamma'),
+        over the same rows, generated the same way.  The feasible step lengths are the
+        interval [0, gamma*] (dU = 0 meets gamma' = 0, and the set is convex), so the
+        homotopy can take gamma* at once where halving would try every power of two above
+        it (solved by HiGHS's simplex: a vertex, exact; NaN if it fails)."""
+        rows, lbx, ubx, shortfall, _ = self._layout(g, G, gamma, radius, True)
+        lbx, ubx = np.append(lbx, 0.0), np.append(ubx, gamma)
+        n, objective = len(e), np.append(np.zeros(self.nu), -1.0)
+
+        def solve(chosen):
+            A = np.hstack([self._to_z(np.vstack([J.reshape(n, -1), G[chosen]])),
+                           np.concatenate([e, -shortfall[chosen]])[:, None]])
+            lba = np.concatenate([np.zeros(n), (self.margin - shortfall - g)[chosen]])
+            uba = np.concatenate([np.zeros(n), np.full(int(chosen.sum()), np.inf)])
+            lp = self._solver("highs", len(A))
+            x = lp.named(g=objective, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)["x"].ravel()
+            return x[:-1], float(x[-1]), bool(lp.stats().get("success", False)), None
+
+        _, solved, length = self._generate(solve, g, G, rows, shortfall, gamma, length=True)
+        return min(max(length, 0.0), gamma) if solved else float("nan")
+
+    def _solver(self, name: str, rows: int) -> ArrayFunction:
+        """DAQP for the step's programme (unknowns z), HiGHS for the step length's (z and
+        gamma), one per row count, called through numpy buffers (:class:`ArrayFunction`)."""
+        if (name, rows) not in self._solvers:
+            nz = self.nu + (name == "highs")
+            h = self.H.sparsity() if name == "daqp" else ca.Sparsity(nz, nz)
+            options = {"error_on_fail": False}
+            if name == "highs":
+                options["highs"] = {"output_flag": False}
+            self._solvers[name, rows] = ArrayFunction(ca.conic(
+                name, name, {"h": h, "a": ca.Sparsity.dense(rows, nz)}, options))
+        return self._solvers[name, rows]
+
+    def _layout(self, g, G, gamma, radius, variable):
+        """The rows that enter (``keep``: within reach of the trust region, at the highest
+        floor the step length allows) and the control rows as bounds on z; with a
+        ``variable`` step length, a control row whose floor moves with it (a shortfall)
+        stays a row."""
+        shortfall = np.maximum(0.0, self.margin - g)
+        floor = self.margin - (1.0 - gamma) * shortfall
         reach = np.sqrt(np.einsum("ru,u,ru->r", G, 1.0 / self.w, G)) * radius
         keep = g - floor <= reach
-        n, nz = len(e), self.nu          # the end point's rows: n, or a goal residual's
-        lbx, ubx = np.full(nz, -np.inf), np.full(nz, np.inf)
+        lbx, ubx = np.full(self.nu, -np.inf), np.full(self.nu, np.inf)
         general = np.ones(len(g), dtype=bool)
         if self.box:             # the control rows as bounds on z (the last rows of g, G)
             control = slice(len(g) - len(self._z_of_row), len(g))
-            general[control] = False
+            general[control] = variable & (shortfall[control] > 0)
             bound = (floor - g)[control]
-            z, side, kept = self._z_of_row, self._side_of_row, keep[control]
+            z, side, kept = self._z_of_row, self._side_of_row, keep[control] & ~general[control]
             lo, hi = kept & (side > 0), kept & (side < 0)
             np.maximum.at(lbx, z[lo], bound[lo])
             np.minimum.at(ubx, z[hi], -bound[hi])
-        rows = keep & general
-        linear = np.zeros(nz) if U is None else self._to_z((self.w * np.ravel(U))[None])[0]
-        # rows generated lazily: the local minima in time of each state constraint's slack
-        # first, with the rows the last programme needed (the halved steps of one
-        # linearisation, and the next steps, meet the same), then every row the step's
-        # linearisation violates, until none does; the programme's solution is then that
-        # of all the rows (the others hold at it)
-        chosen = rows & self._first_rows(g - floor)
+        return keep & general, lbx, ubx, shortfall, keep
+
+    def _generate(self, solve, g, G, rows, shortfall, gamma, length=False):
+        """Row generation: the local minima in time of each state constraint's slack first,
+        with the rows the last programme needed (the halved steps of one linearisation, and
+        the next steps, meet the same), then every row the solution's linearisation
+        violates, until none does; the programme's solution is then that of all the rows
+        (the others hold at it).  Returns dU, whether solved, and the multipliers (or the
+        step length, with ``length``)."""
+        chosen = rows & self._first_rows(g - (self.margin - (1.0 - gamma) * shortfall))
         if self._needed is not None and len(self._needed) == len(rows):
             chosen |= rows & self._needed
         for _ in range(MAX_ROUNDS):
-            A = _sparse(self._to_z(np.vstack([J.reshape(n, -1), G[chosen]])))
-            lba = np.concatenate([-gamma * e, floor[chosen] - g[chosen]])
-            uba = np.concatenate([-gamma * e, np.full(int(chosen.sum()), np.inf)])
-            qp = ca.conic("step", "daqp", {"h": self.H.sparsity(), "a": A.sparsity()},
-                          {"error_on_fail": False})
-            sol = qp(h=self.H, g=linear, a=A, lba=lba, uba=uba, lbx=lbx, ubx=ubx)
-            solved = bool(qp.stats().get("success", False))
-            z = np.array(sol["x"]).reshape(self.cs.N, -1, self.model.m)
-            dU = np.einsum("jp,kpc->kjc", self._T_inv, z).ravel()
+            z, gamma_now, solved, lam = solve(chosen)
+            dU = np.einsum("jp,kpc->kjc", self._T_inv,
+                           z.reshape(self.cs.N, -1, self.model.m)).ravel()
             rest = rows & ~chosen
-            slack = G[rest] @ dU + g[rest] - floor[rest]
-            broken = slack < -ROW_TOLERANCE * (1.0 + np.abs(floor[rest]))
+            floor = self.margin - (1.0 - gamma_now) * shortfall[rest]
+            slack = G[rest] @ dU + g[rest] - floor
+            broken = slack < -ROW_TOLERANCE * (1.0 + np.abs(floor))
             if not solved or not broken.any():
                 break
             chosen[np.flatnonzero(rest)[broken]] = True
         self._needed = chosen
-        return dU, solved, int(keep.sum()), np.array(sol["lam_a"]).ravel()[:n]
+        return dU, solved, (gamma_now if length else lam)
 
     def _first_rows(self, slack: np.ndarray) -> np.ndarray:
         """The rows a step's programme starts from: of each state constraint, the check
@@ -233,15 +307,18 @@ class ConstrainedStep:
         return float(max(0.0, 0.5 * self.margin - g.min())) if g.size else 0.0
 
 
+class Step(NamedTuple):
+    """A step's programme solved: the variation, whether it was solved, its rows, the
+    end-point multipliers and the step length gamma it is for."""
+    dU: np.ndarray
+    solved: bool
+    rows: int
+    multipliers: np.ndarray
+    gamma: float
+
 MAX_ROUNDS = 50
 """Rounds of row generation in a step's programme (each adds the rows it violated)."""
 ROW_TOLERANCE = 1e-9
 """A row left out is violated when the step's linearisation misses it by more than this
 (relative to 1 + |floor|): DAQP's own feasibility tolerance is finer."""
 
-
-def _sparse(A: np.ndarray) -> ca.DM:
-    """A as a sparse DM of its nonzeros (the state rows are causal: zero after their time)."""
-    cols, rows = np.nonzero(A.T)                           # column-major, as CasADi stores
-    return ca.DM(ca.Sparsity.triplet(A.shape[0], A.shape[1], rows.tolist(), cols.tolist()),
-                 A.T[cols, rows])

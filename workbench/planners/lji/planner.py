@@ -146,6 +146,11 @@ POLISH = 10
 STALL_STEPS, STALL_DECREASE = 5, 0.01
 """A constrained start has stalled when |e| + 10 violation fell by less than 1 % in 5 steps
 (a Newton-like step that works removes most of the error in one)."""
+GAMMA_MIN = 1e-4
+"""The shortest step of (18) a constrained start tries before it stops."""
+BACKOFF = 0.99
+"""Where the linearised constraints admit no step of the length asked for, the step is this
+fraction of the largest they admit (at the largest itself the feasible set can be one point)."""
 
 
 @register("lji")
@@ -485,8 +490,10 @@ class LJIPlanner(Planner):
         """From U, steps of (18) that also take a fraction of every constraint's violation
         away: the step dU meets J dU = -gamma e and each linearised constraint relaxed to
         (1 - gamma) times its present violation (:mod:`workbench.planners.lji.constrained_step`).
-        gamma = 1 is a Newton-like step for both; it is halved while the programme fails or
-        the step raises |e| + violation, and doubled again after a good step.  A start
+        gamma = 1 is a Newton-like step for both; where the linearised constraints admit no
+        step of that length, nearly the largest they admit is taken
+        (:meth:`ConstrainedStep.largest_gamma`, BACKOFF); gamma is halved while the step
+        raises |e| + violation, and doubled again after a good step.  A start
         whose |e| + 10 violation falls by less than STALL_DECREASE in STALL_STEPS steps has
         stalled at a local minimum of the error under the constraints, and the driver tries
         the next."""
@@ -533,18 +540,31 @@ class LJIPlanner(Planner):
             lin = cs.linearise(x, Z, U)
             J, (g, G) = residual_rows(cs.jacobian_rows(lin), E), stepper.rows(U, x, Z, lin)
             while True:
-                dU, ok, rows, _ = stepper(g, G, J, e, gamma, radius)
+                step = stepper(g, G, J, e, gamma, radius)
+                if not step.solved:      # a little short of the largest gamma admitted
+                    largest = stepper.largest_gamma(g, G, J, e, gamma, radius)
+                    if not largest >= GAMMA_MIN:              # NaN: the programme failed
+                        admitted = ("the step length's programme failed" if np.isnan(largest)
+                                    else f"the linearised constraints admit steps of (18) up "
+                                         f"to gamma = {largest:.1e} only")
+                        return (Status.INFEASIBLE,
+                                f"{admitted} (|e| = {err:.2e}, violation {viol:.2e}): the "
+                                f"constraints may exclude every motion to the goal",
+                                U, used, err)
+                    gamma = BACKOFF * largest
+                    step = stepper(g, G, J, e, gamma, radius)
+                ok = step.solved
                 if ok:
-                    U_new = U + dU.reshape(U.shape)
+                    U_new = U + step.dU.reshape(U.shape)
                     x_new, Z_new = cs.simulate(pb.q0, U_new)
                     err_new = float(np.linalg.norm(self._end(x_new[-1])[0]))
                     viol_new = stepper.violation(U_new, x_new, Z_new)
                     if err_new + 10 * viol_new < err + 10 * viol:
                         break
-                if gamma < 1e-4:
+                if gamma < GAMMA_MIN:
                     return (Status.STALLED if ok else Status.INFEASIBLE,
-                            f"no step of (18) down to gamma = {gamma:.1e} reduces |e| = "
-                            f"{err:.2e} and the violation {viol:.2e} together: the "
+                            f"no step of (18) down to gamma = {gamma:.1e} reduces "
+                            f"|e| = {err:.2e} and the violation {viol:.2e} together: the "
                             f"constraints may exclude every motion to the goal", U, used, err)
                 gamma /= 2
             U, x, Z, viol = U_new, x_new, Z_new, viol_new
@@ -572,7 +592,7 @@ class LJIPlanner(Planner):
             lin = cs.linearise(x, Z, U)
             J, (g, G) = residual_rows(cs.jacobian_rows(lin), E), stepper.rows(U, x, Z, lin)
             radius = s["trust"] * max(self._norm(U), reference)
-            dU, ok, rows, lam = stepper(g, G, J, e, 1.0, radius, U=U)
+            dU, ok, rows, lam, _ = stepper(g, G, J, e, 1.0, radius, U=U)
             if not ok:
                 note = "the energy step's quadratic programme failed; kept the last control"
                 break
