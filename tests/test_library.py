@@ -26,7 +26,8 @@ def test_every_library_model_has_a_problem_file():
 def test_library_problem_is_planned_and_verified(path):
     """ipopt on 40 intervals: its default 100 costs three_link 3x the time (exact Hessian,
     50 iterations) and every file verifies on 40.  No energy yardstick (a coarse ipopt run
-    after every plan of the other planners: half of the LJI's time on three_link)."""
+    after every plan of the other planners: 0.75 s of the LJI's, against 0.3 s without, on
+    three_link)."""
     pb = load_problem(path)
     planners = ["ipopt", "lji"] + (["sinusoid"] if SinusoidPlanner.applies(pb) is None else [])
     for name in planners:
@@ -142,8 +143,8 @@ def test_three_link_with_a_massless_third_link_is_the_src_arm():
 
 def _declaring_feedbacks() -> list[str]:
     """The library models whose files declare feedbacks (only a model file can: the robots'
-    URDFs cannot), read from the files: building every model at collection took 4 s, the
-    spatial robots 3 of them, in every process that collects the suite."""
+    URDFs cannot), read from the files: building every model at collection took 1.0 s (0.85
+    of it space_arm3's) in every process that collects the suite."""
     import yaml
     return [name for name, path in library().items()
             if path.suffix == ".yaml" and yaml.safe_load(path.read_text()).get("feedbacks")]
