@@ -86,10 +86,12 @@ def test_fatrop_finds_ipopts_minimum_on_the_double_integrator(settings):
 
 def test_fatrop_meets_the_constraints_like_ipopt(src_paper):
     """A joint limit, actuator limits and a keep-out circle (rows at nodes and sub-steps,
-    Bernstein rows) sorted into fatrop's stages: the same minimum as IPOPT's, verified.
-    N = 60, the smallest grid tried (40, 50, 60, 70, 80, 100) whose plans verify at the first
-    margin (on 50 both raise it to 1e-3; on 40 fatrop ends in another local minimum);
-    expanded, as the shipped settings' ``expand: auto`` does under constraints."""
+    Bernstein rows) sorted into fatrop's stages: the same minimum as IPOPT's, verified, by
+    the same margin search.  N = 60 with 2 RK4 steps per interval: both widen the margin
+    once, to 1e-3 (197 and 335 iterations, 2.8 s for the two; with 4 steps, the smallest
+    grid tried (40, 50, 60, 70, 80, 100) whose plans verify at the first margin, 333 and
+    422, 5.0 s); expanded, as the shipped settings' ``expand: auto`` does under
+    constraints."""
     import yaml
     from conftest import ROOT
     from workbench import problem_from_dict
@@ -99,12 +101,12 @@ def test_fatrop_meets_the_constraints_like_ipopt(src_paper):
                            "path": [{"name": "keep_out",
                                      "circle": {"center": [0.4, 1.0], "radius": 0.15}}]}
     pb = problem_from_dict(data, base_dir=ROOT / "problems")
-    settings = {"N": 60, "retry_from": [], "expand": True}
+    settings = {"N": 60, "M": 2, "retry_from": [], "expand": True}
     a = solve(pb, solver="ipopt", settings=settings)
     b = solve(pb, solver="ipopt", settings={**settings, "solver": "fatrop"})
     assert a.success and b.success, (a.message, b.message)
     assert min(m["margin"] for m in b.verification.margins) >= -pb.constraints.tolerance
-    assert a.extra["constraint_margin"] == b.extra["constraint_margin"] == 1e-4
+    assert a.extra["constraint_margin"] == b.extra["constraint_margin"] == 1e-3
     assert b.energy == pytest.approx(a.energy, rel=1e-6)
     assert b.message.startswith("fatrop from")
 
