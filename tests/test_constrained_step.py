@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.optimize import linprog
 
-from workbench import problem_from_dict
+from workbench import problem_from_dict, solve
 from workbench.planners.lji.collocation import CollocatedSystem, scheme
 from workbench.planners.lji.constrained_step import ConstrainedStep
 
@@ -102,3 +102,37 @@ def test_the_largest_step_length_is_the_one_linprog_finds(bound):
     assert np.allclose(J @ below.dU, -below.gamma * e, atol=1e-8)
     assert (G @ below.dU + g - _floor(step, g, below.gamma)).min() >= -1e-7
     assert not step(g, G, J, e, min(1.0, largest * 1.01), 10.0).solved
+
+
+def _bounded_unicycle(step_length: str):
+    """The unicycle of _linearised, |u| <= 0.4 and theta <= 0.6, planned on N = 16: at
+    gamma = 1 the first step's programme has no solution."""
+    data = {"model": "unicycle", "horizon": 4, "start": [0, 0, 0], "goal": [1.0, 0.5, 0.0],
+            "initial_control": {"constant": [0.1, 0.05]},
+            "constraints": {"controls": {"v": [-0.4, 0.4], "omega": [-0.4, 0.4]},
+                            "states": {"theta": [-1.0, 0.6]}}}
+    return solve(problem_from_dict(data), solver="lji",
+                 settings={"N": 16, "starts": 0, "verbose": False, "step_length": step_length})
+
+
+def test_halving_to_the_largest_length_takes_the_steps_of_halving_through_the_programmes(
+        monkeypatch):
+    """step_length: halving goes from the step length's linear programme straight to the
+    gamma / 2^k that halving through the programmes without solution reaches: the same
+    steps, the same plan (the homotopy halves through them when that programme fails)."""
+    lengths = []
+    largest_gamma = ConstrainedStep.largest_gamma
+
+    def spy(self, *args):
+        lengths.append(largest_gamma(self, *args))
+        return lengths[-1]
+
+    monkeypatch.setattr(ConstrainedStep, "largest_gamma", spy)
+    direct = _bounded_unicycle("halving")
+    assert direct.success and lengths and 0 < lengths[0] < 1       # gamma = 1 had no step
+    monkeypatch.setattr(ConstrainedStep, "largest_gamma", lambda self, *args: np.nan)
+    through = _bounded_unicycle("halving")
+    assert through.success and through.iterations == direct.iterations
+    assert np.abs(through.control.params - direct.control.params).max() <= 1e-10
+    greedy = _bounded_unicycle("largest")                  # nearly the largest: verified too
+    assert greedy.success and greedy.endpoint_error <= 1e-8

@@ -79,7 +79,8 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     """The ratios of issue 22, each from runs in this one call (medians of ``repeat``; the
     constrained LJI, a minute or more, once): fatrop/ipopt solve time on src_paper and
     src_constrained, lji_energy/ipopt on src_paper, the constrained LJI/ipopt on
-    src_constrained, ipopt/plain Opti script per iteration on src_constrained, the CPU
+    src_constrained (with each ``step_length``), ipopt/plain Opti script per iteration on
+    src_constrained, the CPU
     of ``nhplan solve src_paper.yaml`` over that of ``python -c 'import casadi'``, and
     compiled/plain (:func:`compiled_ratios`)."""
     paper, constrained = folder / "src_paper.yaml", folder / "src_constrained.yaml"
@@ -111,6 +112,12 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     print(f"    {'constrained lji/ipopt src_constrained':<38} {t_cl / t_ci:6.2f}   ({t_cl:.1f} s, "
           f"{r_cl.status.value}, start {r_cl.extra.get('start')}, {r_cl.iterations} it / "
           f"{t_ci:.2f} s; one LJI run)")
+    greedy = {**pc.settings.get("lji", {}), "step_length": "largest"}
+    t_cg, r_cg = _median_solve(pc, "lji", greedy, 1)
+    key = "constrained lji, step_length largest/ipopt"
+    out[key] = t_cg / t_ci
+    print(f"    {key:<38} {t_cg / t_ci:6.2f}   ({t_cg:.1f} s, {r_cg.status.value}, start "
+          f"{r_cg.extra.get('start')}, {r_cg.iterations} it / {t_ci:.2f} s; one LJI run)")
     per_it = t_ci / max(1, r_ci.iterations)
     plain = [plain_opti(pc) for _ in range(max(1, repeat))]
     t_p = statistics.median(t / max(1, k) for t, k, _ in plain)
