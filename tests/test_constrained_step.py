@@ -115,24 +115,30 @@ def _bounded_unicycle(step_length: str):
                  settings={"N": 16, "starts": 0, "verbose": False, "step_length": step_length})
 
 
-def test_halving_to_the_largest_length_takes_the_steps_of_halving_through_the_programmes(
-        monkeypatch):
-    """step_length: halving goes from the step length's linear programme straight to the
-    gamma / 2^k that halving through the programmes without solution reaches: the same
-    steps, the same plan (the homotopy halves through them when that programme fails)."""
-    lengths = []
-    largest_gamma = ConstrainedStep.largest_gamma
+def test_each_step_length_rule_plans_the_bounded_unicycle(monkeypatch):
+    """step_length: halving halves gamma through the programmes without solution (no linear
+    programme); largest steps at 0.99 of the length the linear programme finds instead:
+    both reach the goal within the constraints, verified by the dense re-simulation."""
+    lengths, gammas = [], []
+    largest_gamma, call = ConstrainedStep.largest_gamma, ConstrainedStep.__call__
 
-    def spy(self, *args):
+    def spy_largest(self, *args):
         lengths.append(largest_gamma(self, *args))
         return lengths[-1]
 
-    monkeypatch.setattr(ConstrainedStep, "largest_gamma", spy)
-    direct = _bounded_unicycle("halving")
-    assert direct.success and lengths and 0 < lengths[0] < 1       # gamma = 1 had no step
-    monkeypatch.setattr(ConstrainedStep, "largest_gamma", lambda self, *args: np.nan)
-    through = _bounded_unicycle("halving")
-    assert through.success and through.iterations == direct.iterations
-    assert np.abs(through.control.params - direct.control.params).max() <= 1e-10
-    greedy = _bounded_unicycle("largest")                  # nearly the largest: verified too
+    def spy_call(self, g, G, J, e, gamma, *args, **kwargs):
+        gammas.append(gamma)
+        return call(self, g, G, J, e, gamma, *args, **kwargs)
+
+    monkeypatch.setattr(ConstrainedStep, "largest_gamma", spy_largest)
+    monkeypatch.setattr(ConstrainedStep, "__call__", spy_call)
+    halving = _bounded_unicycle("halving")
+    assert halving.success and not lengths
+    assert set(gammas) <= {0.5 ** k for k in range(20)} and min(gammas) < 1
+    gammas.clear()
+    greedy = _bounded_unicycle("largest")
     assert greedy.success and greedy.endpoint_error <= 1e-8
+    assert lengths and 0 < lengths[0] < 1                   # gamma = 1 had no step
+    assert any(abs(g - 0.99 * lengths[0]) <= 1e-12 for g in gammas)
+    for r in (halving, greedy):
+        assert min(m["margin"] for m in r.verification.margins) >= 0

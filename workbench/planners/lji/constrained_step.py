@@ -24,10 +24,9 @@ few dozen rows where there are hundreds; src_constrained's LJI 1.75 times faster
 The step length: where the linearised constraints admit no step of the gamma asked for,
 :meth:`ConstrainedStep.largest_gamma` finds the largest they admit, gamma*, by one linear
 programme in (dU, gamma) (the relaxed rows are linear in gamma, the admitted lengths the
-interval [0, gamma*]), so the homotopy's halving goes at once to the first gamma / 2^k <=
-gamma* instead of through the programmes above it (or, ``step_length: largest``, to nearly
-gamma*): on src_constrained 250 of the 464 programmes had no solution, 30 of the solve's
-56 s (a programme without solution costs DAQP more than one with).
+interval [0, gamma*]), so with ``step_length: largest`` the homotopy steps at nearly
+gamma* instead of halving through the programmes above it (on src_constrained, halving,
+250 of the 464 programmes had no solution, 30 of the solve's 56 s).
 
 Solved by DAQP (a dual active-set method, through CasADi's conic interface; on one of these
 programmes qpOASES took 26 s and OSQP 12 s against DAQP's 0.2 s; ProxQP and PIQP are faster

@@ -107,9 +107,8 @@ SCHEMA = Schema(
           "starts"),
     Field("step_length", choice(["halving", "largest"]), "halving", "with constraints, where "
           "the linearised constraints admit no step of the length gamma asked for: halving "
-          "(the largest gamma / 2^k they admit, found by one linear programme) or largest "
-          "(0.99 of the largest they admit: fewer steps where constraints bind, greedier paths "
-          "along them)"),
+          "(gamma / 2, until they do) or largest (0.99 of the largest they admit, found by one "
+          "linear programme: fewer steps where constraints bind, greedier paths along them)"),
     Field("initial_control", _any, None,
           "u0 as in the problem file ({constant: ..}, {fourier: ..}, {result: ..}); "
           "default: the problem's initial_control"),
@@ -497,11 +496,9 @@ class LJIPlanner(Planner):
         (1 - gamma) times its present violation (:mod:`workbench.planners.lji.constrained_step`).
         gamma = 1 is a Newton-like step for both; it is halved while the programme has no
         solution or the step raises |e| + violation, and doubled again after a good step.
-        The lengths the linearised constraints admit are an interval [0, gamma*]
-        (:meth:`ConstrainedStep.largest_gamma`, one linear programme), so where the
-        programme has none the halving goes at once to the first gamma / 2^k <= gamma*
-        (``step_length: halving``, the steps the halving through the programmes takes) or to
-        BACKOFF gamma* (``largest``).  A start
+        With ``step_length: largest``, where the programme has none, the step is instead
+        BACKOFF gamma*, gamma* the largest length the linearised constraints admit
+        (:meth:`ConstrainedStep.largest_gamma`, one linear programme).  A start
         whose |e| + 10 violation falls by less than STALL_DECREASE in STALL_STEPS steps has
         stalled at a local minimum of the error under the constraints, and the driver tries
         the next."""
@@ -549,22 +546,17 @@ class LJIPlanner(Planner):
             J, (g, G) = residual_rows(cs.jacobian_rows(lin), E), stepper.rows(U, x, Z, lin)
             while True:
                 step = stepper(g, G, J, e, gamma, radius)
-                if not step.solved:      # the lengths admitted: [0, largest]
+                if not step.solved and s["step_length"] == "largest":
                     largest = stepper.largest_gamma(g, G, J, e, gamma, radius)
-                    if np.isnan(largest):                     # the programme failed
-                        gamma /= 2
-                    elif s["step_length"] == "largest" and largest >= GAMMA_MIN:
-                        gamma = BACKOFF * largest
-                    else:                # what halving through the programmes would reach
-                        while gamma > largest and gamma >= GAMMA_MIN:
-                            gamma /= 2
-                    if gamma > largest:
+                    if largest < GAMMA_MIN:                   # (NaN: halving goes on)
                         return (Status.INFEASIBLE,
                                 f"the linearised constraints admit steps of (18) up to gamma "
                                 f"= {largest:.1e} only (|e| = {err:.2e}, violation "
                                 f"{viol:.2e}): the constraints may exclude every motion to "
                                 f"the goal", U, used, err)
-                    step = stepper(g, G, J, e, gamma, radius)
+                    if largest >= GAMMA_MIN:
+                        gamma = BACKOFF * largest
+                        step = stepper(g, G, J, e, gamma, radius)
                 ok = step.solved
                 if ok:
                     U_new = U + step.dU.reshape(U.shape)
