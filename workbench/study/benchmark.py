@@ -114,7 +114,7 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
           f"{t_ci:.2f} s; one LJI run)")
     greedy = {**pc.settings.get("lji", {}), "step_length": "largest"}
     t_cg, r_cg = _median_solve(pc, "lji", greedy, 1)
-    key = "constrained lji, step_length largest/ipopt"
+    key = "constrained lji largest/ipopt"
     out[key] = t_cg / t_ci
     print(f"    {key:<38} {t_cg / t_ci:6.2f}   ({t_cg:.1f} s, {r_cg.status.value}, start "
           f"{r_cg.extra.get('start')}, {r_cg.iterations} it / {t_ci:.2f} s; one LJI run)")
