@@ -142,3 +142,16 @@ def test_each_step_length_rule_plans_the_bounded_unicycle(monkeypatch):
     assert any(abs(g - 0.99 * lengths[0]) <= 1e-12 for g in gammas)
     for r in (halving, greedy):
         assert min(m["margin"] for m in r.verification.margins) >= 0
+
+
+def test_a_step_keeps_a_bounded_number_of_solvers_and_the_same_steps(monkeypatch):
+    """The solvers (one per programme size) a step keeps are bounded: with room for one,
+    the steps are those of a step that keeps them all."""
+    import workbench.planners.lji.constrained_step as module
+    step, g, G, J, e, (cs, pb) = _linearised(bound=10.0, heading_limit=True)
+    kept = [step(g, G, J, e, gamma, 10.0).dU for gamma in (1.0, 0.5, 0.25)]
+    monkeypatch.setattr(module, "SOLVERS", 1)
+    small = ConstrainedStep(cs, pb.constraints, pb.model, 1e-4)
+    for gamma, dU in zip((1.0, 0.5, 0.25), kept):
+        assert np.abs(small(g, G, J, e, gamma, 10.0).dU - dU).max() <= 1e-12
+        assert len(small._solvers) == 1

@@ -38,6 +38,7 @@ margin was enough between the check points.
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from typing import NamedTuple
 
 import casadi as ca
@@ -58,7 +59,7 @@ class ConstrainedStep:
         gq = constraints.state_g(model, q)
         self.n_state = gq.numel()
         self.state_g = ca.Function("gq", [q], [gq, ca.jacobian(gq, q)]) if gq.numel() else None
-        self._state_maps, self._solvers = {}, {}
+        self._state_maps, self._solvers = {}, OrderedDict()
         self._needed = None            # the rows the last programme ended with
         u = ca.SX.sym("u", m)
         gu = constraints.control_g(model, u)
@@ -224,16 +225,21 @@ class ConstrainedStep:
 
     def _solver(self, name: str, rows: int) -> ArrayFunction:
         """DAQP for the step's programme (unknowns z), HiGHS for the step length's (z and
-        gamma), one per row count, called through numpy buffers (:class:`ArrayFunction`)."""
-        if (name, rows) not in self._solvers:
+        gamma), one per row count, called through numpy buffers (:class:`ArrayFunction`);
+        the SOLVERS most recently used are kept (each holds a dense rows x unknowns buffer)."""
+        key = (name, rows)
+        if key not in self._solvers:
             nz = self.nu + (name == "highs")
             h = self.H.sparsity() if name == "daqp" else ca.Sparsity(nz, nz)
             options = {"error_on_fail": False}
             if name == "highs":
                 options["highs"] = {"output_flag": False}
-            self._solvers[name, rows] = ArrayFunction(ca.conic(
+            self._solvers[key] = ArrayFunction(ca.conic(
                 name, name, {"h": h, "a": ca.Sparsity.dense(rows, nz)}, options))
-        return self._solvers[name, rows]
+            while len(self._solvers) > SOLVERS:
+                self._solvers.popitem(last=False)
+        self._solvers.move_to_end(key)
+        return self._solvers[key]
 
     def _layout(self, g, G, gamma, radius, variable):
         """The rows that enter (``keep``: within reach of the trust region, at the highest
@@ -316,6 +322,9 @@ class Step(NamedTuple):
     multipliers: np.ndarray
     gamma: float
 
+
+SOLVERS = 16
+"""Solvers (one per programme size) a step keeps built."""
 MAX_ROUNDS = 50
 """Rounds of row generation in a step's programme (each adds the rows it violated)."""
 ROW_TOLERANCE = 1e-9

@@ -147,6 +147,8 @@ def _check_custom(settings: dict, n: int, m: int, where: str) -> dict:
 
 POLISH = 10
 """Steps at the end of the iteration budget without the energy step."""
+MEMORY = 5
+"""Curvature pairs the null-space L-BFGS keeps."""
 STALL_STEPS, STALL_DECREASE = 5, 0.01
 """A constrained start has stalled when |e| + 10 violation fell by less than 1 % in 5 steps
 (a Newton-like step that works removes most of the error in one)."""
@@ -286,7 +288,7 @@ class LJIPlanner(Planner):
         if self._last is not None:
             s_k, y_k = U - self._last[0], gradient - self._last[1]
             if self._inner(s_k, y_k) > 1e-12 * self._norm(s_k) * self._norm(y_k):
-                self._pairs = (self._pairs + [(s_k, y_k)])[-5:]
+                self._pairs = (self._pairs + [(s_k, y_k)])[-MEMORY:]
         self._last = (U, gradient)
 
     def plan(self) -> PlanOutcome:
