@@ -301,7 +301,10 @@ class ConstrainedStep:
         return first
 
     def _to_z(self, A: np.ndarray) -> np.ndarray:
-        """Rows A over dU as rows over z: A T_inv, interval by interval."""
+        """Rows A over dU as rows over z: A T_inv, interval by interval (A itself where the
+        unknowns are the node values)."""
+        if not self.box:
+            return A
         N, m = self.cs.N, self.model.m
         return np.einsum("rkjc,jp->rkpc", A.reshape(len(A), N, -1, m),
                          self._T_inv).reshape(len(A), -1)
