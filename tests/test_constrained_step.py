@@ -41,7 +41,7 @@ def _floor(step, g, gamma=1.0):
 
 def test_with_no_constraint_near_the_step_is_the_minimum_norm_step_of_18():
     step, g, G, J, e, _ = _linearised(bound=10.0)
-    dU, ok, _, _, _ = step(g, G, J, e, 1.0, 10.0)
+    dU, ok, _, _ = step(g, G, J, e, 1.0, 10.0)
     assert ok
     w = step.w                                # the energy metric's weights per node value
     minimum_norm = -(J / w).T @ np.linalg.solve((J / w) @ J.T, e)
@@ -57,7 +57,7 @@ def test_the_programme_is_solved_exactly_where_linprog_finds_a_step_of_18():
         floor = _floor(step, g, gamma)
         exists = linprog(np.zeros(J.shape[1]), A_ub=-G, b_ub=g - floor, A_eq=J,
                          b_eq=-gamma * e, bounds=(None, None)).status == 0
-        dU, ok, _, _, _ = step(g, G, J, e, gamma, 10.0)
+        dU, ok, _, _ = step(g, G, J, e, gamma, 10.0)
         assert ok == exists, gamma
         if ok:
             assert np.allclose(J @ dU, -gamma * e, atol=1e-8)
@@ -69,9 +69,9 @@ def test_the_programme_is_solved_exactly_where_linprog_finds_a_step_of_18():
 def test_rows_carried_over_from_an_earlier_programme_give_the_step_of_all_the_rows():
     step, g, G, J, e, (cs, pb) = _linearised(bound=10.0, heading_limit=True)
     fresh = ConstrainedStep(cs, pb.constraints, pb.model, 1e-4)
-    first, ok_first, _, _, _ = fresh(g, G, J, e, 0.25, 10.0)       # leaves its rows behind
-    again, ok_again, _, _, _ = fresh(g, G, J, e, 0.5, 10.0)
-    alone, ok_alone, _, _, _ = step(g, G, J, e, 0.5, 10.0)
+    first, ok_first, _, _ = fresh(g, G, J, e, 0.25, 10.0)       # leaves its rows behind
+    again, ok_again, _, _ = fresh(g, G, J, e, 0.5, 10.0)
+    alone, ok_alone, _, _ = step(g, G, J, e, 0.5, 10.0)
     assert ok_first and ok_again and ok_alone
     assert np.abs(again - alone).max() <= 1e-7 * (1 + np.abs(alone).max())
     floor = _floor(step, g, 0.5)
@@ -97,10 +97,11 @@ def test_the_largest_step_length_is_the_one_linprog_finds(bound):
     assert lp.status == 0 and 0 < lp.x[-1] < 0.5
     largest = step.largest_gamma(g, G, J, e, 1.0, 10.0)
     assert abs(largest - lp.x[-1]) <= 1e-7 * lp.x[-1]
-    below = step(g, G, J, e, largest * (1 - 1e-6), 10.0)
+    length = largest * (1 - 1e-6)
+    below = step(g, G, J, e, length, 10.0)
     assert below.solved
-    assert np.allclose(J @ below.dU, -below.gamma * e, atol=1e-8)
-    assert (G @ below.dU + g - _floor(step, g, below.gamma)).min() >= -1e-7
+    assert np.allclose(J @ below.dU, -length * e, atol=1e-8)
+    assert (G @ below.dU + g - _floor(step, g, length)).min() >= -1e-7
     assert not step(g, G, J, e, min(1.0, largest * 1.01), 10.0).solved
 
 

@@ -51,6 +51,9 @@ class Registry(Mapping):
     def declare(self, name: str, module: str) -> None:
         self._modules[name] = module
 
+    def add(self, name: str, cls: type["Planner"]) -> None:
+        self._classes[name] = cls
+
     def __getitem__(self, name: str) -> type["Planner"]:
         if name not in self._classes and name in self._modules:
             importlib.import_module(self._modules[name])
@@ -83,7 +86,7 @@ def register(name: str):
     """Class decorator: make a planner available as ``solver: name``."""
     def decorate(cls):
         cls.name = name
-        PLANNERS._classes[name] = cls
+        PLANNERS.add(name, cls)
         return cls
     return decorate
 

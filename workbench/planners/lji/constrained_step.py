@@ -165,8 +165,7 @@ class ConstrainedStep:
     # -- the programme ----------------------------------------------------------------
     def __call__(self, g, G, J, e, gamma: float, radius: float, U=None) -> "Step":
         """The variation dU (flat), whether the programme was solved, the number of
-        constraint rows in it, the multipliers of the end-point rows and the step length
-        gamma it is for.  The rows (g, G from :meth:`rows`) are relaxed to (1 - gamma)
+        constraint rows in it and the multipliers of the end-point rows.  The rows (g, G from :meth:`rows`) are relaxed to (1 - gamma)
         times their present shortfall below the margin; only those a step of energy norm
         ``radius`` could make active enter, g_i - floor_i <= |dg_i/dU|_(W^-1) radius (the
         others cannot be reached within the trust region; leaving them out keeps the
@@ -193,7 +192,7 @@ class ConstrainedStep:
                 sol["lam_a"].ravel()[:n]
 
         dU, solved, lam = self._generate(solve, g, G, rows, shortfall, gamma)
-        return Step(dU, solved, int(keep.sum()), lam, gamma)
+        return Step(dU, solved, int(keep.sum()), lam)
 
     def largest_gamma(self, g, G, J, e, gamma: float, radius: float) -> float:
         """The largest step length gamma' <= gamma for which the programme of
@@ -317,13 +316,12 @@ class ConstrainedStep:
 
 
 class Step(NamedTuple):
-    """A step's programme solved: the variation, whether it was solved, its rows, the
-    end-point multipliers and the step length gamma it is for."""
+    """A step's programme solved: the variation, whether it was solved, its rows and the
+    end-point multipliers."""
     dU: np.ndarray
     solved: bool
     rows: int
     multipliers: np.ndarray
-    gamma: float
 
 
 SOLVERS = 16

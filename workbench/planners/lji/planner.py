@@ -598,7 +598,7 @@ class LJIPlanner(Planner):
             lin = cs.linearise(x, Z, U)
             J, (g, G) = residual_rows(cs.jacobian_rows(lin), E), stepper.rows(U, x, Z, lin)
             radius = s["trust"] * max(self._norm(U), reference)
-            dU, ok, rows, lam, _ = stepper(g, G, J, e, 1.0, radius, U=U)
+            dU, ok, rows, lam = stepper(g, G, J, e, 1.0, radius, U=U)
             if not ok:
                 note = "the energy step's quadratic programme failed; kept the last control"
                 break
