@@ -119,6 +119,20 @@ class Goal:
             return np.array(self.tangent_function(np.asarray(q, float)))
         return self.jacobian(q)
 
+    def hessian(self, q, weights) -> np.ndarray:
+        """The second derivative of weights^T r(q) at q, shape (n, n) (the goal's part of
+        a Lagrangian's Hessian; zero for a state goal without quaternion)."""
+        return np.array(self._hessian(np.asarray(q, float), np.asarray(weights, float),
+                                      self.parameters))
+
+    @cached_property
+    def _hessian(self) -> ca.Function:
+        q = ca.SX.sym("q", self.residual_function.size1_in(0))
+        p = ca.SX.sym("p", self.residual_function.size1_in(1))
+        w = ca.SX.sym("w", self.residual_function.size1_out(0))
+        return ca.Function("goal_hessian", [q, w, p],
+                           [ca.hessian(ca.dot(w, self.residual_function(q, p)), q)[0]])
+
     @cached_property
     def _jacobian(self) -> ca.Function:
         q = ca.SX.sym("q", self.residual_function.size1_in(0))

@@ -98,6 +98,8 @@ class CollocatedSystem:
                           [ca.jacobian(R, Z), ca.jacobian(R, ca.vertcat(x, U)),
                            ca.horzcat(*A_nodes), ca.horzcat(*B_nodes)])
         self._linearise = ArrayFunction(lin.map(self.N))
+        self._residual = (R, x, U, Z)            # for the Hessian, built when first asked
+        self._second = None
 
     # -- controls on the grid ---------------------------------------------------
     def node_values(self, control: controls.Control) -> np.ndarray:
@@ -155,7 +157,7 @@ class CollocatedSystem:
         B = np.array(B).reshape(n * m, N, d).transpose(1, 2, 0).reshape(N, d, m, n)
         A, B = np.swapaxes(A, -1, -2), np.swapaxes(B, -1, -2)
         return {"Ax": dx_next[:, :, :n], "Bu": dx_next[:, :, n:], "Zx": dZ[..., :n],
-                "Zu": dZ[..., n:], "A": A, "B": B}
+                "Zu": dZ[..., n:], "A": A, "B": B, "JZ": JZ, "_at": (x, Z, U)}
 
     def jacobian_rows(self, lin: dict) -> np.ndarray:
         """The discrete Jacobian dx_N/dU, shape (n, N, d m): Phi(N, k+1) Bu_k, built backwards
@@ -170,3 +172,37 @@ class CollocatedSystem:
             P = P @ lin["Ax"][k]
         lin["_jacobian"] = J
         return J
+
+    def stage_curvature(self, lin: dict, mu: np.ndarray) -> np.ndarray:
+        """The second derivatives L_k of mu_{k+1}^T x_{k+1} over p_k = (x_k, U_k), shape
+        (N, n + d m, n + d m), mu_{k+1} the adjoint of mu^T x_N (the stage Hessians of the
+        Lagrangian of the collocated end-point map (4) in the direction mu: its second
+        derivative over U is sum_k M_k^T L_k M_k, M_k = dp_k/dU, the second-order adjoint
+        method).
+
+        Interval k maps p_k to x_{k+1} = D_0 x_k + sum_j D_j Z_j with the stage states
+        Z(p_k) defined by the collocation equations R(Z, p) = 0.  With the adjoint
+        mu_N = mu, mu_k = (dx_{k+1}/dx_k)^T mu_{k+1}, L_k = T_k^T grad^2_(p, Z) (nu_k^T R) T_k,
+        T_k = [I; dZ/dp] and nu_k = -R_Z^-T c_k, c_k = (D_j mu_{k+1})_j: the implicit
+        function's second derivative (x_{k+1} is linear in (x_k, Z))."""
+        N, n, m, d = self.N, self.model.n, self.model.m, self.scheme.degree
+        p, nz = n + d * m, n * d
+        if self._second is None:
+            R, x, U, Z = self._residual
+            nu = ca.SX.sym("nu", R.numel())
+            self._second = ArrayFunction(ca.Function(
+                "residual_hessian", [x, U, Z, nu],
+                [ca.hessian(ca.dot(nu, R), ca.vertcat(x, U, Z))[0]]).map(N))
+        xs, Zs, Us = lin["_at"]
+        adjoint = np.empty((N + 1, n))
+        adjoint[N] = mu
+        for k in range(N - 1, -1, -1):
+            adjoint[k] = lin["Ax"][k].T @ adjoint[k + 1]
+        c = self.scheme.D[1:, None] * adjoint[1:, None, :]                  # (N, d, n)
+        nu = -np.linalg.solve(np.swapaxes(lin["JZ"], 1, 2), c.reshape(N, nz, 1))[..., 0]
+        full = np.array(self._second(xs[:-1].T, Us.reshape(N, -1).T, Zs.reshape(N, -1).T,
+                                     nu.T)).reshape(p + nz, N, p + nz).transpose(1, 0, 2)
+        dZ = np.concatenate([lin["Zx"], lin["Zu"]], axis=-1).reshape(N, nz, p)
+        T = np.concatenate([np.broadcast_to(np.eye(p), (N, p, p)), dZ], axis=1)
+        L = np.swapaxes(T, 1, 2) @ full @ T
+        return 0.5 * (L + np.swapaxes(L, 1, 2))

@@ -47,10 +47,11 @@ import time
 
 import numpy as np
 
+from . import riccati
 from .collocation import CollocatedSystem, scheme
 from .constrained_step import ConstrainedStep
 from ...inputs.errors import ProblemError
-from .inverses import FORMULATIONS, INVERSES, residual_rows, weights
+from .inverses import FORMULATIONS, INVERSES, DiscreteKKT, residual_rows, weights
 from ...dynamics import controls
 from ...dynamics.control_files import from_description
 from ...verification.verify import violations
@@ -84,6 +85,9 @@ SCHEMA = Schema(
     Field("energy_step", nonnegative_number, 0.0, "eta: each step also removes eta P u, the "
           "part of u the end point does not see (0: the paper's homotopy; 1: converge to a "
           "minimum-energy plan)"),
+    Field("hessian", choice(["exact", "lbfgs"]), "exact", "with energy_step > 0, the "
+          "curvature of the null-space descent: exact (Newton's step on the Lagrangian, with "
+          "the second derivatives of the collocation equations) or lbfgs (quasi-Newton from the last MEMORY steps)"),
     Field("stationarity_tol", positive_number, 1e-4, "with energy_step > 0, stop only when "
           "also |P u| <= stationarity_tol |u|"),
     Field("refine", boolean, True, "when the plan misses the goal in the independent "
@@ -149,6 +153,14 @@ POLISH = 10
 """Steps at the end of the iteration budget without the energy step."""
 MEMORY = 5
 """Curvature pairs the null-space L-BFGS keeps."""
+BLOCKED = 3
+"""Failed energy steps in a row, on the end point, after which the descent stops (the
+later ones, along P u from nearly the same U, would fail the same way)."""
+ETA_MIN = 1 / 64
+"""The shortest energy step (a fraction of the descent direction) tried."""
+PENALTY = 1e4
+"""The end-point penalty of the convexity test of Newton's step, relative to the least
+energy that moves the end point (1 / lambda_min of the Gram matrix)."""
 STALL_STEPS, STALL_DECREASE = 5, 0.01
 """A constrained start has stalled when |e| + 10 violation fell by less than 1 % in 5 steps
 (a Newton-like step that works removes most of the error in one)."""
@@ -203,7 +215,7 @@ class LJIPlanner(Planner):
         n, m = pb.model.n, pb.model.m
         self.custom = (_check_custom(s, n, m, "solver.settings") if s["inverse"] == "custom"
                        else None)
-        self._grids = {}
+        self._grids, self._newton_kkts = {}, {}
         self._grid(s["N"])                  # the first grid; refine adds finer ones
 
     def _grid(self, N: int):
@@ -268,8 +280,14 @@ class LJIPlanner(Planner):
         return self.cs.inner(a, b)
 
     def _descent(self, lin, gradient, E=None):
-        """The quasi-Newton direction in the null space: L-BFGS (two-loop recursion, energy
-        metric) on the pairs of the last steps, projected by P; plain P u without pairs."""
+        """The descent direction in the null space: Newton's (:meth:`_newton_direction`)
+        where ``hessian: exact``, the Newton model is convex and the last energy step did
+        not fail, else quasi-Newton: L-BFGS (two-loop recursion, energy metric) on the
+        pairs of the last steps, projected by P; plain P u without pairs."""
+        if self.settings["hessian"] == "exact" and not self._plain:
+            direction = self._newton_direction(lin, E)
+            if direction is not None:
+                return direction
         q, alphas = gradient.copy(), []
         for s_k, y_k in reversed(self._pairs):
             a = self._inner(s_k, q) / self._inner(y_k, s_k)
@@ -282,6 +300,58 @@ class LJIPlanner(Planner):
             b = self._inner(y_k, q) / self._inner(y_k, s_k)
             q = q + (a - b) * s_k
         return self._null_part(lin, q, E) if self._pairs else q
+
+    def _newton_direction(self, lin, E=None):
+        """d with U - d Newton's step for min 1/2 U^T W U subject to the linearised end
+        point held (J d = 0):
+
+            min  sum_k 1/2 y_k^T (L_k + [0 0; 0 W_k]) y_k + (W_k U_k)^T V_k + 1/2 xi_N^T P xi_N
+            s.t. xi_{k+1} = Ax_k xi_k + Bu_k V_k,  xi_0 = 0,  E xi_N = 0,  y_k = [xi_k; V_k],
+
+        the stage Hessians L_k of lambda^T r(x_N(U)) (:meth:`CollocatedSystem.stage_curvature`,
+        P = d^2 (lambda^T r)/dq^2 the goal residual's own), lambda = -(J W^-1 J^T)^-1 J U
+        the least-squares multipliers of the end point (W U + J^T lambda = 0 at a minimum):
+        the banded KKT system of the discrete inverse (:class:`DiscreteKKT`), O(N).  It
+        converges quadratically near a minimum where the L-BFGS pairs converge linearly.
+        None where the reduced Hessian is not positive along the step (no descent
+        direction: the caller falls back to L-BFGS)."""
+        cs, pb = self.cs, self.problem
+        N, n, dm = cs.N, pb.model.n, cs.scheme.degree * pb.model.m
+        x, _, U = lin["_at"]
+        w = cs.metric_weights()
+        J = residual_rows(cs.jacobian_rows(lin), E).reshape(-1, U.size)
+        lam = -np.linalg.solve((J / w) @ J.T, J @ U.ravel())
+        L = cs.stage_curvature(lin, lam if E is None else E.T @ lam)
+        L[:, n:, n:] += np.einsum("ka,ab->kab", w.reshape(N, dm), np.eye(dm))
+        terminal = None if E is None else pb.goal.hessian(x[-1], lam)
+        if not self._convex(L, lin, J, E, terminal):
+            return None
+        rows = None if E is None else len(J)
+        if (N, rows) not in self._newton_kkts:
+            self._newton_kkts[N, rows] = DiscreteKKT(N, n, dm, rows, terminal=True)
+        kkt = self._newton_kkts[N, rows]
+        gradient = (w * U.ravel()).reshape(N, dm)
+        z = kkt.solve(L, lin["Ax"], lin["Bu"], np.zeros(len(J)), 0.0, E,
+                                   linear=gradient, terminal_weight=terminal)
+        V = z[:N * kkt.blk].reshape(N, -1)[:, :dm]
+        if not np.all(np.isfinite(V)) or np.sum(gradient * V) >= 0:
+            return None
+        return -V.reshape(U.shape)
+
+    def _convex(self, L, lin, J, E, terminal) -> bool:
+        """Whether the Newton model is convex on the linearised end-point constraint (its
+        reduced Hessian positive definite: the step is then to the model's minimum, not to
+        a saddle): certified by a Riccati recursion (:func:`riccati.factor`) whose stage
+        Hessians are all positive definite with the end-point rows as a penalty
+        PENALTY / lambda_min(J W^-1 J^T) |E xi_N|^2 (for a large enough penalty this is
+        equivalent, Finsler's lemma; a smaller one errs on the safe side)."""
+        gram = np.linalg.eigvalsh((J / self.cs.metric_weights()) @ J.T)[0]
+        if gram <= 0:
+            return False
+        Er = np.eye(len(lin["Ax"][0])) if E is None else E
+        weight = PENALTY / gram * Er.T @ Er + (0.0 if terminal is None else terminal)
+        return riccati.factor(L, lin["Ax"], lin["Bu"], 0.0, E, terminal_weight=weight) \
+            is not None
 
     def _remember(self, U, gradient) -> None:
         """Store (s, y) = (change of u, change of the reduced gradient) when curvature > 0."""
@@ -328,6 +398,8 @@ class LJIPlanner(Planner):
         |P u| <= stationarity_tol |u|), a failure, or the iteration budget."""
         s, pb, cs = self.settings, self.problem, self.cs
         self._pairs, self._last = [], None          # quasi-Newton memory, per grid
+        blocked, failures = False, 0                # no energy step lowers the energy
+        self._plain = False                         # the next descent along P u alone
         x, Z = cs.simulate(pb.q0, U)
         e, E = self._end(x[-1])
         err0 = max(float(np.linalg.norm(e)), 1e-300)
@@ -344,7 +416,7 @@ class LJIPlanner(Planner):
             lin = cs.linearise(x, Z, U)
             null = self._null_part(lin, U, E) if s["energy_step"] else None
             # the last POLISH steps of the budget only drive the error down
-            descending = null is not None and used < s["max_iter"] - POLISH
+            descending = null is not None and used < s["max_iter"] - POLISH and not blocked
             if null is not None:
                 self._remember(U, null)
                 row["stationarity"] = self._norm(null) / max(self._norm(U), 1e-300)
@@ -354,10 +426,13 @@ class LJIPlanner(Planner):
                 log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e}")
                 message = f"|e| = {err:.3e} <= tol = {s['tol']:g}"
                 if not stationary:
-                    message += (f"; the energy descent ran out of steps at |Pu|/|u| = "
+                    ended = ("found no step that lowers the energy" if blocked
+                             else "ran out of steps")
+                    message += (f"; the energy descent {ended} at |Pu|/|u| = "
                                 f"{row['stationarity']:.1e} > stationarity_tol = "
                                 f"{s['stationarity_tol']:g}: a verified plan, not yet a "
-                                f"minimum of the energy (raise max_iter)")
+                                f"minimum of the energy"
+                                + ("" if blocked else " (raise max_iter)"))
                 return Status.CONVERGED, message, U, used, err
             if used >= s["max_iter"]:
                 history.append(row)
@@ -393,9 +468,20 @@ class LJIPlanner(Planner):
                 log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e}")
                 return (Status.STALLED, f"no step down to {step:.1e} reduces |e| = {err:.3e}; "
                         f"try another initial_control or damping", U, used + 1, err)
-            if descending:
+            # after a shortened step the end point is far: the descent's correction would
+            # not keep |e| within its bound (each failed trial costs two simulations)
+            if descending and step >= s["step"]:
                 U_new, x_new, Z_new, e_new, E_new, row["energy_step"] = self._energy_step(
                     U_new, x_new, Z_new, e_new, E_new, self._descent(lin, null, E), err, lin, E)
+                # a failed energy step: the next descends along P u alone (no Newton step, no
+                # curvature pairs); on the end point U barely moves, so BLOCKED failures in a
+                # row would go on repeating
+                failed = row["energy_step"] == 0.0
+                self._plain = failed
+                if failed:
+                    self._pairs = []
+                failures = failures + 1 if failed and err <= s["tol"] else 0
+                blocked = failures >= BLOCKED
             history.append(row)
             extra = (f"  {row['stationarity']:.2e} (eta {row.get('energy_step', 0):.3g})"
                      if null is not None else "")
@@ -634,18 +720,19 @@ class LJIPlanner(Planner):
         return U, used, (f"{note}; energy {start_energy:.6g} -> {cs.energy(U):.6g}")
 
     def _energy_step(self, U, x, Z, e, E_end, null, err_before, lin, E):
-        """U - eta d (d the descent direction, P u without curvature pairs) followed by a second-order correction (one step of (18) with the
-        current Jacobian, which returns to the end-point constraint), eta halved from
-        ``energy_step`` until the energy falls and |e| stays below the middle of the
-        homotopy step's decrease, or within 1e-3 max(1, |qd - q0|), where the next
-        Newton-like step removes it quadratically."""
+        """U - eta d (d the descent direction, P u without curvature pairs) followed by a
+        second-order correction (one step of (18) with the current Jacobian, which returns
+        to the end-point constraint), eta halved until the energy falls and |e| stays below
+        the middle of the homotopy step's decrease, or within 1e-3 max(1, |qd - q0|), where
+        the next Newton-like step removes it quadratically; from ``energy_step`` down to
+        ETA_MIN (else eta = 0, no energy step)."""
         s, pb, cs = self.settings, self.problem, self.cs
         err_after = float(np.linalg.norm(e))
         newton_region = 1e-3 * max(1.0, self._reference())
         allowed = max(0.5 * (err_before + err_after), newton_region)
         energy = cs.energy(U)
         eta = s["energy_step"]
-        while eta >= 1 / 64:
+        while eta >= ETA_MIN:
             U_new = U - eta * null
             x_new, _ = cs.simulate(pb.q0, U_new)
             U_new = U_new - self._variation(lin, self._end(x_new[-1])[0], E).V

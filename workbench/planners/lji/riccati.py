@@ -63,10 +63,13 @@ class RiccatiFactor:
 
 
 def factor(W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, damping: float,
-           E: np.ndarray | None = None) -> RiccatiFactor | None:
+           E: np.ndarray | None = None,
+           terminal_weight: np.ndarray | None = None) -> RiccatiFactor | None:
     """The Riccati recursion on the stage weights W (N, n + dm, n + dm) and the discrete
     variational equations Ax (N, n, n), Bu (N, n, dm); E (n_r, n) the residual's Jacobian
-    (None: E = I).  None where some H_k is not positive definite (:data:`SPREAD`).
+    (None: E = I); ``terminal_weight`` P_N, a cost 1/2 xi_N^T P_N xi_N (default 0).  None
+    where some H_k is not positive definite (:data:`SPREAD`): then the objective is not
+    convex over the controls with xi_0 = 0, which all H_k > 0 certifies.
 
     Both passes run in one CasADi function of the sizes (:func:`recursion`, built once
     per N, n, dm, n_r and reused), not in a Python loop over the intervals."""
@@ -78,8 +81,9 @@ def factor(W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, damping: float,
     stage = W[:, order][:, :, order]                                        # [V; xi] order
     F = np.concatenate([Bu, Ax], axis=2)                                    # (N, n, dm + n)
     # CasADi stores column-major: stage k's matrix is column block k of a (rows, N cols) map
+    weight = np.zeros((n, n)) if terminal_weight is None else np.asarray(terminal_weight, float)
     args = [_columns(stage[::-1]), _columns(F[::-1]), _columns(Ax), _columns(Bu),
-            terminal.ravel(order="F")]
+            terminal.ravel(order="F"), weight.ravel(order="F")]
     K, X, M, pivots = (np.asarray(r) for r in recursion(N, n, dm, rows)(*args))
     if not np.all(np.isfinite(K)) or pivots.min() <= SPREAD:
         return None
@@ -127,13 +131,14 @@ def recursion(N: int, n: int, dm: int, rows: int) -> ArrayFunction:
     Fs = ca.MX.sym("F", n * (dm + n), N)
     Axs, Bus = ca.MX.sym("Ax", n * n, N), ca.MX.sym("Bu", n * dm, N)
     terminal = ca.MX.sym("terminal", n * rows)            # Pi_N = E^T, column-major
+    weight = ca.MX.sym("weight", n * n)                   # P_N, column-major
     Pi_N = ca.reshape(terminal, n, rows)
-    S_N = ca.horzcat(ca.MX(n, n), Pi_N)
+    S_N = ca.horzcat(ca.reshape(weight, n, n), Pi_N)
     _, gains_rev, piv = backward(S_N, stages, Fs)
     gains_all = gains_rev[:, list(range(N - 1, -1, -1))]    # stage k in column k
     xi_all, K_all, X_all = forward(ca.MX(n, rows), gains_all, Axs, Bus)
     xi_N = xi_all[:, (N - 1) * rows:]                    # the accumulator after the last step
-    return ArrayFunction(ca.Function("riccati", [stages, Fs, Axs, Bus, terminal],
+    return ArrayFunction(ca.Function("riccati", [stages, Fs, Axs, Bus, terminal, weight],
                                      [K_all, X_all, ca.vec(xi_N.T), ca.mmin(piv)]))
 
 
