@@ -9,7 +9,6 @@ import pytest
 
 from workbench import solve
 from workbench.planners.lji.collocation import CollocatedSystem, scheme
-from workbench.planners.lji.inverses import DiscreteKKT
 from workbench.planners.lji.planner import EnergyLJIPlanner
 from workbench.solve import load_problem
 
@@ -67,10 +66,14 @@ def test_stage_curvature_is_the_second_derivative_of_the_end_point_map(path, N, 
     np.testing.assert_allclose(H, H.T, atol=1e-12 * np.abs(H).max())
 
 
-def test_the_kkt_system_with_a_linear_term_and_terminal_weight_is_the_dense_one(src_paper):
-    """DiscreteKKT with ``terminal`` and ``linear``: the minimiser of
+@pytest.mark.parametrize("rows", [None, 2])
+def test_the_riccati_recursion_with_a_linear_term_and_terminal_weight_is_the_dense_kkt(
+        src_paper, rows):
+    """riccati.factor with ``linear`` and ``terminal_weight``: the minimiser of
     sum 1/2 y^T W_k y + g^T V + 1/2 xi_N^T P xi_N under the variational equations and
-    xi_N = 0, against the same problem condensed and solved densely by numpy."""
+    E xi_N = w, against the same problem condensed (forward sensitivities) and solved
+    densely by numpy; with E = I and with a residual of two rows."""
+    from workbench.planners.lji import riccati
     cs, U = _at(src_paper, 8, 2)
     _, lin = _linearise(cs, src_paper.q0, U)
     N, n, dm = cs.N, 3, 4
@@ -78,14 +81,16 @@ def test_the_kkt_system_with_a_linear_term_and_terminal_weight_is_the_dense_one(
     A = rng.standard_normal((N, n + dm, n + dm))
     W = np.einsum("kab,kcb->kac", A, A) + np.eye(n + dm)
     g, P = rng.standard_normal((N, dm)), np.diag([1.0, 2.0, 3.0])
-    kkt = DiscreteKKT(N, n, dm, terminal=True)
-    z = kkt.solve(W, lin["Ax"], lin["Bu"], np.zeros(n), 0.0, linear=g, terminal_weight=P)
-    V = z[:N * kkt.blk].reshape(N, kkt.blk)[:, :dm].ravel()
-    H = _dense(cs, lin, W)
-    J = cs.jacobian_rows(lin).reshape(n, -1)
-    H += J.T @ P @ J                                      # xi_N = J V
-    dense = np.block([[H, J.T], [J, np.zeros((n, n))]])
-    expected = np.linalg.solve(dense, np.concatenate([-g.ravel(), np.zeros(n)]))[:N * dm]
+    E = None if rows is None else rng.standard_normal((rows, n))
+    w = rng.standard_normal(n if rows is None else rows)
+    factor = riccati.factor(W, lin["Ax"], lin["Bu"], 0.0, E, terminal_weight=P, linear=g)
+    V = factor.variation(w)[0].ravel()
+    Jx = cs.jacobian_rows(lin).reshape(n, -1)              # xi_N = Jx V
+    J = Jx if E is None else E @ Jx
+    H = _dense(cs, lin, W) + Jx.T @ P @ Jx
+    r = len(J)
+    dense = np.block([[H, J.T], [J, np.zeros((r, r))]])
+    expected = np.linalg.solve(dense, np.concatenate([-g.ravel(), w]))[:N * dm]
     np.testing.assert_allclose(V, expected, atol=1e-9 * np.abs(expected).max())
 
 

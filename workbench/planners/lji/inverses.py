@@ -95,17 +95,11 @@ class DiscreteKKT:
         lambda_N = E^T nu,
 
     with W_k the node-quadrature weight of (15) on interval k and mu the damping (the
-    Levenberg-Marquardt form of a damped inverse; mu = 0 is the exact inverse).  With
-    ``terminal`` the pattern also has a weight on xi_N (its row then reads
-    P_N xi_N + lambda_N - E^T nu = 0), and :meth:`solve` takes a linear term g_k of the
-    objective in the V_k rows (``linear``): the Newton step of the energy descent
-    (:meth:`workbench.planners.lji.planner.LJIPlanner._newton_direction`) is this system
-    with the Lagrangian's stage Hessians as W_k.
+    Levenberg-Marquardt form of a damped inverse; mu = 0 is the exact inverse).
     """
 
-    def __init__(self, N: int, n: int, dm: int, rows: int | None = None,
-                 terminal: bool = False):
-        self.N, self.n, self.dm, self.terminal = N, n, dm, terminal
+    def __init__(self, N: int, n: int, dm: int, rows: int | None = None):
+        self.N, self.n, self.dm = N, n, dm
         self.rows = n if rows is None else rows
         self.blk = dm + 2 * n
         self.size = N * self.blk + self.rows
@@ -123,7 +117,7 @@ class DiscreteKKT:
             (xi, lam[1:], (n, n), True),                # -Ax^T, k >= 1
             (xi_next[-1:], nu, (n, self.rows), True),   # E^T (I)
             (nu, nu, (self.rows, self.rows), False),    # -mu I
-        ] + ([(xi_next[-1:], xi_next[-1:], (n, n), False)] if terminal else [])   # P_N
+        ]
         rows, cols = [], []
         for r0, c0, (a, b), mirror in self.blocks:
             shape = (len(r0), a, b)
@@ -141,16 +135,12 @@ class DiscreteKKT:
         self.linsol.sfact(probe)             # the symbolic analysis depends on the pattern only
 
     def solve(self, W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, w: np.ndarray,
-              damping: float, E: np.ndarray | None = None, linear: np.ndarray | None = None,
-              terminal_weight: np.ndarray | None = None) -> np.ndarray:
+              damping: float, E: np.ndarray | None = None) -> np.ndarray:
         n, k = self.n, self.rows
         terminal = np.eye(n) if E is None else np.asarray(E, float).T       # (n, n_r)
         eye = np.broadcast_to(np.eye(n), (self.N, n, n))
         values = [W[:, n:, n:], -np.swapaxes(Bu, 1, 2), eye, W[1:, :n, :n], W[1:, n:, :n],
                   -np.swapaxes(Ax[1:], 1, 2), terminal[None], -damping * np.eye(k)[None]]
-        if self.terminal:
-            values.append((np.zeros((n, n)) if terminal_weight is None
-                           else np.asarray(terminal_weight, float))[None])
         parts = []
         for (_, _, _, mirror), M in zip(self.blocks, values):
             parts += [M.ravel()] * (2 if mirror else 1)
@@ -158,8 +148,6 @@ class DiscreteKKT:
         K = ca.DM(self.sparsity, nz)
         rhs = np.zeros(self.size)
         rhs[-k:] = w
-        if linear is not None:              # -g_k in the V_k rows
-            rhs[:self.N * self.blk].reshape(self.N, self.blk)[:, :self.dm] = -linear
         self.linsol.nfact(K)
         return np.array(self.linsol.solve(K, ca.DM(rhs))).ravel()
 

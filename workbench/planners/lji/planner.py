@@ -51,7 +51,7 @@ from . import riccati
 from .collocation import CollocatedSystem, scheme
 from .constrained_step import ConstrainedStep
 from ...inputs.errors import ProblemError
-from .inverses import FORMULATIONS, INVERSES, DiscreteKKT, residual_rows, weights
+from .inverses import FORMULATIONS, INVERSES, residual_rows, weights
 from ...dynamics import controls
 from ...dynamics.control_files import from_description
 from ...verification.verify import violations
@@ -87,7 +87,8 @@ SCHEMA = Schema(
           "minimum-energy plan)"),
     Field("hessian", choice(["exact", "lbfgs"]), "exact", "with energy_step > 0, the "
           "curvature of the null-space descent: exact (Newton's step on the Lagrangian, with "
-          "the second derivatives of the collocation equations) or lbfgs (quasi-Newton from the last MEMORY steps)"),
+          "the second derivatives of the collocation equations, where its model is convex) "
+          "or lbfgs (quasi-Newton from the last MEMORY steps)"),
     Field("stationarity_tol", positive_number, 1e-4, "with energy_step > 0, stop only when "
           "also |P u| <= stationarity_tol |u|"),
     Field("refine", boolean, True, "when the plan misses the goal in the independent "
@@ -158,9 +159,9 @@ BLOCKED = 3
 later ones, along P u from nearly the same U, would fail the same way)."""
 ETA_MIN = 1 / 64
 """The shortest energy step (a fraction of the descent direction) tried."""
-PENALTY = 1e4
-"""The end-point penalty of the convexity test of Newton's step, relative to the least
-energy that moves the end point (1 / lambda_min of the Gram matrix)."""
+PENALTY = 1e2
+"""The end-point penalty of Newton's step's convexity test, relative to the least energy
+that moves the end point (1 / lambda_min of the Gram matrix)."""
 STALL_STEPS, STALL_DECREASE = 5, 0.01
 """A constrained start has stalled when |e| + 10 violation fell by less than 1 % in 5 steps
 (a Newton-like step that works removes most of the error in one)."""
@@ -215,7 +216,7 @@ class LJIPlanner(Planner):
         n, m = pb.model.n, pb.model.m
         self.custom = (_check_custom(s, n, m, "solver.settings") if s["inverse"] == "custom"
                        else None)
-        self._grids, self._newton_kkts = {}, {}
+        self._grids = {}
         self._grid(s["N"])                  # the first grid; refine adds finer ones
 
     def _grid(self, N: int):
@@ -308,50 +309,42 @@ class LJIPlanner(Planner):
             min  sum_k 1/2 y_k^T (L_k + [0 0; 0 W_k]) y_k + (W_k U_k)^T V_k + 1/2 xi_N^T P xi_N
             s.t. xi_{k+1} = Ax_k xi_k + Bu_k V_k,  xi_0 = 0,  E xi_N = 0,  y_k = [xi_k; V_k],
 
-        the stage Hessians L_k of lambda^T r(x_N(U)) (:meth:`CollocatedSystem.stage_curvature`,
-        P = d^2 (lambda^T r)/dq^2 the goal residual's own), lambda = -(J W^-1 J^T)^-1 J U
-        the least-squares multipliers of the end point (W U + J^T lambda = 0 at a minimum):
-        the banded KKT system of the discrete inverse (:class:`DiscreteKKT`), O(N).  It
-        converges quadratically near a minimum where the L-BFGS pairs converge linearly.
-        None where the reduced Hessian is not positive along the step (no descent
-        direction: the caller falls back to L-BFGS)."""
+        the stage Hessians L_k of lambda^T r(x_N(U)) (:meth:`CollocatedSystem.stage_curvature`),
+        lambda = -(J W^-1 J^T)^-1 J U the least-squares multipliers of the end point
+        (W U + J^T lambda = 0 at a minimum), P = d^2 (lambda^T r)/dq^2 the goal residual's
+        own curvature plus the penalty PENALTY / lambda_min(J W^-1 J^T) E^T E, which leaves
+        the step as it is (E xi_N = 0 at it) and makes the Riccati recursion's test a test
+        of the model's convexity on the end-point constraint (for a large enough penalty
+        the reduced Hessian is positive definite if and only if every stage Hessian of the
+        recursion is, Finsler's lemma; a smaller one errs on the safe side).  Solved by the
+        recursion with the linear term (:func:`riccati.factor`), O(N).  The step converges
+        quadratically near a minimum where the L-BFGS pairs converge linearly.  None where
+        the test fails (the step could lead to a saddle: the caller falls back to L-BFGS)."""
         cs, pb = self.cs, self.problem
         N, n, dm = cs.N, pb.model.n, cs.scheme.degree * pb.model.m
         x, _, U = lin["_at"]
         w = cs.metric_weights()
         J = residual_rows(cs.jacobian_rows(lin), E).reshape(-1, U.size)
-        lam = -np.linalg.solve((J / w) @ J.T, J @ U.ravel())
+        gram = (J / w) @ J.T
+        smallest = np.linalg.eigvalsh(gram)[0]
+        if not smallest > 0:
+            return None
+        lam = -np.linalg.solve(gram, J @ U.ravel())
         L = cs.stage_curvature(lin, lam if E is None else E.T @ lam)
         L[:, n:, n:] += np.einsum("ka,ab->kab", w.reshape(N, dm), np.eye(dm))
-        terminal = None if E is None else pb.goal.hessian(x[-1], lam)
-        if not self._convex(L, lin, J, E, terminal):
-            return None
-        rows = None if E is None else len(J)
-        if (N, rows) not in self._newton_kkts:
-            self._newton_kkts[N, rows] = DiscreteKKT(N, n, dm, rows, terminal=True)
-        kkt = self._newton_kkts[N, rows]
+        Er = np.eye(n) if E is None else E
+        P = PENALTY / smallest * Er.T @ Er
+        if E is not None:
+            P += pb.goal.hessian(x[-1], lam)
         gradient = (w * U.ravel()).reshape(N, dm)
-        z = kkt.solve(L, lin["Ax"], lin["Bu"], np.zeros(len(J)), 0.0, E,
-                                   linear=gradient, terminal_weight=terminal)
-        V = z[:N * kkt.blk].reshape(N, -1)[:, :dm]
+        factor = riccati.factor(L, lin["Ax"], lin["Bu"], 0.0, E, terminal_weight=P,
+                                linear=gradient)
+        if factor is None:
+            return None
+        V = factor.variation(np.zeros(len(J)))[0]
         if not np.all(np.isfinite(V)) or np.sum(gradient * V) >= 0:
             return None
         return -V.reshape(U.shape)
-
-    def _convex(self, L, lin, J, E, terminal) -> bool:
-        """Whether the Newton model is convex on the linearised end-point constraint (its
-        reduced Hessian positive definite: the step is then to the model's minimum, not to
-        a saddle): certified by a Riccati recursion (:func:`riccati.factor`) whose stage
-        Hessians are all positive definite with the end-point rows as a penalty
-        PENALTY / lambda_min(J W^-1 J^T) |E xi_N|^2 (for a large enough penalty this is
-        equivalent, Finsler's lemma; a smaller one errs on the safe side)."""
-        gram = np.linalg.eigvalsh((J / self.cs.metric_weights()) @ J.T)[0]
-        if gram <= 0:
-            return False
-        Er = np.eye(len(lin["Ax"][0])) if E is None else E
-        weight = PENALTY / gram * Er.T @ Er + (0.0 if terminal is None else terminal)
-        return riccati.factor(L, lin["Ax"], lin["Bu"], 0.0, E, terminal_weight=weight) \
-            is not None
 
     def _remember(self, U, gradient) -> None:
         """Store (s, y) = (change of u, change of the reduced gradient) when curvature > 0."""

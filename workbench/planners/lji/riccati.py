@@ -51,25 +51,34 @@ class RiccatiFactor:
     X: np.ndarray
     M: np.ndarray
     damping: float
+    affine: tuple | None = None
+    """With a linear term g of the objective: (k, x, m), V_k = K_k nu + k_k,
+    xi_k = X_k nu + x_k, E xi_N = M nu + m."""
 
     def multiplier(self, w: np.ndarray) -> np.ndarray:
-        """nu with (E X_N - mu I) nu = w."""
+        """nu with (E X_N - mu I) nu = w (minus the linear term's m)."""
+        w = np.asarray(w, float) if self.affine is None else w - self.affine[2]
         return np.linalg.solve(self.M - self.damping * np.eye(len(self.M)), w)
 
     def variation(self, w: np.ndarray):
         """V (N, dm) and xi_0..xi_{N-1} (N, n) of the minimiser for the variation w."""
         nu = self.multiplier(w)
-        return self.K @ nu, self.X @ nu
+        if self.affine is None:
+            return self.K @ nu, self.X @ nu
+        return self.K @ nu + self.affine[0], self.X @ nu + self.affine[1]
 
 
 def factor(W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, damping: float,
-           E: np.ndarray | None = None,
-           terminal_weight: np.ndarray | None = None) -> RiccatiFactor | None:
+           E: np.ndarray | None = None, terminal_weight: np.ndarray | None = None,
+           linear: np.ndarray | None = None) -> RiccatiFactor | None:
     """The Riccati recursion on the stage weights W (N, n + dm, n + dm) and the discrete
     variational equations Ax (N, n, n), Bu (N, n, dm); E (n_r, n) the residual's Jacobian
-    (None: E = I); ``terminal_weight`` P_N, a cost 1/2 xi_N^T P_N xi_N (default 0).  None
-    where some H_k is not positive definite (:data:`SPREAD`): then the objective is not
-    convex over the controls with xi_0 = 0, which all H_k > 0 certifies.
+    (None: E = I); ``terminal_weight`` P_N, a cost 1/2 xi_N^T P_N xi_N (default 0);
+    ``linear`` g (N, dm), a term sum_k g_k^T V_k of the objective.  The linear term is one
+    more column of the cost to go, beside Pi_k, with its multiplier fixed at 1 (a term
+    g^T V is what nu^T E xi_N becomes on the stages).  None where some H_k is not positive
+    definite (:data:`SPREAD`): all H_k > 0 certifies the objective convex over the
+    controls with xi_0 = 0.
 
     Both passes run in one CasADi function of the sizes (:func:`recursion`, built once
     per N, n, dm, n_r and reused), not in a Python loop over the intervals."""
@@ -82,16 +91,23 @@ def factor(W: np.ndarray, Ax: np.ndarray, Bu: np.ndarray, damping: float,
     F = np.concatenate([Bu, Ax], axis=2)                                    # (N, n, dm + n)
     # CasADi stores column-major: stage k's matrix is column block k of a (rows, N cols) map
     weight = np.zeros((n, n)) if terminal_weight is None else np.asarray(terminal_weight, float)
+    affine = linear is not None
     args = [_columns(stage[::-1]), _columns(F[::-1]), _columns(Ax), _columns(Bu),
             terminal.ravel(order="F"), weight.ravel(order="F")]
-    K, X, M, pivots = (np.asarray(r) for r in recursion(N, n, dm, rows)(*args))
+    if affine:
+        args.append(np.ascontiguousarray(np.asarray(linear, float)[::-1].T))
+    K, X, M, pivots = (np.asarray(r) for r in recursion(N, n, dm, rows, affine)(*args))
     if not np.all(np.isfinite(K)) or pivots.min() <= SPREAD:
         return None
-    K = K.reshape(rows, dm, N, order="F").transpose(2, 1, 0)
-    X = X.reshape(rows, n, N, order="F").transpose(2, 1, 0)
-    M = M.reshape(rows, n, order="F").T
+    c = rows + affine
+    K = K.reshape(c, dm, N, order="F").transpose(2, 1, 0)
+    X = X.reshape(c, n, N, order="F").transpose(2, 1, 0)
+    M = M.reshape(c, n, order="F").T
     M = M if E is None else np.asarray(E, float) @ M
-    return RiccatiFactor(K, X, M, damping)
+    if not affine:
+        return RiccatiFactor(K, X, M, damping)
+    return RiccatiFactor(K[..., :rows], X[..., :rows], M[:, :rows], damping,
+                         (K[..., rows], X[..., rows], M[:, rows]))
 
 
 def _columns(A: np.ndarray) -> np.ndarray:
@@ -100,28 +116,34 @@ def _columns(A: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=None)
-def recursion(N: int, n: int, dm: int, rows: int) -> ArrayFunction:
+def recursion(N: int, n: int, dm: int, rows: int, affine: bool = False) -> ArrayFunction:
     """The backward pass (H_k, G_k, P_k, Pi_k; the gains [Kx_k, Kn_k]) and the forward pass
-    with nu = I (X_k, K_k, xi_N), mapaccum'd over the intervals.  pivots: per stage, the
-    smallest pivot of H_k's Cholesky factorisation squared over its largest diagonal."""
-    S = ca.SX.sym("S", n, n + rows)                      # [P, Pi]
+    with nu = I (X_k, K_k, xi_N), mapaccum'd over the intervals; with ``affine``, one more
+    column (the linear term g_k, an input per stage, with its multiplier 1).  pivots: per
+    stage, the smallest pivot of H_k's Cholesky factorisation squared over its largest
+    diagonal."""
+    c = rows + affine
+    S = ca.SX.sym("S", n, n + c)                         # [P, Pi (, p)]
     stage = ca.SX.sym("W", (dm + n) ** 2)
     F = ca.SX.sym("F", n * (dm + n))
+    linear = ca.SX.sym("g", dm if affine else 0)
     Fm = ca.reshape(F, n, dm + n)
     T = ca.mtimes(Fm.T, ca.horzcat(ca.mtimes(S[:, :n], Fm), S[:, n:])) \
-        + ca.horzcat(ca.reshape(stage, dm + n, dm + n), ca.SX(dm + n, rows))
+        + ca.horzcat(ca.reshape(stage, dm + n, dm + n), ca.SX(dm + n, rows),
+                     ca.vertcat(linear, ca.SX(n, 1)) if affine else ca.SX(dm + n, 0))
     H = T[:dm, :dm]
     L, pivots = _cholesky(H)
     gains = _back_substitute(L, _forward_substitute(L, T[:dm, dm:]))
     S_prev = T[dm:, dm:] - ca.mtimes(T[dm:, :dm], gains)
     scale = ca.mmax(ca.diag(H))
-    back = ca.Function("riccati_stage", [S, stage, F],
+    extra = [linear] if affine else []
+    back = ca.Function("riccati_stage", [S, stage, F] + extra,
                        [S_prev, ca.vec(gains), pivots / ca.fmax(scale, 1e-300)])
     backward = back.mapaccum("riccati_backward", N)     # S accumulated, gains and pivots mapped
-    xi = ca.SX.sym("xi", n, rows)
-    g = ca.SX.sym("g", dm * (n + rows))
+    xi = ca.SX.sym("xi", n, c)
+    g = ca.SX.sym("g", dm * (n + c))
     Ax, Bu = ca.SX.sym("Ax", n * n), ca.SX.sym("Bu", n * dm)
-    gk = ca.reshape(g, dm, n + rows)
+    gk = ca.reshape(g, dm, n + c)
     Kk = -(ca.mtimes(gk[:, :n], xi) + gk[:, n:])
     xi_next = ca.mtimes(ca.reshape(Ax, n, n), xi) + ca.mtimes(ca.reshape(Bu, n, dm), Kk)
     fwd = ca.Function("riccati_stage_forward", [xi, g, Ax, Bu],
@@ -132,13 +154,15 @@ def recursion(N: int, n: int, dm: int, rows: int) -> ArrayFunction:
     Axs, Bus = ca.MX.sym("Ax", n * n, N), ca.MX.sym("Bu", n * dm, N)
     terminal = ca.MX.sym("terminal", n * rows)            # Pi_N = E^T, column-major
     weight = ca.MX.sym("weight", n * n)                   # P_N, column-major
+    linears = [ca.MX.sym("linear", dm, N)] if affine else []   # g_k, last stage first
     Pi_N = ca.reshape(terminal, n, rows)
-    S_N = ca.horzcat(ca.reshape(weight, n, n), Pi_N)
-    _, gains_rev, piv = backward(S_N, stages, Fs)
+    S_N = ca.horzcat(ca.reshape(weight, n, n), Pi_N, ca.MX(n, c - rows))
+    _, gains_rev, piv = backward(S_N, stages, Fs, *linears)
     gains_all = gains_rev[:, list(range(N - 1, -1, -1))]    # stage k in column k
-    xi_all, K_all, X_all = forward(ca.MX(n, rows), gains_all, Axs, Bus)
-    xi_N = xi_all[:, (N - 1) * rows:]                    # the accumulator after the last step
-    return ArrayFunction(ca.Function("riccati", [stages, Fs, Axs, Bus, terminal, weight],
+    xi_all, K_all, X_all = forward(ca.MX(n, c), gains_all, Axs, Bus)
+    xi_N = xi_all[:, (N - 1) * c:]                       # the accumulator after the last step
+    return ArrayFunction(ca.Function("riccati", [stages, Fs, Axs, Bus, terminal, weight]
+                                     + linears,
                                      [K_all, X_all, ca.vec(xi_N.T), ca.mmin(piv)]))
 
 
