@@ -78,7 +78,8 @@ def _median_solve(problem, name, settings, repeat):
 def ratios(folder: Path, repeat: int = 3) -> dict:
     """The ratios of issue 22, each from runs in this one call (medians of ``repeat``; the
     constrained LJI, a minute or more, once): fatrop/ipopt solve time on src_paper and
-    src_constrained, lji_energy/ipopt on src_paper, the constrained LJI/ipopt on
+    src_constrained, lji_energy/ipopt on src_paper and on the hard suite
+    (:func:`hard_suite_ratios`), the constrained LJI/ipopt on
     src_constrained (with each ``step_length``), ipopt/plain Opti script per iteration on
     src_constrained, the CPU
     of ``nhplan solve src_paper.yaml`` over that of ``python -c 'import casadi'``, and
@@ -106,6 +107,7 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     out["lji_energy/ipopt src_paper"] = t_e / t_i
     print(f"    {'lji_energy/ipopt src_paper':<38} {t_e / t_i:6.2f}   ({t_e:.3f} s, "
           f"{r_e.iterations} it / {t_i:.3f} s)")
+    out.update(hard_suite_ratios(folder / "hard"))
     t_ci, r_ci = _median_solve(pc, "ipopt", None, repeat)
     t_cl, r_cl = _median_solve(pc, "lji", None, 1)
     out["constrained lji/ipopt src_constrained"] = t_cl / t_ci
@@ -133,6 +135,45 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     out.update(parameter_sweep(pb))
     out.update(startup(paper, repeat))
     out.update(compiled_ratios(folder, repeat))
+    return out
+
+
+def hard_suite_ratios(folder: Path) -> dict:
+    """lji_energy's solve time over ipopt's on every task of the hard suite, one run each,
+    with each ``hessian`` (Newton's step, the default, and L-BFGS): per task, then the
+    median and the worst over the tasks both planners verified (a ratio to a plan that
+    failed its check compares nothing)."""
+    paths = sorted(folder.glob("*.yaml"))
+    if not paths:
+        return {}
+    print(f"    lji_energy/ipopt per task of {folder} (solve times, one run each):")
+    ratios = {"exact": [], "lbfgs": []}
+    for path in paths:
+        problem = load_problem(path)
+        t_i, r_i = _median_solve(problem, "ipopt", None, 1)
+        cells = []
+        for hessian in ratios:
+            t_e, r_e = _median_solve(problem, "lji_energy",
+                                     {"hessian": hessian, "verbose": False}, 1)
+            both = r_i.success and r_e.success
+            if both:
+                ratios[hessian].append((t_e / t_i, path.stem))
+            cells.append(f"{hessian} {t_e:.2f} s, {r_e.iterations} it, "
+                         + (f"{r_e.energy:.6g}, ratio {t_e / t_i:.2f}" if r_e.success
+                            else r_e.status.value))
+        print(f"      {path.stem:<30} ipopt {t_i:.2f} s "
+              f"({r_i.energy:.6g})" if r_i.success else f"      {path.stem:<30} ipopt "
+              f"{t_i:.2f} s ({r_i.status.value})", "| " + " | ".join(cells))
+    out = {}
+    for hessian, values in ratios.items():
+        if values:
+            worst = max(values)
+            out[f"lji_energy {hessian}/ipopt hard suite median"] = statistics.median(
+                v for v, _ in values)
+            out[f"lji_energy {hessian}/ipopt hard suite worst"] = worst[0]
+            print(f"    {'lji_energy ' + hessian + '/ipopt hard suite':<38} "
+                  f"{out[f'lji_energy {hessian}/ipopt hard suite median']:6.2f}   (median of "
+                  f"{len(values)}; worst {worst[0]:.2f}, {worst[1]})")
     return out
 
 

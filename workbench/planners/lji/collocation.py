@@ -173,6 +173,16 @@ class CollocatedSystem:
         lin["_jacobian"] = J
         return J
 
+    def prepare_curvature(self) -> None:
+        """Build the collocation equations' second derivatives (for :meth:`stage_curvature`)
+        now, once per grid."""
+        if self._second is None:
+            R, x, U, Z = self._residual
+            nu = ca.SX.sym("nu", R.numel())
+            self._second = ArrayFunction(ca.Function(
+                "residual_hessian", [x, U, Z, nu],
+                [ca.hessian(ca.dot(nu, R), ca.vertcat(x, U, Z))[0]]).map(self.N))
+
     def stage_curvature(self, lin: dict, mu: np.ndarray) -> np.ndarray:
         """The second derivatives L_k of mu_{k+1}^T x_{k+1} over p_k = (x_k, U_k), shape
         (N, n + d m, n + d m), mu_{k+1} the adjoint of mu^T x_N (the stage Hessians of the
@@ -187,12 +197,7 @@ class CollocatedSystem:
         function's second derivative (x_{k+1} is linear in (x_k, Z))."""
         N, n, m, d = self.N, self.model.n, self.model.m, self.scheme.degree
         p, nz = n + d * m, n * d
-        if self._second is None:
-            R, x, U, Z = self._residual
-            nu = ca.SX.sym("nu", R.numel())
-            self._second = ArrayFunction(ca.Function(
-                "residual_hessian", [x, U, Z, nu],
-                [ca.hessian(ca.dot(nu, R), ca.vertcat(x, U, Z))[0]]).map(N))
+        self.prepare_curvature()
         xs, Zs, Us = lin["_at"]
         adjoint = np.empty((N + 1, n))
         adjoint[N] = mu

@@ -30,7 +30,10 @@ Three safeguards and one variant, all settings:
   follows (11); a fixed point has e = 0 and P u = 0, i.e. u in the range of J+ : the
   first-order condition of minimum energy int |u|^2 subject to the end point (with the
   problem's weighted energy int u^T R u dt, the metric and the projector are R's).  So
-  the LJI saves control energy by design.
+  the LJI saves control energy by design.  The descent's direction is Newton's step on
+  the Lagrangian (the exact curvature of the collocated end-point map, an O(N) Riccati
+  recursion; quadratic convergence) where its model is convex on the end-point
+  constraint, else L-BFGS (``hessian``).
 
 With constraints (the problem's ``constraints:``), each step is instead the projection of
 :mod:`workbench.planners.lji.constrained_step`, tried from the initial control and then from
@@ -226,7 +229,11 @@ class LJIPlanner(Planner):
             weights_ = pb.objective.control_weights if self.minimises else None
             cs = CollocatedSystem(pb.model, pb.T, N, scheme(s["degree"], s["nodes"]), weights_)
             inverse = FORMULATIONS[s["formulation"]](cs)
-            inverse.prepare(len(self._end(pb.q0)[0]))      # its functions built with the grid
+            rows = len(self._end(pb.q0)[0])
+            inverse.prepare(rows)                           # its functions built with the grid
+            if s["energy_step"] and s["hessian"] == "exact":  # and Newton's step's
+                cs.prepare_curvature()
+                riccati.recursion(N, pb.model.n, cs.scheme.degree * pb.model.m, rows, True)
             self._grids[N] = (cs, inverse)
         return self._grids[N]
 
