@@ -94,22 +94,27 @@ def test_the_riccati_recursion_with_a_linear_term_and_terminal_weight_is_the_den
     np.testing.assert_allclose(V, expected, atol=1e-9 * np.abs(expected).max())
 
 
-def test_the_newton_direction_uses_the_goal_residuals_curvature():
-    """On the spatial reorientation (a quaternion goal: r(q) is nonlinear, E = dr/dq), the
-    planner's Newton direction solves the dense KKT system whose Hessian is the energy's
-    metric plus the second derivative of lambda^T r(x_N(U)) by central differences of its
-    gradient, coordinate by coordinate: the goal's own curvature included."""
-    pb = load_problem(ROOT / "problems" / "spatial" / "reorient_arm3.yaml")
+@pytest.mark.parametrize("path, residual", [("problems/spatial/reorient_arm3.yaml", True),
+                                            ("problems/src_paper.yaml", False)])
+def test_the_newton_direction_solves_the_dense_kkt_system(path, residual):
+    """The planner's Newton direction solves the dense KKT system whose Hessian is the
+    energy's metric plus the second derivative of lambda^T r(x_N(U)) by central differences
+    of its gradient, coordinate by coordinate: on the spatial reorientation (a quaternion
+    goal: r(q) is nonlinear, E = dr/dq, fewer rows than states; the goal's own curvature
+    included) and on the SRC's state goal (E = None)."""
+    pb = load_problem(ROOT / path)
     planner = EnergyLJIPlanner(pb, EnergyLJIPlanner.schema.validate({"N": 3, "degree": 2}, "s"),
                                lambda line: None)
     planner.build()
     planner.cs, planner.inverse = planner._grid(3)
-    cs, U = planner.cs, None
+    cs = planner.cs
     U = cs.node_values(pb.initial_control) + 0.05 * np.random.default_rng(4).standard_normal(
         (3, 2, pb.model.m))
     x, lin = _linearise(cs, pb.q0, U)
     e, E = planner._end(x[-1])
-    assert E is not None
+    assert (E is not None) == residual
+    E = pb.goal.jacobian(x[-1]) if E is None else E
+    assert E.shape[0] < pb.model.n if residual else np.array_equal(E, np.eye(pb.model.n))
     w = cs.metric_weights()
     J = E @ cs.jacobian_rows(lin).reshape(pb.model.n, -1)
     lam = -np.linalg.solve((J / w) @ J.T, J @ U.ravel())
@@ -130,7 +135,7 @@ def test_the_newton_direction_uses_the_goal_residuals_curvature():
     r = len(J)
     dense = np.block([[H, J.T], [J, np.zeros((r, r))]])
     expected = np.linalg.solve(dense, np.concatenate([-w * U.ravel(), np.zeros(r)]))[:size]
-    d = planner._newton_direction(lin, E)
+    d = planner._newton_direction(lin, E if residual else None)
     assert d is not None
     np.testing.assert_allclose(-d.ravel(), expected, atol=1e-5 * np.abs(expected).max())
 
@@ -177,6 +182,20 @@ def test_the_newton_descent_converges_quadratically():
     r = solve(pb, "lji_energy", QUIET, yardstick=False)
     assert r.success and len(r.extra["grids"]) == 1
     s = [h["stationarity"] for h in r.history if "stationarity" in h]
-    start = max(i for i, value in enumerate(s) if value >= 1e-2) + 1
+    start = max((i for i, value in enumerate(s) if value >= 1e-2), default=-1) + 1
     tail = list(zip(s[start:-1], s[start + 1:]))
     assert len(tail) >= 2 and all(b <= 100 * a * a for a, b in tail), s[-6:]
+
+
+def test_no_energy_step_follows_a_shortened_homotopy_step():
+    """Where the trust region or the halving shortened the homotopy's step, the end point is
+    still far and the descent's correction could not keep |e| within its bound: no energy
+    step is tried there (each failed trial costs two simulations), and the energy steps
+    come once the steps are full (goal_near_singular: the first ten steps are shortened)."""
+    pb = load_problem(ROOT / "problems" / "hard" / "goal_near_singular.yaml")
+    r = solve(pb, "lji_energy", QUIET, yardstick=False)
+    assert r.success
+    steps = [h for h in r.history if "step" in h]
+    assert any(h["step"] < 1 for h in steps)
+    assert all("energy_step" not in h for h in steps if h["step"] < 1)
+    assert any(h.get("energy_step", 0) > 0 for h in steps if h["step"] == 1)

@@ -157,9 +157,6 @@ POLISH = 10
 """Steps at the end of the iteration budget without the energy step."""
 MEMORY = 5
 """Curvature pairs the null-space L-BFGS keeps."""
-BLOCKED = 3
-"""Failed energy steps in a row, on the end point, after which the descent stops (the
-later ones, along P u from nearly the same U, would fail the same way)."""
 ETA_MIN = 1 / 64
 """The shortest energy step (a fraction of the descent direction) tried."""
 PENALTY = 1e2
@@ -230,8 +227,8 @@ class LJIPlanner(Planner):
             cs = CollocatedSystem(pb.model, pb.T, N, scheme(s["degree"], s["nodes"]), weights_)
             inverse = FORMULATIONS[s["formulation"]](cs)
             rows = len(self._end(pb.q0)[0])
-            inverse.prepare(rows)                           # its functions built with the grid
-            if s["energy_step"] and s["hessian"] == "exact":  # and Newton's step's
+            inverse.prepare(rows)          # its functions built with the grid, and Newton's
+            if s["energy_step"] and s["hessian"] == "exact" and not pb.constraints:
                 cs.prepare_curvature()
                 riccati.recursion(N, pb.model.n, cs.scheme.degree * pb.model.m, rows, True)
             self._grids[N] = (cs, inverse)
@@ -289,10 +286,10 @@ class LJIPlanner(Planner):
 
     def _descent(self, lin, gradient, E=None):
         """The descent direction in the null space: Newton's (:meth:`_newton_direction`)
-        where ``hessian: exact``, the Newton model is convex and the last energy step did
-        not fail, else quasi-Newton: L-BFGS (two-loop recursion, energy metric) on the
-        pairs of the last steps, projected by P; plain P u without pairs."""
-        if self.settings["hessian"] == "exact" and not self._plain:
+        where ``hessian: exact`` and the Newton model is convex, else quasi-Newton: L-BFGS
+        (two-loop recursion, energy metric) on the pairs of the last steps, projected by P;
+        plain P u without pairs."""
+        if self.settings["hessian"] == "exact":
             direction = self._newton_direction(lin, E)
             if direction is not None:
                 return direction
@@ -398,8 +395,6 @@ class LJIPlanner(Planner):
         |P u| <= stationarity_tol |u|), a failure, or the iteration budget."""
         s, pb, cs = self.settings, self.problem, self.cs
         self._pairs, self._last = [], None          # quasi-Newton memory, per grid
-        blocked, failures = False, 0                # no energy step lowers the energy
-        self._plain = False                         # the next descent along P u alone
         x, Z = cs.simulate(pb.q0, U)
         e, E = self._end(x[-1])
         err0 = max(float(np.linalg.norm(e)), 1e-300)
@@ -416,7 +411,7 @@ class LJIPlanner(Planner):
             lin = cs.linearise(x, Z, U)
             null = self._null_part(lin, U, E) if s["energy_step"] else None
             # the last POLISH steps of the budget only drive the error down
-            descending = null is not None and used < s["max_iter"] - POLISH and not blocked
+            descending = null is not None and used < s["max_iter"] - POLISH
             if null is not None:
                 self._remember(U, null)
                 row["stationarity"] = self._norm(null) / max(self._norm(U), 1e-300)
@@ -426,13 +421,10 @@ class LJIPlanner(Planner):
                 log(f"{used:>4} {err:>10.3e} {row['control_energy']:>12.6e}")
                 message = f"|e| = {err:.3e} <= tol = {s['tol']:g}"
                 if not stationary:
-                    ended = ("found no step that lowers the energy" if blocked
-                             else "ran out of steps")
-                    message += (f"; the energy descent {ended} at |Pu|/|u| = "
+                    message += (f"; the energy descent ran out of steps at |Pu|/|u| = "
                                 f"{row['stationarity']:.1e} > stationarity_tol = "
                                 f"{s['stationarity_tol']:g}: a verified plan, not yet a "
-                                f"minimum of the energy"
-                                + ("" if blocked else " (raise max_iter)"))
+                                f"minimum of the energy (raise max_iter)")
                 return Status.CONVERGED, message, U, used, err
             if used >= s["max_iter"]:
                 history.append(row)
@@ -473,15 +465,6 @@ class LJIPlanner(Planner):
             if descending and step >= s["step"]:
                 U_new, x_new, Z_new, e_new, E_new, row["energy_step"] = self._energy_step(
                     U_new, x_new, Z_new, e_new, E_new, self._descent(lin, null, E), err, lin, E)
-                # a failed energy step: the next descends along P u alone (no Newton step, no
-                # curvature pairs); on the end point U barely moves, so BLOCKED failures in a
-                # row would go on repeating
-                failed = row["energy_step"] == 0.0
-                self._plain = failed
-                if failed:
-                    self._pairs = []
-                failures = failures + 1 if failed and err <= s["tol"] else 0
-                blocked = failures >= BLOCKED
             history.append(row)
             extra = (f"  {row['stationarity']:.2e} (eta {row.get('energy_step', 0):.3g})"
                      if null is not None else "")

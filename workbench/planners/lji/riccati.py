@@ -20,9 +20,14 @@ gives the matrices xi_k = X_k nu and V_k = K_k nu, and the end-point condition b
 n_r x n_r system (E X_N - mu I) nu = w (E X_N is minus a weighted Gram matrix of the
 discrete Jacobian).  So one factorisation -- a backward and a forward pass -- serves every
 right-hand side w at the cost of one small matrix product: the energy-aware LJI's trial
-steps reuse it.  H_k is positive definite where W_k is (P_k >= 0 by construction); where some
-H_k is not, numerically (:data:`SPREAD`), the factorisation reports it (None) and the caller
-falls back to the general sparse KKT solve.
+steps reuse it.  H_k is positive definite where W_k is (P_k >= 0 by construction, with
+P_N = 0); where some H_k is not, numerically (:data:`SPREAD`), the factorisation reports it
+(None) and the caller falls back to the general sparse KKT solve.
+
+:func:`factor` also takes a terminal weight P_N (then P_k need not be >= 0: all H_k > 0
+is the test that the objective is convex over the controls) and a linear term sum g_k^T V_k,
+carried as one more column of Pi_k with its multiplier fixed at 1: the Newton step of the
+energy-aware LJI's descent.
 """
 
 from __future__ import annotations
