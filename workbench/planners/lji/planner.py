@@ -91,7 +91,7 @@ SCHEMA = Schema(
     Field("hessian", choice(["exact", "lbfgs"]), "exact", "with energy_step > 0, the "
           "curvature of the null-space descent: exact (Newton's step on the Lagrangian, with "
           "the second derivatives of the collocation equations, where its model is convex) "
-          "or lbfgs (quasi-Newton from the last MEMORY steps)"),
+          "or lbfgs (quasi-Newton from the curvature pairs of the last few steps)"),
     Field("stationarity_tol", positive_number, 1e-4, "with energy_step > 0, stop only when "
           "also |P u| <= stationarity_tol |u|"),
     Field("refine", boolean, True, "when the plan misses the goal in the independent "
