@@ -155,15 +155,13 @@ def hard_suite_ratios(folder: Path) -> dict:
         for hessian in ratios:
             t_e, r_e = _median_solve(problem, "lji_energy",
                                      {"hessian": hessian, "verbose": False}, 1)
-            both = r_i.success and r_e.success
-            if both:
+            if r_i.success and r_e.success:
                 ratios[hessian].append((t_e / t_i, path.stem))
             cells.append(f"{hessian} {t_e:.2f} s, {r_e.iterations} it, "
                          + (f"{r_e.energy:.6g}, ratio {t_e / t_i:.2f}" if r_e.success
                             else r_e.status.value))
-        print(f"      {path.stem:<30} ipopt {t_i:.2f} s "
-              f"({r_i.energy:.6g})" if r_i.success else f"      {path.stem:<30} ipopt "
-              f"{t_i:.2f} s ({r_i.status.value})", "| " + " | ".join(cells))
+        ipopt = f"{r_i.energy:.6g}" if r_i.success else r_i.status.value
+        print(f"      {path.stem:<30} ipopt {t_i:.2f} s ({ipopt}) | " + " | ".join(cells))
     out = {}
     for hessian, values in ratios.items():
         if values:

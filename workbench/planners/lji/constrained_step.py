@@ -165,11 +165,11 @@ class ConstrainedStep:
     # -- the programme ----------------------------------------------------------------
     def __call__(self, g, G, J, e, gamma: float, radius: float, U=None) -> "Step":
         """The variation dU (flat), whether the programme was solved, the number of
-        constraint rows in it and the multipliers of the end-point rows.  The rows (g, G from :meth:`rows`) are relaxed to (1 - gamma)
-        times their present shortfall below the margin; only those a step of energy norm
-        ``radius`` could make active enter, g_i - floor_i <= |dg_i/dU|_(W^-1) radius (the
-        others cannot be reached within the trust region; leaving them out keeps the
-        programme small).
+        constraint rows in it and the multipliers of the end-point rows.  The rows (g, G
+        from :meth:`rows`) are relaxed to (1 - gamma) times their present shortfall below
+        the margin; only those a step of energy norm ``radius`` could make active enter,
+        g_i - floor_i <= |dg_i/dU|_(W^-1) radius (the others cannot be reached within the
+        trust region; leaving them out keeps the programme small).
 
         With ``U`` given, the objective is the energy after the step, 1/2 |U + dU|_W^2,
         instead of the step's: a step of sequential quadratic programming for minimum

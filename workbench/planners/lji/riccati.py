@@ -62,7 +62,7 @@ class RiccatiFactor:
 
     def multiplier(self, w: np.ndarray) -> np.ndarray:
         """nu with (E X_N - mu I) nu = w (minus the linear term's m)."""
-        w = np.asarray(w, float) if self.affine is None else w - self.affine[2]
+        w = np.asarray(w, float) - (0.0 if self.affine is None else self.affine[2])
         return np.linalg.solve(self.M - self.damping * np.eye(len(self.M)), w)
 
     def variation(self, w: np.ndarray):
