@@ -74,6 +74,21 @@ def test_failed_plan_exits_1(write_problem, tmp_path):
     assert data["status"] == "not_verified" and not data["success"]
 
 
+def test_the_process_ends_with_mains_exit_code_and_all_of_its_output(write_problem, tmp_path):
+    """``python -m workbench`` ends without the interpreter's teardown (``cli.command``):
+    the exit code is the command's, and its output and files are whole."""
+    solved = run("solve", SRC_PAPER, "--out", tmp_path / "ok")
+    assert solved.returncode == 0, solved.stderr
+    assert solved.stdout.splitlines()[-1] == f"  wrote {tmp_path / 'ok' / 'result.json'}"
+    assert json.loads((tmp_path / "ok" / "result.json").read_text())["success"]
+    text = paper_text().replace(f"settings: {ROOT / 'configs'}/ipopt.yaml",
+                                "settings: {N: 4, M: 1}")
+    failed = run("solve", write_problem(text), "--out", tmp_path / "failed")
+    assert failed.returncode == 1 and "not_verified" in failed.stdout
+    assert json.loads((tmp_path / "failed" / "result.json").read_text())["status"] == \
+        "not_verified"
+
+
 def test_singular_reports_the_gram_verdict(write_problem, capsys):
     assert main(["singular", str(SRC_PAPER)]) == 0
     assert "regular control" in capsys.readouterr().out

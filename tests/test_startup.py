@@ -21,9 +21,12 @@ HEAVY = ("sympy", "matplotlib", "scipy", "pandas", "dask", "distributed", "yourd
          "markdown")
 UNUSED_BY_AN_IPOPT_SOLVE = ("workbench.planners.sinusoid", "workbench.planners.portfolio",
                             "workbench.planners.ompl_seed", "sqlite3",
-                            "workbench.storage.run_database", "importlib.metadata", "email")
-"""Loaded on first use only: the other planners (a lazy registry), the run database, and
-importlib.metadata's email parser (a result's versions come from the dist-info folders)."""
+                            "workbench.storage.run_database", "importlib.metadata", "email",
+                            "numpy.random")
+"""Loaded on first use only: the other planners (a lazy registry), the run database,
+importlib.metadata's email parser (a result's versions come from the dist-info folders),
+and numpy.random (the checks made when a model is read draw their points with Python's
+``random``: ``workbench.models.probes``)."""
 
 
 PRINT_LOADED = (f"import json, sys\nprint('loaded:', json.dumps(sorted(m for m in "

@@ -8,8 +8,10 @@ defect: reported in one line; ``NHPLAN_TRACEBACK=1`` shows the traceback).
 from __future__ import annotations
 
 import argparse
+import atexit
 import os
 import sys
+import threading
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -851,5 +853,24 @@ def main(argv=None) -> int:
         return EXIT_INTERNAL
 
 
+def command() -> None:
+    """The ``nhplan`` executable and ``python -m workbench``: :func:`main`, then the end of
+    the process without the interpreter's teardown where nothing can be pending (output
+    flushed, ``atexit`` handlers run, no other thread alive).  The teardown would free
+    what the operating system frees anyway, CasADi's functions and numpy's arrays: some
+    30 ms of ``nhplan solve problems/src_paper.yaml`` (issue 22).  Every file nhplan writes
+    is written whole and closed before :func:`main` returns (``storage.writing``)."""
+    code = main()
+    if threading.active_count() > 1:
+        sys.exit(code)
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    except OSError:                    # e.g. the reader went away: as the interpreter would
+        sys.exit(code)
+    atexit._run_exitfuncs()
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    command()

@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..inputs.errors import ModelError
+from .probes import probe_points
 from .spatial import attitude_angle, attitude_residual
 
 
@@ -333,7 +334,7 @@ class ControlAffineSystem:
         64 seeded random states in [-3, 3]^n (1 if that is 0 or not finite)."""
         if not self.domain:
             return np.zeros(0)
-        points = np.random.default_rng(0).uniform(-3, 3, (self.n, 64))
+        points = probe_points(0, 64, self.n, -3.0, 3.0)
         values = np.abs(np.array(self.domain_function(points)))
         # each row's median of its finite values (not np.median: it imports numpy.ma, some
         # 15 ms of every command; issue 22)

@@ -20,6 +20,7 @@ from ..inputs.validation import check_keys
 from .base import ControlAffineSystem, symbols
 from .feedback import Feedback, induced_inputs
 from .formulas import CASADI_FUNCTIONS, Scope, as_sx
+from .probes import probe_points
 
 FEEDBACK_KEYS = ("description", "coordinates", "inputs", "domain", "inverse", "charts", "expect")
 
@@ -102,21 +103,22 @@ def _inverse(value, model, target, chart, scope: Scope, at) -> ca.SX:
 
 
 def _check_inverse(fb: Feedback, at: str) -> None:
-    """inverse(phi(q), chart(q)) = q at random points of the domain."""
+    """inverse(phi(q), chart(q)) = q at 20 random points of the domain (of 200 drawn, the
+    first 20 not within 1e-2 of its boundary)."""
     f = fb.functions
-    dom = None if fb.domain_q is None else ca.Function("d", [fb.source.q],
-                                                        [fb.numeric(fb.domain_q)])
-    rng = np.random.default_rng(4)
-    tried = 0
-    for _ in range(200):
-        q = rng.uniform(-2.5, 2.5, fb.source.n)
-        if dom is not None and abs(float(dom(q))) < 1e-2:
-            continue
-        tried += 1
-        back = np.array(f["inverse"](f["phi"](q), fb.chart_of(q))).ravel()
-        if not np.allclose(back, q, atol=1e-8 * max(1.0, np.abs(q).max())):
-            raise ProblemError(f"{at}: does not invert the coordinates: at q = "
-                               f"{np.round(q, 4).tolist()} it gives {np.round(back, 4).tolist()}"
-                               f"; check the formulas and the charts")
-        if tried >= 20:
-            break
+    q = probe_points(4, 200, fb.source.n, -2.5, 2.5)
+    if fb.domain_q is not None:
+        dom = ca.Function("d", [fb.source.q], [fb.numeric(fb.domain_q)])
+        q = q[:, np.abs(np.array(dom(q))).ravel() >= 1e-2]
+    q = q[:, :20]
+    if not q.shape[1]:
+        return
+    back = np.array(f["inverse"](f["phi"](q), f["chart"](q)))
+    atol = 1e-8 * np.maximum(1.0, np.abs(q).max(axis=0))       # np.allclose's test, by point
+    wrong = ~np.all(np.abs(back - q) <= atol + 1e-5 * np.abs(q), axis=0)
+    if wrong.any():
+        k = int(np.argmax(wrong))
+        raise ProblemError(f"{at}: does not invert the coordinates: at q = "
+                           f"{np.round(q[:, k], 4).tolist()} it gives "
+                           f"{np.round(back[:, k], 4).tolist()}; check the formulas and the "
+                           f"charts")

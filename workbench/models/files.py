@@ -62,6 +62,7 @@ from .base import (ControlAffineSystem, DomainCondition, from_pfaffian, paramete
                    sign_violation, singular_denominators, symbols)
 from .feedback_files import declared_feedback
 from .formulas import Scope
+from .probes import probe_points
 
 TOP_KEYS = ("name", "description", "states", "controls", "parameters", "named", "lagrangian",
             "pfaffian", "affine", "domain", "limits", "outputs", "roles", "drawing", "bodies",
@@ -400,12 +401,8 @@ def _vanishes(expr: ca.SX) -> bool:
         return True
     syms = ca.vertcat(*ca.symvar(expr))
     fn = ca.Function("e", [syms], [ca.vec(expr)])
-    rng = np.random.default_rng(3)
-    for _ in range(20):
-        value = np.array(fn(rng.uniform(0.2, 2.0, syms.numel()))).ravel()
-        if not np.all(np.abs(value) <= 1e-12 * max(1.0, np.abs(value).max(initial=0))):
-            return False
-    return True
+    values = np.abs(np.array(fn(probe_points(3, 20, syms.numel(), 0.2, 2.0))))
+    return bool(np.all(values <= 1e-12 * np.maximum(1.0, values.max(axis=0, initial=0))))
 
 
 def _pfaffian(spec: Any, scope: Scope, state_names: list[str]):
@@ -455,15 +452,13 @@ def _check_solvable(A, actuated, q, params, values, state_names, where, form) ->
     A_u = ca.substitute(A[:, unactuated], params, ca.DM(list(values.values()))) \
         if params.numel() else A[:, unactuated]
     det = ca.Function("det", [q], [ca.det(A_u)])
-    rng = np.random.default_rng(1)
-    points = [np.zeros(n)] + [rng.uniform(-3, 3, n) for _ in range(20)]
-    dets = [abs(float(det(p))) for p in points]
-    if max(dets) <= 1e-12:
+    points = np.hstack([np.zeros((n, 1)), probe_points(1, 20, n, -3.0, 3.0)])
+    if np.abs(np.array(det(points))).max() <= 1e-12:
         names = ", ".join(state_names[i] for i in unactuated)
         raise ProblemError(f"{where}: {form}: the constraint cannot be solved for the "
                            f"velocities of the unactuated coordinates ({names}): their block "
                            f"A_u of A(q) is singular at every point tried, e.g. q = "
-                           f"{np.round(points[0], 3).tolist()}; actuate other coordinates")
+                           f"{np.round(points[:, 0], 3).tolist()}; actuate other coordinates")
 
 
 def _outputs(value: Any, scope: Scope) -> tuple[dict, dict]:

@@ -96,10 +96,13 @@ def _ipopt_options(value, where):
         if "file" in str(key).lower():
             raise ProblemError(f"{where}.{key}: IPOPT's file options are refused (a problem "
                                f"file may not make nhplan read or write other files)")
-    if options:
-        for key, v in options.items():
-            if isinstance(v, float) and not v.is_integer() and key in INTEGER_OPTIONS:
-                raise ProblemError(f"{where}.{key}: expected a whole number, got {v!r}")
+    for key, v in options.items():
+        if isinstance(v, float) and not v.is_integer() and key in INTEGER_OPTIONS:
+            raise ProblemError(f"{where}.{key}: expected a whole number, got {v!r}")
+    # nhplan's own defaults go to every solve; IPOPT is asked about the others alone
+    # (a one-variable NLP costs some 5 ms of every command; issue 22)
+    if any(key not in DEFAULT_IPOPT_OPTIONS or type(v) is not type(DEFAULT_IPOPT_OPTIONS[key])
+           or v != DEFAULT_IPOPT_OPTIONS[key] for key, v in options.items()):
         if _ipopt_rejects(options):
             for key, v in options.items():              # which one: each alone
                 complaint = _ipopt_rejects({key: v})
