@@ -855,13 +855,14 @@ def main(argv=None) -> int:
 
 def command() -> None:
     """The ``nhplan`` executable and ``python -m workbench``: :func:`main`, then the end of
-    the process without the interpreter's teardown where nothing can be pending (output
-    flushed, ``atexit`` handlers run, no other thread alive).  The teardown would free
+    the process without the interpreter's teardown where nothing can be pending: output
+    flushed, ``atexit`` handlers run, no other thread alive, no profiler or tracer that
+    reports after the program returns (``python -m cProfile``).  The teardown would free
     what the operating system frees anyway, CasADi's functions and numpy's arrays: some
     30 ms of ``nhplan solve problems/src_paper.yaml`` (issue 22).  Every file nhplan writes
     is written whole and closed before :func:`main` returns (``storage.writing``)."""
     code = main()
-    if threading.active_count() > 1:
+    if threading.active_count() > 1 or sys.getprofile() or sys.gettrace():
         sys.exit(code)
     try:
         sys.stdout.flush()
