@@ -2,6 +2,7 @@
 
 import csv
 import json
+import os
 import subprocess
 import sys
 
@@ -15,9 +16,11 @@ from workbench.cli import main
 
 
 def run(*args):
-    """The CLI as a user runs it, in a fresh interpreter."""
+    """The CLI as a user runs it, in a fresh interpreter, its output to pipes buffered as
+    in a user's shell (no PYTHONUNBUFFERED: what the process leaves unflushed is lost)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
     return subprocess.run([sys.executable, "-m", "workbench", *map(str, args)], cwd=ROOT,
-                          capture_output=True, text=True, timeout=300)
+                          capture_output=True, text=True, timeout=300, env=env)
 
 
 def test_solve_writes_verified_results(tmp_path, capsys):
@@ -87,6 +90,21 @@ def test_the_process_ends_with_mains_exit_code_and_all_of_its_output(write_probl
     assert failed.returncode == 1 and "not_verified" in failed.stdout
     assert json.loads((tmp_path / "failed" / "result.json").read_text())["status"] == \
         "not_verified"
+
+
+def test_a_closed_or_abandoned_output_ends_the_command_quietly_with_its_exit_code():
+    command = [sys.executable, "-m", "workbench", "settings", "ipopt"]
+    closed = subprocess.run(command, cwd=ROOT, preexec_fn=lambda: os.close(1),
+                            capture_output=False, stderr=subprocess.PIPE, text=True, timeout=60)
+    assert closed.returncode == 0 and closed.stderr == ""
+    # a solve's log line by line (unbuffered), the reader gone after the first: the next
+    # line meets a closed pipe
+    reader = subprocess.Popen([sys.executable, "-m", "workbench", "solve", str(SRC_PAPER)],
+                              cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                              text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    assert reader.stdout.readline().startswith("nhplan solve")
+    reader.stdout.close()                          # as with | head -1
+    assert reader.wait(timeout=120) == 0 and reader.stderr.read() == ""
 
 
 def test_singular_reports_the_gram_verdict(write_problem, capsys):

@@ -80,6 +80,15 @@ affine:
     (UNICYCLE + "feedbacks:\n  chained_3:\n    coordinates: {x1: x, x2: tan(theta), x3: y}\n"
      "    inputs: {v: v1/cos(theta), omega: v2*cos(theta)^2}\n"
      "    inverse: {x: x1, y: x3, theta: atan(x2) + 1}\n", "does not invert the coordinates"),
+    # NaN where the checks look is not a pass: A_u singular wherever it is defined, and an
+    # inverse whose domain condition is not a number at any point tried
+    ("states: [a, b, c]\npfaffian: {A: [[1, sqrt(b), 2*sqrt(b)], [0, sqrt(b), 2*sqrt(b)]], "
+     "actuated: [a]}\n", "cannot be solved for the velocities of the unactuated coordinates"
+     " (b, c)"),
+    (UNICYCLE + "feedbacks:\n  chained_3:\n    coordinates: {x1: x, x2: tan(theta), x3: y}\n"
+     "    inputs: {v: v1/cos(theta), omega: v2*cos(theta)^2}\n"
+     "    domain: {positive: sqrt(theta - 3)}\n"
+     "    inverse: {x: x1, y: x3, theta: atan(x2) + 1}\n", "does not invert the coordinates"),
     (UNICYCLE + "feedbacks: {chained_5: {coordinates: {}, inputs: {}}}\n",
      "feedbacks.chained_5: unknown model 'chained_5'"),
 ])

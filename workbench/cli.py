@@ -853,23 +853,41 @@ def main(argv=None) -> int:
         return EXIT_INTERNAL
 
 
-def command() -> None:
-    """The ``nhplan`` executable and ``python -m workbench``: :func:`main`, then the end of
-    the process without the interpreter's teardown where nothing can be pending: output
-    flushed, ``atexit`` handlers run, no other thread alive, no profiler or tracer that
-    reports after the program returns (``python -m cProfile``).  The teardown would free
-    what the operating system frees anyway, CasADi's functions and numpy's arrays: some
-    30 ms of ``nhplan solve problems/src_paper.yaml`` (issue 22).  Every file nhplan writes
-    is written whole and closed before :func:`main` returns (``storage.writing``)."""
-    code = main()
+def _nothing_waits_for_the_end() -> bool:
+    """Whether nothing in the process acts after the program returns: no other thread, no
+    interactive prompt to follow (``python -i``), no debugger, profiler or tracer (which
+    report when the program ends: ``python -m pdb``, ``python -m cProfile``, through
+    ``sys.monitoring`` from Python 3.12)."""
     if threading.active_count() > 1 or sys.getprofile() or sys.gettrace():
+        return False
+    if sys.flags.inspect or os.environ.get("PYTHONINSPECT") or "bdb" in sys.modules:
+        return False
+    monitoring = getattr(sys, "monitoring", None)
+    return monitoring is None or all(monitoring.get_tool(i) is None for i in range(6))
+
+
+def command() -> None:
+    """The ``nhplan`` executable and ``python -m workbench``: :func:`main`, then, where
+    nothing waits for the end of the program (:func:`_nothing_waits_for_the_end`), the end
+    of the process without the interpreter's teardown: ``atexit``'s handlers run, the
+    output is flushed, and ``os._exit``.  The teardown would free what the operating system
+    frees anyway, CasADi's functions and numpy's arrays: some 30 ms of ``nhplan solve
+    problems/src_paper.yaml`` (issue 22).  Every file nhplan writes is written whole and
+    closed before :func:`main` returns (``storage.writing``)."""
+    code = main()
+    if not _nothing_waits_for_the_end():
         sys.exit(code)
-    try:
-        sys.stdout.flush()
-        sys.stderr.flush()
-    except OSError:                    # e.g. the reader went away: as the interpreter would
-        sys.exit(code)
+    # what the interpreter's own exit does first (a private function of atexit's, the one
+    # that exit calls), then the flush
     atexit._run_exitfuncs()
+    try:
+        for stream in (sys.stdout, sys.stderr):
+            if stream is not None:     # None: its descriptor was closed (nhplan ... >&-)
+                stream.flush()
+    except BrokenPipeError:            # the reader went away (| head): stop quietly
+        pass
+    except (OSError, ValueError):      # as the interpreter would report it
+        sys.exit(code)
     os._exit(code)
 
 

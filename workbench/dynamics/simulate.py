@@ -1,10 +1,12 @@
 """Adaptive re-simulation of ODEs driven by a :class:`~workbench.dynamics.controls.Control`.
 
-This is the workbench's independent integrator: CasADi's CVODES (variable-order
-Adams-Moulton with error control, the multistep method for non-stiff equations; on
-src_paper's plan 15 steps per control segment against BDF's 40, and a smaller end-point
-error) at tight tolerances (1e-13), restarted at every control breakpoint.  Planners use their own fixed discretisations (RK4, collocation,
-closed forms); every plan is checked here, never by the planner's own scheme.
+This is the workbench's independent integrator: CasADi's CVODES at tight tolerances
+(1e-13), restarted at every control breakpoint.  A segment is integrated by variable-order
+Adams-Moulton, the multistep method for non-stiff equations (on src_paper's plan 15 steps
+per segment against BDF's 40, and a smaller end-point error), and again by BDF where
+Adams-Moulton fails (a stiff segment: it stops after ADAMS_STEPS).  Planners use their own
+fixed discretisations (RK4, collocation, closed forms); every plan is checked here, never
+by the planner's own scheme.
 """
 
 from __future__ import annotations
@@ -15,13 +17,31 @@ import numpy as np
 from .controls import Control
 
 DEFAULT_TOLERANCE = 1e-13
+ADAMS_STEPS = 20000
+"""Steps of Adams-Moulton from one output point to the next before BDF takes the segment
+over (CVODES's max_num_steps; a segment of src_paper's plan takes 15 in all, the stiff
+x' = -1e6 (x - cos t) 17,000 per unit of time against BDF's 190)."""
+BDF_STEPS = 100000
 _CACHE: dict = {}
 _CACHE_SIZE = 64
 
 
-def _segment_integrator(rhs: ca.Function, control: Control, samples: int, tol: float):
+def _segment(rhs: ca.Function, control: Control, samples: int, tol: float, x, p) -> np.ndarray:
+    """The states at the ``samples`` points of one segment, shape (nx, samples), from x at
+    its start (p: the segment's start, length and control parameters): Adams-Moulton, and
+    BDF where that fails."""
+    try:
+        F = _segment_integrator(rhs, control, samples, tol, "adams")
+        return np.array(F(x0=x, p=p)["xf"])
+    except RuntimeError:
+        F = _segment_integrator(rhs, control, samples, tol, "bdf")
+        return np.array(F(x0=x, p=p)["xf"])
+
+
+def _segment_integrator(rhs: ca.Function, control: Control, samples: int, tol: float,
+                        method: str):
     """Integrator over one segment in normalised time s in [0, 1], t = t_k + s h_k."""
-    key = (id(rhs), id(control.function), samples, tol)
+    key = (id(rhs), id(control.function), samples, tol, method)
     if key in _CACHE:
         _CACHE[key] = _CACHE.pop(key)                 # most recently used last
         return _CACHE[key][0]
@@ -35,8 +55,9 @@ def _segment_integrator(rhs: ca.Function, control: Control, samples: int, tol: f
     u = control.function(t0 + s * h, p)
     dae = {"x": x, "t": s, "p": ca.vertcat(t0, h, p), "ode": h * rhs(x, u)}
     grid = list(np.linspace(0.0, 1.0, samples + 1)[1:])
-    opts = {"abstol": tol, "reltol": tol, "max_num_steps": 100000,
-            "linear_multistep_method": "adams", "disable_internal_warnings": True}
+    opts = {"abstol": tol, "reltol": tol, "linear_multistep_method": method,
+            "max_num_steps": ADAMS_STEPS if method == "adams" else BDF_STEPS,
+            "disable_internal_warnings": True}
     F = ca.integrator("segment", "cvodes", dae, 0.0, grid, opts)
     _CACHE[key] = (F, rhs, control.function)   # keep the keyed objects alive
     return F
@@ -62,7 +83,6 @@ def simulate(rhs: ca.Function, control: Control, x0, samples_per_segment: int = 
     t : ndarray, shape (S * samples + 1,)
     x : ndarray, shape (S * samples + 1, nx)
     """
-    F = _segment_integrator(rhs, control, samples_per_segment, tol)
     bp = control.breakpoints
     xs = [np.asarray(x0, float).reshape(-1)]
     ts = [np.array([bp[0]])]
@@ -70,7 +90,8 @@ def simulate(rhs: ca.Function, control: Control, x0, samples_per_segment: int = 
     frac = np.linspace(0.0, 1.0, samples_per_segment + 1)[1:]
     for k in range(control.segments):
         h = bp[k + 1] - bp[k]
-        out = np.array(F(x0=xk, p=np.concatenate([[bp[k], h], control.params[k]]))["xf"])
+        out = _segment(rhs, control, samples_per_segment, tol, xk,
+                       np.concatenate([[bp[k], h], control.params[k]]))
         xs.append(out.T)
         ts.append(bp[k] + h * frac)
         xk = out[:, -1]
@@ -81,16 +102,14 @@ def state_at(rhs: ca.Function, control: Control, segment: int, t_a: float, x_a, 
              tol: float = DEFAULT_TOLERANCE) -> np.ndarray:
     """x(t) from x(t_a) = x_a, both times inside control segment ``segment`` (t >= t_a):
     the same CVODES integration as :func:`simulate`, over [t_a, t] alone."""
-    F = _segment_integrator(rhs, control, 1, tol)
     p = np.concatenate([[t_a, t - t_a], control.params[segment]])
-    return np.array(F(x0=np.asarray(x_a, float), p=p)["xf"]).ravel()
+    return _segment(rhs, control, 1, tol, np.asarray(x_a, float), p).ravel()
 
 
 def advance(rhs: ca.Function, control: Control, segment: int, x, tol: float = DEFAULT_TOLERANCE
             ) -> np.ndarray:
     """x at the end of control segment ``segment`` from x at its start (the integration of
     :func:`simulate`, one segment at a time, for loops that act between segments)."""
-    F = _segment_integrator(rhs, control, 1, tol)
     bp = control.breakpoints
     p = np.concatenate([[bp[segment], bp[segment + 1] - bp[segment]], control.params[segment]])
-    return np.array(F(x0=np.asarray(x, float), p=p)["xf"]).ravel()
+    return _segment(rhs, control, 1, tol, np.asarray(x, float), p).ravel()

@@ -22,6 +22,9 @@ from .feedback import Feedback, induced_inputs
 from .formulas import CASADI_FUNCTIONS, Scope, as_sx
 from .probes import probe_points
 
+ALLCLOSE_RTOL = 1e-5
+"""The relative part of the inverse's test, np.allclose's default (its absolute part: 1e-8
+of the point's size)."""
 FEEDBACK_KEYS = ("description", "coordinates", "inputs", "domain", "inverse", "charts", "expect")
 
 
@@ -109,13 +112,13 @@ def _check_inverse(fb: Feedback, at: str) -> None:
     q = probe_points(4, 200, fb.source.n, -2.5, 2.5)
     if fb.domain_q is not None:
         dom = ca.Function("d", [fb.source.q], [fb.numeric(fb.domain_q)])
-        q = q[:, np.abs(np.array(dom(q))).ravel() >= 1e-2]
+        q = q[:, ~(np.abs(np.array(dom(q))).ravel() < 1e-2)]    # NaN: tried
     q = q[:, :20]
     if not q.shape[1]:
         return
     back = np.array(f["inverse"](f["phi"](q), f["chart"](q)))
-    atol = 1e-8 * np.maximum(1.0, np.abs(q).max(axis=0))       # np.allclose's test, by point
-    wrong = ~np.all(np.abs(back - q) <= atol + 1e-5 * np.abs(q), axis=0)
+    atol = 1e-8 * np.maximum(1.0, np.abs(q).max(axis=0))
+    wrong = ~np.all(np.abs(back - q) <= atol + ALLCLOSE_RTOL * np.abs(q), axis=0)
     if wrong.any():
         k = int(np.argmax(wrong))
         raise ProblemError(f"{at}: does not invert the coordinates: at q = "

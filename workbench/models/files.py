@@ -453,7 +453,9 @@ def _check_solvable(A, actuated, q, params, values, state_names, where, form) ->
         if params.numel() else A[:, unactuated]
     det = ca.Function("det", [q], [ca.det(A_u)])
     points = np.hstack([np.zeros((n, 1)), probe_points(1, 20, n, -3.0, 3.0)])
-    if np.abs(np.array(det(points))).max() <= 1e-12:
+    dets = np.abs(np.array(det(points))).ravel()
+    dets = dets[~np.isnan(dets)]                  # points where A_u is not defined
+    if dets.size and dets.max() <= 1e-12:
         names = ", ".join(state_names[i] for i in unactuated)
         raise ProblemError(f"{where}: {form}: the constraint cannot be solved for the "
                            f"velocities of the unactuated coordinates ({names}): their block "

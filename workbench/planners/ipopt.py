@@ -88,9 +88,10 @@ INTEGER_OPTIONS = ("print_level", "max_iter", "max_soc", "acceptable_iter",
 
 
 def _ipopt_options(value, where):
-    """IPOPT options, checked at load: IPOPT parses them on a one-variable NLP (its console
-    output captured), and its file options are refused, since a problem file must not make
-    nhplan read or write files it does not declare."""
+    """IPOPT options, checked at load: where one differs from nhplan's own defaults, IPOPT
+    parses them on a one-variable NLP (its console output captured); its file options are
+    refused, since a problem file must not make nhplan read or write files it does not
+    declare."""
     options = scalar_mapping(value, where)
     for key in options:
         if "file" in str(key).lower():
@@ -99,8 +100,8 @@ def _ipopt_options(value, where):
     for key, v in options.items():
         if isinstance(v, float) and not v.is_integer() and key in INTEGER_OPTIONS:
             raise ProblemError(f"{where}.{key}: expected a whole number, got {v!r}")
-    # nhplan's own defaults go to every solve; IPOPT is asked about the others alone
-    # (a one-variable NLP costs some 5 ms of every command; issue 22)
+    # nhplan's own defaults go to every solve; IPOPT is asked only where another is set
+    # (its one-variable NLP cost some 10 ms of every solve; issue 22)
     if any(key not in DEFAULT_IPOPT_OPTIONS or type(v) is not type(DEFAULT_IPOPT_OPTIONS[key])
            or v != DEFAULT_IPOPT_OPTIONS[key] for key, v in options.items()):
         if _ipopt_rejects(options):
