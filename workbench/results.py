@@ -279,8 +279,8 @@ def result_dict(result: PlanResult) -> dict:
         "history": result.history,
         "extra": result.extra,
         "control": None if result.control is None else result.control.to_dict(),
-        "verification": {"integrator": "CasADi cvodes (Adams-Moulton), restarted at every "
-                                       "breakpoint",
+        "verification": {"integrator": "CasADi cvodes (Adams-Moulton; BDF where that fails), "
+                                       "restarted at every breakpoint",
                          "abstol": DEFAULT_TOLERANCE, "reltol": DEFAULT_TOLERANCE},
         "versions": versions(),
         "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),

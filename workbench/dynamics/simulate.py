@@ -20,7 +20,7 @@ DEFAULT_TOLERANCE = 1e-13
 ADAMS_STEPS = 20000
 """Steps of Adams-Moulton from one output point to the next before BDF takes the segment
 over (CVODES's max_num_steps; a segment of src_paper's plan takes 15 in all, the stiff
-x' = -1e6 (x - cos t) 17,000 per unit of time against BDF's 190)."""
+x' = -1e6 (x - cos t) 17,301 per unit of time against BDF's 186)."""
 BDF_STEPS = 100000
 _CACHE: dict = {}
 _CACHE_SIZE = 64
