@@ -216,6 +216,24 @@ def test_a_sweep_refuses_a_foreign_database_before_writing(tmp_path, capsys, for
     assert _digest(db) == before                       # not a byte written
 
 
+def test_a_sweep_refuses_a_database_whose_runs_were_deleted_but_not_their_controls(
+        tmp_path, capsys):
+    """The next run would take a deleted run's id, which its control still holds (found by
+    ``nhplan bench-fuzz --seed 8``: an internal error, UNIQUE constraint failed)."""
+    db = _database(tmp_path / "runs.sqlite", "DELETE FROM runs")
+    before = _digest(db)
+    _clean_error(["sweep", _sweep(tmp_path), "--db", str(db), "--workers", "1",
+                  "--no-progress"], capsys, "holds 1 control(s) of runs the runs table has not",
+                 "DELETE FROM controls WHERE run_id NOT IN (SELECT id FROM runs)")
+    assert _digest(db) == before                       # not a byte written
+    conn = sqlite3.connect(db)
+    conn.execute("DELETE FROM controls WHERE run_id NOT IN (SELECT id FROM runs)")
+    conn.commit()
+    conn.close()
+    assert _cli(["sweep", _sweep(tmp_path), "--db", str(db), "--workers", "1",
+                 "--no-progress"], capsys)[0] == 0
+
+
 @pytest.mark.parametrize("damage", ["foreign", "text energy", "inf energy", "bad spec",
                                     "zeroed page"])
 def test_sweep_report_refuses_foreign_and_damaged_databases(tmp_path, capsys, damage):

@@ -276,6 +276,14 @@ class RunDatabase:
         found = conn.execute("PRAGMA quick_check(1)").fetchone()[0]
         if found != "ok":
             self._refuse("the file is damaged (SQLite's quick_check fails)")
+        if create:               # a new run would take the id of a deleted one with a control
+            orphans = len(conn.execute("PRAGMA foreign_key_check(controls)").fetchall())
+            if orphans:
+                raise InputError(
+                    f"{self.path}: the controls table holds {orphans} control(s) of runs the "
+                    f"runs table has not (runs deleted by hand?); nothing was written to it; "
+                    f"delete those controls too (DELETE FROM controls WHERE run_id NOT IN "
+                    f"(SELECT id FROM runs)), or name a new file")
         if create and app == 0:                          # written before the stamps
             with conn:
                 conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
