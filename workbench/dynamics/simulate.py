@@ -24,18 +24,25 @@ x' = -1e6 (x - cos t) 17,301 per unit of time against BDF's 186)."""
 BDF_STEPS = 100000
 _CACHE: dict = {}
 _CACHE_SIZE = 64
+_STIFF: dict = {}
+"""(rhs, control function, tolerance) where Adams-Moulton gave up once: BDF from then on
+(the margin search integrates thousands of short pieces of one plan); the values keep the
+keyed objects alive, so that no other takes their ids."""
 
 
 def _segment(rhs: ca.Function, control: Control, samples: int, tol: float, x, p) -> np.ndarray:
     """The states at the ``samples`` points of one segment, shape (nx, samples), from x at
     its start (p: the segment's start, length and control parameters): Adams-Moulton, and
     BDF where that fails."""
-    try:
-        F = _segment_integrator(rhs, control, samples, tol, "adams")
-        return np.array(F(x0=x, p=p)["xf"])
-    except RuntimeError:
-        F = _segment_integrator(rhs, control, samples, tol, "bdf")
-        return np.array(F(x0=x, p=p)["xf"])
+    stiff = (id(rhs), id(control.function), tol)
+    if stiff not in _STIFF:
+        try:
+            F = _segment_integrator(rhs, control, samples, tol, "adams")
+            return np.array(F(x0=x, p=p)["xf"])
+        except RuntimeError:
+            _STIFF[stiff] = (rhs, control.function)
+    F = _segment_integrator(rhs, control, samples, tol, "bdf")
+    return np.array(F(x0=x, p=p)["xf"])
 
 
 def _segment_integrator(rhs: ca.Function, control: Control, samples: int, tol: float,

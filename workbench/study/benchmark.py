@@ -147,23 +147,23 @@ def hard_suite_ratios(folder: Path) -> dict:
     if not paths:
         return {}
     print(f"    lji_energy/ipopt per task of {folder} (solve times, one run each):")
-    ratios = {"exact": [], "lbfgs": []}
+    verified = {"exact": [], "lbfgs": []}
     for path in paths:
         problem = load_problem(path)
         t_i, r_i = _median_solve(problem, "ipopt", None, 1)
         cells = []
-        for hessian in ratios:
+        for hessian in verified:
             t_e, r_e = _median_solve(problem, "lji_energy",
                                      {"hessian": hessian, "verbose": False}, 1)
             if r_i.success and r_e.success:
-                ratios[hessian].append((t_e / t_i, path.stem))
+                verified[hessian].append((t_e / t_i, path.stem))
             cells.append(f"{hessian} {t_e:.2f} s, {r_e.iterations} it, "
                          + (f"{r_e.energy:.6g}, ratio {t_e / t_i:.2f}" if r_e.success
                             else r_e.status.value))
         ipopt = f"{r_i.energy:.6g}" if r_i.success else r_i.status.value
         print(f"      {path.stem:<30} ipopt {t_i:.2f} s ({ipopt}) | " + " | ".join(cells))
     out = {}
-    for hessian, values in ratios.items():
+    for hessian, values in verified.items():
         if values:
             worst = max(values)
             out[f"lji_energy {hessian}/ipopt hard suite median"] = statistics.median(
