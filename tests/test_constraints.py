@@ -184,6 +184,75 @@ def test_the_lji_plans_the_constrained_task(paper_plan):
     assert r.extra["start"] >= 0 and r.extra["margin"] >= 1e-4
 
 
+def test_the_lji_screens_its_starts_on_a_coarse_grid(constrained):
+    """src_constrained's own constraints on N = 64: the starts are screened in order on
+    N / 4 = 16, the fine grid continues from the screened plans in the order of
+    :meth:`LJIPlanner._screened`, and the plan verifies (the dense re-simulation: the goal
+    within the tolerance, every margin >= 0).  The coarse steps count in the iterations.
+    (Without screening, ``screen: 1``, and ``step_length: halving`` the nine raw starts on
+    N = 64 all stall: 151 steps, 30 s, a benchmark, not run here.)"""
+    r = solve(constrained, solver="lji", settings={"N": 64, "verbose": False})
+    assert r.success, r.message
+    assert r.endpoint_error <= constrained.tolerance
+    assert min(m["margin"] for m in r.verification.margins) >= 0
+    screened, attempts = r.extra["screened"], r.extra["starts"]
+    assert [s["start"] for s in screened] == list(range(len(screened)))
+    assert {s["N"] for s in screened} == {16}
+    # the fine grid's attempts: the coarse plans that reached the goal, as they come; once
+    # every start is screened, the nearest other coarse plan, then the starts, nearest first
+    reached = [(s["start"], "coarse plan") for s in screened if s["status"] == "converged"]
+    ranked = sorted(screened, key=lambda s: (0.0 if s["status"] == "converged"
+                                             else s["shortfall"], s["start"]))
+    others = [(s["start"], "coarse plan") for s in ranked if s["status"] != "converged"]
+    expected = reached + others[:1] + [(s["start"], "start") for s in ranked]
+    assert [(a["start"], a["from"]) for a in attempts] == expected[:len(attempts)]
+    if len(screened) < 9:                     # the screening stopped at a plan that verified
+        assert attempts[-1]["start"] == screened[-1]["start"]
+    assert r.extra["start"] == attempts[-1]["start"] and attempts[-1]["status"] == "converged"
+    assert r.iterations == sum(s["iterations"] for s in screened) + \
+        sum(a["iterations"] for a in attempts)
+    assert "continued from its plan on N = 16" in r.message
+
+
+def test_without_screening_the_fine_grid_runs_the_raw_starts():
+    """``screen: 1`` (and a grid too coarse to screen on, N / screen < 16) is the search
+    over the raw starts: the same plan bit for bit, no screening listed."""
+    data = yaml.safe_load(CONSTRAINED.read_text())
+    data["constraints"] = SMALL_CONSTRAINED
+    problem = problem_from_dict(data, base_dir=CONSTRAINED.parent)
+    runs = [solve(problem, solver="lji", settings={"N": 32, "screen": screen,
+                                                   "verbose": False}) for screen in (1, 4)]
+    for r in runs:
+        assert r.success and r.extra["screened"] == [] and "screen" not in r.extra["starts"][0]
+    assert np.array_equal(runs[0].control(np.linspace(0, 20, 101)),
+                          runs[1].control(np.linspace(0, 20, 101)))
+
+
+def test_a_descent_the_homotopy_cannot_undo_keeps_the_feasible_plan(monkeypatch):
+    """lji_energy under constraints: where the feasibility steps cannot bring the energy
+    descent's control back to the goal within the constraints, the feasible plan the
+    descent started from is the answer (verified), and the message says why.  The descent
+    is replaced by one that returns a control of NaN; the plan is then the constrained
+    homotopy's, the same as the lji's bit for bit."""
+    from workbench.planners.lji.planner import LJIPlanner
+
+    def nowhere(self, stepper, U, x, Z, used, history, log):
+        return np.full_like(U, np.nan), used, "replaced by the test"
+
+    data = yaml.safe_load(CONSTRAINED.read_text())
+    data["constraints"] = SMALL_CONSTRAINED
+    problem = problem_from_dict(data, base_dir=CONSTRAINED.parent)
+    settings = {"N": 20, "degree": 2, "max_iter": 40, "verbose": False}
+    plain = solve(problem, solver="lji", settings=settings)
+    monkeypatch.setattr(LJIPlanner, "_constrained_energy", nowhere)
+    kept = solve(problem, solver="lji_energy", settings=settings)
+    assert plain.success and kept.success, kept.message
+    assert min(m["margin"] for m in kept.verification.margins) >= 0
+    assert "): kept the feasible plan it started from" in kept.message
+    times = np.linspace(0, problem.T, 201)
+    assert np.array_equal(kept.control(times), plain.control(times))
+
+
 def test_the_lji_refuses_a_path_length_budget(src_paper):
     r = solve(_with_constraints({"path_length": 3.0}), solver="lji")
     assert r.status is Status.NOT_APPLICABLE and "path-length budget" in r.message

@@ -80,7 +80,7 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     constrained LJI, a minute or more, once): fatrop/ipopt solve time on src_paper and
     src_constrained, lji_energy/ipopt on src_paper and on the hard suite
     (:func:`hard_suite_ratios`), the constrained LJI/ipopt on
-    src_constrained (with each ``step_length``), ipopt/plain Opti script per iteration on
+    src_constrained (with each ``step_length``) and lji_energy/ipopt there, ipopt/plain Opti script per iteration on
     src_constrained, the CPU
     of ``nhplan solve src_paper.yaml`` over that of ``python -c 'import casadi'``, and
     compiled/plain (:func:`compiled_ratios`)."""
@@ -114,9 +114,15 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
     print(f"    {'constrained lji/ipopt src_constrained':<38} {t_cl / t_ci:6.2f}   ({t_cl:.1f} s, "
           f"{r_cl.status.value}, start {r_cl.extra.get('start')}, {r_cl.iterations} it / "
           f"{t_ci:.2f} s; one LJI run)")
-    greedy = {**pc.settings.get("lji", {}), "step_length": "largest"}
-    t_cg, r_cg = _median_solve(pc, "lji", greedy, 1)
-    key = "constrained lji largest/ipopt"
+    t_ce, r_ce = _median_solve(pc, "lji_energy", None, 1)
+    key = "constrained lji_energy/ipopt"
+    out[key] = t_ce / t_ci
+    print(f"    {key:<38} {t_ce / t_ci:6.2f}   ({t_ce:.1f} s, {r_ce.status.value}, start "
+          f"{r_ce.extra.get('start')}, {r_ce.iterations} it, energy {r_ce.energy:.7g} / "
+          f"{t_ci:.2f} s, energy {r_ci.energy:.7g}; one run)")
+    halving = {**pc.settings.get("lji", {}), "step_length": "halving"}
+    t_cg, r_cg = _median_solve(pc, "lji", halving, 1)
+    key = "constrained lji halving/ipopt"
     out[key] = t_cg / t_ci
     print(f"    {key:<38} {t_cg / t_ci:6.2f}   ({t_cg:.1f} s, {r_cg.status.value}, start "
           f"{r_cg.extra.get('start')}, {r_cg.iterations} it / {t_ci:.2f} s; one LJI run)")

@@ -38,7 +38,8 @@ Three safeguards and one variant, all settings:
 With constraints (the problem's ``constraints:``), each step is instead the projection of
 :mod:`workbench.planners.lji.constrained_step`, tried from the initial control and then from
 ``starts`` seeded random controls, since a Jacobian homotopy is local and can stop where the
-linearised end point and constraints exclude each other.  With energy_step > 0, a feasible
+linearised end point and constraints exclude each other; the starts are screened on a coarse
+grid first (:meth:`LJIPlanner._screened`).  With energy_step > 0, a feasible
 plan is then improved by steps of sequential quadratic programming for minimum energy under
 the same linearised end point and constraints (:meth:`LJIPlanner._constrained_energy`), and
 the result says how that descent ended.
@@ -113,10 +114,14 @@ SCHEMA = Schema(
           "controls to try after the initial control, where the homotopy stops short"),
     Field("seed", int_between(0, 2 ** 32 - 1), 0, "with constraints: the seed of the random "
           "starts"),
-    Field("step_length", choice(["halving", "largest"]), "halving", "with constraints, where "
-          "the linearised constraints admit no step of the length gamma asked for: halving "
-          "(gamma / 2, until they do) or largest (0.99 of the largest they admit, found by one "
-          "linear programme: fewer steps where constraints bind, greedier paths along them)"),
+    Field("screen", int_between(1, 64), 4, "with constraints: each start is first run on a "
+          "grid of N / screen intervals (at least 16; 1: no screening), where a step costs a "
+          "small fraction of one on N, and the grid of N continues from the screened plans: "
+          "at once from one that reaches the goal there, else nearest to the goal first"),
+    Field("step_length", choice(["halving", "largest"]), "largest", "with constraints, where "
+          "the linearised constraints admit no step of the length gamma asked for: largest "
+          "(0.99 of the largest they admit, found by one linear programme: fewer steps where "
+          "constraints bind, greedier paths along them) or halving (gamma / 2, until they do)"),
     Field("initial_control", _any, None,
           "u0 as in the problem file ({constant: ..}, {fourier: ..}, {result: ..}); "
           "default: the problem's initial_control"),
@@ -165,6 +170,8 @@ that moves the end point (1 / lambda_min of the Gram matrix)."""
 STALL_STEPS, STALL_DECREASE = 5, 0.01
 """A constrained start has stalled when |e| + 10 violation fell by less than 1 % in 5 steps
 (a Newton-like step that works removes most of the error in one)."""
+MIN_SCREEN_N = 16
+"""The coarsest grid on which starts are screened (a coarser one would not tell them apart)."""
 GAMMA_MIN = 1e-4
 """The shortest step of (18) a constrained start tries before it stops."""
 BACKOFF = 0.99
@@ -478,22 +485,32 @@ class LJIPlanner(Planner):
         where it stops short (a local infeasibility: the linearised end point and constraints
         cannot both be met), from ``starts`` seeded random controls; a plan that meets the
         constraints at the check points but not in the dense re-simulation is continued
-        with a margin ten times larger (up to 1e-2)."""
-        s, pb, cs = self.settings, self.problem, self.cs
-        history, total, outcome = [], 0, None
+        with a margin ten times larger (up to 1e-2).  With screening, the grid of N
+        continues from the starts' plans on a coarse grid instead (:meth:`_screened`)."""
+        s, pb = self.settings, self.problem
+        history, total = [], 0
         deadline = time.perf_counter() + s["time_limit"]
         best, tried = None, []            # the failed start nearest to the goal so far
-        self._energy_note = None
-        for k, u0 in enumerate([self.u0] + self._random_starts(s["starts"], s["seed"])):
-            if k and time.perf_counter() > deadline:
+        self._energy_note, self._screen_steps, self._screening = None, 0, []
+        starts = [self.u0] + self._random_starts(s["starts"], s["seed"])
+        coarse = s["N"] // s["screen"]
+        candidates = (self._screened(starts, coarse, history, log, deadline)
+                      if s["screen"] > 1 and coarse >= MIN_SCREEN_N else
+                      ((k, u0, None, False) for k, u0 in enumerate(starts)))
+        for attempt, (k, u0, screen, continued) in enumerate(candidates):
+            if attempt and time.perf_counter() > deadline:
                 best.status = Status.TIME_LIMIT
                 best.message = (f"the safety net time_limit = {s['time_limit']:g} s was "
-                                f"reached after {k} of {1 + s['starts']} starts; the best "
-                                f"(start {best.extra['start']}): {best.message}")
+                                f"reached after {attempt} attempts from {len(starts)} "
+                                f"starts; the best (start {best.extra['start']}): "
+                                f"{best.message}")
+                best.iterations = total + self._screen_steps
                 return best
             self.cs, self.inverse = self._grid(s["N"])
             cs = self.cs
             U, margin, used = cs.node_values(u0), s["constraint_margin"], 0   # max_iter per start
+            entry = {"start": k} if screen is None else \
+                {"start": k, "screen": screen, "from": "coarse plan" if continued else "start"}
             while True:
                 status, message, U, steps, err = self._constrained(U, history, used, log,
                                                                    margin)
@@ -506,14 +523,18 @@ class LJIPlanner(Planner):
                 if verification is not None and verification.endpoint_error <= pb.tolerance \
                         and not broken:
                     where = "the initial control" if k == 0 else f"random start {k}"
-                    extra = {"initial_control": u0.to_dict(), "start": k, "margin": margin,
-                             "starts": tried + [{"start": k, "status": status.value,
-                                                 "shortfall": 0.0, "iterations": used}]}
+                    if continued:
+                        where += f", continued from its plan on N = {screen['N']}"
+                    extra = {"initial_control": starts[k].to_dict(), "start": k,
+                             "margin": margin,
+                             "starts": tried + [{**entry, "status": status.value,
+                                                 "shortfall": 0.0, "iterations": used}],
+                             "screened": self._screening}
                     if self._energy_note:
                         message += f"; energy descent: {self._energy_note}"
                         extra["energy_descent"] = self._energy_note
                     return PlanOutcome(status, f"{message} (from {where}, margin {margin:g})",
-                                       plan, total, history, err, extra)
+                                       plan, total + self._screen_steps, history, err, extra)
                 if not broken and verification is not None and 2 * cs.N <= s["max_N"]:
                     log(f"  the re-simulation misses the goal by "
                         f"{verification.endpoint_error:.2e}: continuing on N = {2 * cs.N}")
@@ -530,18 +551,62 @@ class LJIPlanner(Planner):
                 log(f"  between the check points {broken[0]['constraint']} is violated by "
                     f"{-broken[0]['margin']:.2e}: margin {margin:g}")
             outcome = PlanOutcome(status, message, plan, total, history, err,
-                                  {"initial_control": u0.to_dict(), "start": k,
+                                  {"initial_control": starts[k].to_dict(), "start": k,
                                    "shortfall": history[-1]["error"] + history[-1]["violation"]})
-            tried.append({"start": k, "status": status.value,
+            tried.append({**entry, "status": status.value,
                           "shortfall": outcome.extra["shortfall"], "iterations": used})
             if best is None or outcome.extra["shortfall"] < best.extra["shortfall"]:
                 best = outcome
-            best.iterations, best.history, best.extra["starts"] = total, history, tried
+            best.iterations, best.history = total + self._screen_steps, history
+            best.extra.update(starts=tried, screened=self._screening)
             log(f"  start {k}: {status.value} - {message}")
-        best.message = (f"no start of {1 + s['starts']} reached the goal within the "
-                        f"constraints; the nearest (start {best.extra['start']}): "
+        best.message = (f"no start of {len(starts)} reached the goal within the "
+                        f"constraints ({attempt + 1} attempts); the nearest (start "
+                        f"{best.extra['start']}): "
                         f"{best.message}")
+        best.iterations = total + self._screen_steps
         return best
+
+    def _screened(self, starts, N: int, history, log, deadline):
+        """The fine grid's starts, screened on a coarse grid of N intervals, where a step's
+        programme is a fraction of the size: each start's homotopy (:meth:`_constrained`,
+        without the energy descent) runs there first.  Yields (k, control, what the
+        screening found, whether the control is the coarse plan):
+
+        1. a coarse plan that reaches the goal, at once (the fine grid only polishes it);
+        2. once every start is screened, the coarse plan nearest to the goal (|e| +
+           violation): on the coarse grid, whose controls are less flexible and whose
+           control bounds (on longer intervals' Bernstein coefficients) more conservative,
+           the homotopy can crawl or stop where the fine grid goes on;
+        3. then the starts themselves, nearest to the goal on the coarse grid first (the
+           coarse run predicts the fine one's: the same continuous problem).
+
+        So the fine grid meets at most every start once more than without screening, and
+        usually a start near the goal first.  The coarse steps count in the plan's
+        iterations (``_screen_steps``); each screening is listed in ``_screening``."""
+        s, ranked = self.settings, []
+        for k, u0 in enumerate(starts):
+            if k and time.perf_counter() > deadline:
+                break
+            self.cs, self.inverse = self._grid(N)
+            log(f"  screening start {k} on N = {N}")
+            status, message, U, steps, _ = self._constrained(
+                self.cs.node_values(u0), history, 0, log, s["constraint_margin"], energy=False)
+            self._screen_steps, plan = self._screen_steps + steps, self.cs.control(U)
+            screen = {"N": N, "status": status.value, "iterations": steps,
+                      "shortfall": history[-1]["error"] + history[-1]["violation"]}
+            self._screening.append({"start": k, **screen})
+            log(f"  start {k} on N = {N}: {status.value} - {message}")
+            if status is Status.CONVERGED:
+                yield k, plan, screen, True          # (the caller moves self.cs on)
+            ranked.append((0.0 if status is Status.CONVERGED else screen["shortfall"], k,
+                           plan, screen, status is Status.CONVERGED))
+        ranked.sort(key=lambda r: r[:2])
+        nearest = next((r for r in ranked if not r[4]), None)
+        if nearest is not None:
+            yield nearest[1], nearest[2], nearest[3], True
+        for _, k, _, screen, _ in ranked:
+            yield k, starts[k], screen, False
 
     def _random_starts(self, count: int, seed: int) -> list:
         """Seeded random controls: a constant and two harmonics per input, amplitudes of the
@@ -561,25 +626,25 @@ class LJIPlanner(Planner):
             out.append(controls.fourier(pb.T, a0 * shrink[:, 0], cos * shrink, sin * shrink))
         return out
 
-    def _constrained(self, U, history, used, log, margin):
+    def _constrained(self, U, history, used, log, margin, energy=True):
         """From U, steps of (18) that also take a fraction of every constraint's violation
         away: the step dU meets J dU = -gamma e and each linearised constraint relaxed to
         (1 - gamma) times its present violation (:mod:`workbench.planners.lji.constrained_step`).
-        gamma = 1 is a Newton-like step for both; it is halved while the programme has no
-        solution or the step raises |e| + violation, and doubled again after a good step.
-        With ``step_length: largest``, where the programme has none, the step is instead
-        BACKOFF gamma*, gamma* the largest length the linearised constraints admit
-        (:meth:`ConstrainedStep.largest_gamma`, one linear programme).  A start
+        gamma = 1 is a Newton-like step for both; where the programme has no solution, the
+        step is BACKOFF gamma*, gamma* the largest length the linearised constraints admit
+        (:meth:`ConstrainedStep.largest_gamma`, one linear programme; ``step_length:
+        halving`` halves gamma instead, until it has); gamma is halved while the step
+        raises |e| + violation, and doubled again after a good step.  A start
         whose |e| + 10 violation falls by less than STALL_DECREASE in STALL_STEPS steps has
         stalled at a local minimum of the error under the constraints, and the driver tries
-        the next."""
+        the next.  Without ``energy`` (a screening run) no energy descent follows."""
         s, pb, cs = self.settings, self.problem, self.cs
         stepper = ConstrainedStep(cs, pb.constraints, pb.model, margin)
         x, Z = cs.simulate(pb.q0, U)
         gamma = 1.0
         reference = self._reference() / np.sqrt(pb.T)
         viol = stepper.violation(U, x, Z)
-        descended, merits = False, []
+        merits = []
         while True:
             e, E = self._end(x[-1])
             err = float(np.linalg.norm(e))
@@ -591,16 +656,22 @@ class LJIPlanner(Planner):
             if err <= s["tol"] and viol == 0.0:
                 message = (f"|e| = {err:.3e} <= tol = {s['tol']:g}, every constraint met at "
                            f"the check points")
-                if s["energy_step"] and not descended:
-                    descended = True
-                    U_new, used, note = self._constrained_energy(stepper, U, x, Z, used,
-                                                                  history, log)
+                if energy and s["energy_step"]:
+                    U_new, steps, note = self._constrained_energy(stepper, U, x, Z, used,
+                                                                   history, log)
                     self._energy_note = note
-                    if U_new is not U:       # continue from the descended control
-                        U = U_new
-                        x, Z = cs.simulate(pb.q0, U)
-                        viol = stepper.violation(U, x, Z)
-                        continue
+                    if U_new is U:
+                        return Status.CONVERGED, message, U, steps, err
+                    # the feasibility steps from the descended control, without a descent
+                    back = self._constrained(U_new, history, steps, log, margin, energy=False)
+                    if back[0] is Status.CONVERGED:
+                        return back
+                    self._energy_note = (
+                        f"{note}; from its control the homotopy did not return to the goal "
+                        f"within the constraints ({back[0].value}): kept the feasible plan "
+                        f"it started from")
+                    history.append({**row, "iteration": back[3]})
+                    return Status.CONVERGED, message, U, back[3], err
                 return Status.CONVERGED, message, U, used, err
             if used >= s["max_iter"]:
                 return (Status.MAX_ITERATIONS, f"|e| = {err:.3e}, violation {viol:.2e} after "
