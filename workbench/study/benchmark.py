@@ -77,13 +77,14 @@ def _median_solve(problem, name, settings, repeat):
 
 def ratios(folder: Path, repeat: int = 3) -> dict:
     """The ratios of issue 22, each from runs in this one call (medians of ``repeat``; the
-    constrained LJI, a minute or more, once): fatrop/ipopt solve time on src_paper and
-    src_constrained, lji_energy/ipopt on src_paper and on the hard suite
-    (:func:`hard_suite_ratios`), the constrained LJI/ipopt on
-    src_constrained (with each ``step_length``) and lji_energy/ipopt there, ipopt/plain Opti script per iteration on
-    src_constrained, the CPU
-    of ``nhplan solve src_paper.yaml`` over that of ``python -c 'import casadi'``, and
-    compiled/plain (:func:`compiled_ratios`)."""
+    constrained LJI, lji_energy and ipopt seeded by the LJI once): fatrop/ipopt solve time
+    on src_paper and src_constrained, lji_energy/ipopt on src_paper and on the hard suite
+    (:func:`hard_suite_ratios`), the constrained LJI/ipopt on src_constrained (with each
+    ``step_length``) and lji_energy/ipopt there, ipopt/plain Opti script per iteration on
+    src_constrained and its iterations (from the straight line, and from the LJI's
+    verified plan, ``initial_guess: {planner: lji}``), the CPU of ``nhplan solve
+    src_paper.yaml`` over that of ``python -c 'import casadi'``, and compiled/plain
+    (:func:`compiled_ratios`)."""
     paper, constrained = folder / "src_paper.yaml", folder / "src_constrained.yaml"
     if not (paper.exists() and constrained.exists()):
         print(f"  ratios: need src_paper.yaml and src_constrained.yaml in {folder}; skipped")
@@ -138,6 +139,13 @@ def ratios(folder: Path, repeat: int = 3) -> dict:
           f"({r_ci.iterations} it, states from {r_ci.extra.get('initial_states')}, energy "
           f"{r_ci.energy:.12g} / {plain[-1][1]} it from the straight line, energy "
           f"{plain[-1][2]:.12g})")
+    seeded = {**pc.settings.get("ipopt", {}), "initial_guess": {"planner": "lji"}}
+    t_cs, r_cs = _median_solve(pc, "ipopt", seeded, 1)
+    key = "ipopt from the lji plan/plain iterations"
+    out[key] = r_cs.iterations / max(1, plain[-1][1])
+    print(f"    {key:<38} {out[key]:6.2f}   ({r_cs.iterations} it, energy {r_cs.energy:.12g}; "
+          f"{t_cs:.2f} s with the lji's search, against {t_ci:.2f} s from the straight line; "
+          f"one run)")
     out.update(parameter_sweep(pb))
     out.update(startup(paper, repeat))
     out.update(compiled_ratios(folder, repeat))
