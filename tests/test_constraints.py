@@ -184,11 +184,12 @@ def test_the_lji_plans_the_constrained_task(paper_plan):
     assert r.extra["start"] >= 0 and r.extra["margin"] >= 1e-4
 
 
-def test_the_lji_screens_its_starts_on_a_coarse_grid(constrained):
+def test_the_lji_screens_its_starts_on_a_coarse_grid(constrained, tmp_path):
     """src_constrained's own constraints on N = 64: the starts are screened in order on
     N / 4 = 16, the fine grid continues from the screened plans in the order of
     :meth:`LJIPlanner._screened`, and the plan verifies (the dense re-simulation: the goal
     within the tolerance, every margin >= 0).  The coarse steps count in the iterations.
+    A warm start from the plan is not screened: it is the plan, with no step.
     (Without screening, ``screen: 1``, and ``step_length: halving`` the nine raw starts on
     N = 64 all stall: 151 steps, 30 s, a benchmark, not run here.)"""
     r = solve(constrained, solver="lji", settings={"N": 64, "verbose": False})
@@ -212,6 +213,63 @@ def test_the_lji_screens_its_starts_on_a_coarse_grid(constrained):
     assert r.iterations == sum(s["iterations"] for s in screened) + \
         sum(a["iterations"] for a in attempts)
     assert "continued from its plan on N = 16" in r.message
+    # a warm start from that plan meets the goal on N = 64 already: no screening, no step
+    r.save(tmp_path / "plan")
+    data = yaml.safe_load(CONSTRAINED.read_text())
+    data["initial_control"] = {"result": str(tmp_path / "plan" / "result.json")}
+    warm = solve(problem_from_dict(data, base_dir=CONSTRAINED.parent), solver="lji",
+                 settings={"N": 64, "verbose": False})
+    assert warm.success and warm.iterations == 0 and warm.extra["screened"] == []
+    assert "skipped" in warm.extra["starts"][0]["screen"]
+    times = np.linspace(0, constrained.T, 201)
+    np.testing.assert_allclose(warm.control(times), r.control(times), rtol=0, atol=1e-12)
+
+
+def test_the_fine_grid_meets_the_screened_plans_in_their_order(monkeypatch):
+    """The order of :meth:`LJIPlanner._screened` with the homotopy replaced by a script
+    (each start a constant control k/1000 that the script recognises; on the coarse grid
+    start 2 reaches the goal and the others stop at the shortfalls below, moving the
+    control by 1 to mark a coarse plan; on the fine grid every attempt stalls): start 2's
+    coarse plan at once, then, once all are screened, the nearest other coarse plan, then
+    the starts themselves nearest first; the fine grid gets the control each entry says,
+    and lji_energy's descent runs on the fine grid only."""
+    from workbench.dynamics import controls
+    from workbench.planners.lji.planner import LJIPlanner
+
+    shortfall = {0: 0.5, 1: 0.2, 2: 0.0, 3: 0.9, 4: 0.3}
+    seen, descents = [], set()
+
+    def script(self, U, history, used, log, margin, energy=True, stepper=None):
+        k = int(round(1000 * (U.mean() % 1)))
+        coarse = self.cs.N < 64
+        descents.add((coarse, energy))
+        if not coarse:
+            seen.append((k, "coarse plan" if U.mean() > 0.5 else "start"))
+        status = Status.CONVERGED if coarse and k == 2 else Status.STALLED
+        error = shortfall[k] if coarse else 1.0 + k
+        history.append({"iteration": used + 3, "N": self.cs.N, "error": error,
+                        "violation": 0.0})
+        return status, "scripted", U + 1.0 if coarse else U, used + 3, error
+
+    def constant_starts(self, count, seed):
+        return [controls.fourier(self.problem.T, np.full(self.problem.model.m, k / 1000))
+                for k in range(1, count + 1)]
+
+    monkeypatch.setattr(LJIPlanner, "_constrained", script)
+    monkeypatch.setattr(LJIPlanner, "_random_starts", constant_starts)
+    data = yaml.safe_load(CONSTRAINED.read_text())
+    data["initial_control"] = {"constant": [0.0, 0.0]}
+    problem = problem_from_dict(data, base_dir=CONSTRAINED.parent)
+    r = solve(problem, solver="lji_energy", settings={"N": 64, "starts": 4,
+                                                      "verbose": False})
+    order = [(2, "coarse plan"), (1, "coarse plan"), (2, "start"), (1, "start"),
+             (4, "start"), (0, "start"), (3, "start")]
+    assert seen == order
+    assert descents == {(True, False), (False, True)}   # no energy descent on the screening
+    assert [(a["start"], a["from"]) for a in r.extra["starts"]] == order
+    assert [s["start"] for s in r.extra["screened"]] == [0, 1, 2, 3, 4]
+    assert r.iterations == 3 * (5 + len(order)) and not r.success
+    assert "no start of 5 reached the goal" in r.message and "(7 attempts)" in r.message
 
 
 def test_without_screening_the_fine_grid_runs_the_raw_starts():

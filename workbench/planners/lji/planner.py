@@ -100,7 +100,8 @@ SCHEMA = Schema(
     Field("max_N", int_between(1, 20000), 1600, "the finest grid refine may use"),
     Field("tol", positive_number, 1e-10, "stop when |e| = |H(u) - qd| <= tol"),
     Field("max_iter", int_between(1, 100000), 50,
-          "maximal homotopy steps (on all grids together)"),
+          "maximal homotopy steps (on all grids together; with constraints, per start on "
+          "the screening's grid and per attempt on N)"),
     Field("damping", nonnegative_number, 0.0,
           "mu > 0: damped inverse (J J^T + mu I)^-1 style, to pass through singular controls"),
     Field("constraint_margin", nonnegative_number, 1e-4, "with constraints: each must hold "
@@ -115,9 +116,10 @@ SCHEMA = Schema(
     Field("seed", int_between(0, 2 ** 32 - 1), 0, "with constraints: the seed of the random "
           "starts"),
     Field("screen", int_between(1, 64), 4, "with constraints: each start is first run on a "
-          "grid of N / screen intervals (at least 16; 1: no screening), where a step costs a "
-          "small fraction of one on N, and the grid of N continues from the screened plans: "
-          "at once from one that reaches the goal there, else nearest to the goal first"),
+          "grid of N / screen intervals (only where that is at least 16; 1: no screening), "
+          "where a step costs a small fraction of one on N, and the grid of N continues from "
+          "the screened plans: at once from one that reaches the goal there, else nearest to "
+          "the goal first"),
     Field("step_length", choice(["halving", "largest"]), "largest", "with constraints, where "
           "the linearised constraints admit no step of the length gamma asked for: largest "
           "(0.99 of the largest they admit, found by one linear programme: fewer steps where "
@@ -573,9 +575,12 @@ class LJIPlanner(Planner):
         without the energy descent) runs there first.  Yields (k, control, what the
         screening found, whether the control is the coarse plan):
 
-        1. a coarse plan that reaches the goal, at once (the fine grid only polishes it);
+        0. a start that meets the goal and the constraints on the fine grid already (a
+           warm start from a plan), as it is, unscreened;
+        1. a coarse plan that reaches the goal, at once (the fine grid continues from it,
+           usually a few steps);
         2. once every start is screened, the coarse plan nearest to the goal (|e| +
-           violation): on the coarse grid, whose controls are less flexible and whose
+           violation; unless its homotopy took no step): on the coarse grid, whose controls are less flexible and whose
            control bounds (on longer intervals' Bernstein coefficients) more conservative,
            the homotopy can crawl or stop where the fine grid goes on;
         3. then the starts themselves, nearest to the goal on the coarse grid first (the
@@ -585,9 +590,19 @@ class LJIPlanner(Planner):
         usually a start near the goal first.  The coarse steps count in the plan's
         iterations (``_screen_steps``); each screening is listed in ``_screening``."""
         s, ranked = self.settings, []
+        fine = self._grid(s["N"])[0]
+        check = ConstrainedStep(fine, self.problem.constraints, self.problem.model,
+                                s["constraint_margin"])
         for k, u0 in enumerate(starts):
             if k and time.perf_counter() > deadline:
                 break
+            U = fine.node_values(u0)
+            x, Z = fine.simulate(self.problem.q0, U)
+            if np.linalg.norm(self._end(x[-1])[0]) <= s["tol"] and \
+                    check.violation(U, x, Z) == 0.0:         # a warm start from a plan
+                yield k, u0, {"skipped": f"meets the goal and the constraints on N = "
+                                         f"{s['N']} already"}, False
+                continue
             self.cs, self.inverse = self._grid(N)
             log(f"  screening start {k} on N = {N}")
             status, message, U, steps, _ = self._constrained(
@@ -603,7 +618,7 @@ class LJIPlanner(Planner):
                            plan, screen, status is Status.CONVERGED))
         ranked.sort(key=lambda r: r[:2])
         nearest = next((r for r in ranked if not r[4]), None)
-        if nearest is not None:
+        if nearest is not None and nearest[3]["iterations"]:    # (else it is the start)
             yield nearest[1], nearest[2], nearest[3], True
         for _, k, _, screen, _ in ranked:
             yield k, starts[k], screen, False
@@ -626,7 +641,7 @@ class LJIPlanner(Planner):
             out.append(controls.fourier(pb.T, a0 * shrink[:, 0], cos * shrink, sin * shrink))
         return out
 
-    def _constrained(self, U, history, used, log, margin, energy=True):
+    def _constrained(self, U, history, used, log, margin, energy=True, stepper=None):
         """From U, steps of (18) that also take a fraction of every constraint's violation
         away: the step dU meets J dU = -gamma e and each linearised constraint relaxed to
         (1 - gamma) times its present violation (:mod:`workbench.planners.lji.constrained_step`).
@@ -637,9 +652,12 @@ class LJIPlanner(Planner):
         raises |e| + violation, and doubled again after a good step.  A start
         whose |e| + 10 violation falls by less than STALL_DECREASE in STALL_STEPS steps has
         stalled at a local minimum of the error under the constraints, and the driver tries
-        the next.  Without ``energy`` (a screening run) no energy descent follows."""
+        the next.  Without ``energy`` (a screening run) no energy descent follows.  After
+        the descent (lji_energy), its control is brought back to the goal and the
+        constraints by the same steps; where that fails or ends at more energy than the
+        plan the descent started from, that plan is the answer."""
         s, pb, cs = self.settings, self.problem, self.cs
-        stepper = ConstrainedStep(cs, pb.constraints, pb.model, margin)
+        stepper = stepper or ConstrainedStep(cs, pb.constraints, pb.model, margin)
         x, Z = cs.simulate(pb.q0, U)
         gamma = 1.0
         reference = self._reference() / np.sqrt(pb.T)
@@ -663,13 +681,17 @@ class LJIPlanner(Planner):
                     if U_new is U:
                         return Status.CONVERGED, message, U, steps, err
                     # the feasibility steps from the descended control, without a descent
-                    back = self._constrained(U_new, history, steps, log, margin, energy=False)
-                    if back[0] is Status.CONVERGED:
+                    back = self._constrained(U_new, history, steps, log, margin, energy=False,
+                                             stepper=stepper)
+                    if back[0] is Status.CONVERGED and cs.energy(back[2]) < cs.energy(U):
                         return back
                     self._energy_note = (
                         f"{note}; from its control the homotopy did not return to the goal "
                         f"within the constraints ({back[0].value}): kept the feasible plan "
-                        f"it started from")
+                        f"it started from" if back[0] is not Status.CONVERGED else
+                        f"{note}; the homotopy's return to the goal within the constraints "
+                        f"ended at more energy ({cs.energy(back[2]):.6g}) than the feasible "
+                        f"plan it started from: kept that plan")
                     history.append({**row, "iteration": back[3]})
                     return Status.CONVERGED, message, U, back[3], err
                 return Status.CONVERGED, message, U, used, err
