@@ -264,6 +264,23 @@ def test_sweep_report_refuses_foreign_and_damaged_databases(tmp_path, capsys, da
     assert not (tmp_path / "report").exists()
 
 
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs /proc")
+def test_outputs_in_a_folder_that_takes_no_files_are_one_line(tmp_path, capsys):
+    """A report folder, an OMPL database and the paper report named in /proc, where no
+    file can be created even by root (found by ``nhplan bench-fuzz --seed 14``: an internal
+    error, FileNotFoundError of the staging folder): one line naming the user's path."""
+    db = tmp_path / "runs.sqlite"
+    assert _cli(["sweep", _sweep(tmp_path), "--db", str(db), "--workers", "1",
+                 "--no-progress"], capsys)[0] == 0
+    _clean_error(["sweep-report", str(db), "--out", "/proc/nhplan-out"], capsys,
+                 "--out: cannot write /proc/nhplan-out: ", "nothing is left half written")
+    _clean_error(["sweep-report", str(db), "--ompl-db", "/proc/nhplan.db"], capsys,
+                 "--ompl-db: cannot write /proc/nhplan.db: ", "nothing is left half written")
+    _clean_error(["check", "--paper", "--out", "/proc/nhplan.md"], capsys,
+                 "--out: cannot write /proc/nhplan.md: ")
+    assert not any(p.name.startswith((".nhplan", "nhplan")) for p in Path("/proc").iterdir())
+
+
 def test_db_naming_a_folder_or_an_overlong_name(tmp_path, capsys):
     sweep = _sweep(tmp_path)
     _clean_error(["sweep", sweep, "--db", str(tmp_path / "runs.sqlite") + "/"], capsys,

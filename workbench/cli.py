@@ -507,8 +507,9 @@ def cmd_check(args) -> int:
         rows = paper.rows()
         text = paper.markdown(rows)
         if args.out:
-            from .storage.writing import write_atomic
-            write_atomic(Path(args.out), text)
+            from .storage.writing import output_errors, write_atomic
+            with output_errors(path=args.out):
+                write_atomic(Path(args.out), text)
             print(f"nhplan check --paper: {len(rows)} items, wrote {args.out}")
         else:
             print(text, end="")
@@ -605,7 +606,9 @@ def cmd_sweep_report(args) -> int:
             raise InputError("sweep-report: give --out DIR (the report) or --ompl-db FILE")
         return EXIT_OK
     _check_out(args.out)
-    files = report.write(args.db, args.out, args.sweep)
+    from .storage.writing import output_errors
+    with output_errors(path=args.out):
+        files = report.write(args.db, args.out, args.sweep)
     for f in files:
         if f.suffix in (".md", ".html"):
             print(f"  wrote {f}")
@@ -797,7 +800,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--jobs", type=int, default=2, help="cases at a time (default 2)")
     p.add_argument("--time-limit", type=float, default=360.0, help="seconds before a case "
-                   "counts as a hang (default 360: above every planner's own budget)")
+                   "counts as a hang (default 360: above the LJI's 300 s safety net; ipopt's is "
+                   "600 s per solve)")
     p.add_argument("--root", default=".", help="a checkout of nhplan (its problems/, configs/)")
     p.set_defaults(run=cmd_bench_fuzz)
     p = sub.add_parser("bench", help="benchmark build and solve times")

@@ -99,16 +99,17 @@ def remove_stale_temporaries(folder: Path) -> None:
 
 
 @contextmanager
-def output_errors(flag: str = "--out"):
+def output_errors(flag: str = "--out", path=None):
     """A failed write (full disk, permissions, a file too large) as one line naming the
-    output, not a traceback; the writers have removed their temporary files."""
+    output (``path``, the name the user gave, where given), not a traceback; the writers
+    have removed their temporary files."""
     try:
         yield
     except OSError as exc:
         what = {errno.ENOSPC: "the disk is full", errno.EFBIG: "the file is too large for "
                 "this filesystem or a limit", errno.EACCES: "permission denied",
                 errno.EROFS: "the filesystem is read-only"}.get(exc.errno, exc.strerror)
-        raise InputError(f"{flag}: cannot write {exc.filename or 'the output'}: {what}; "
+        raise InputError(f"{flag}: cannot write {path or exc.filename or 'the output'}: {what}; "
                          f"nothing is left half written") from None
 
 

@@ -20,6 +20,7 @@ over time).  Here:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sqlite3
 from pathlib import Path
@@ -77,20 +78,28 @@ def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> Pat
         raise InputError(f"--ompl-db: {out} is a folder or its folder does not exist; name a "
                          f"file in an existing folder")
     partial = out.with_name(out.name + ".partial")
-    partial.unlink(missing_ok=True)
-    conn = sqlite3.connect(partial)
     try:
-        with conn:
-            conn.executescript(BASE_SCHEMA)
-            for column, kind, _ in RUN_PROPERTIES:
-                conn.execute(f"ALTER TABLE runs ADD {column} {kind}")
-            conn.executemany("INSERT INTO enums VALUES (?, ?, ?)",
-                             [("status", k, s) for k, s in enumerate(STATUSES)])
-            for n in names:
-                _experiment(conn, n, specs[n], runs[n])
-    finally:
-        conn.close()
-    partial.replace(out)
+        partial.unlink(missing_ok=True)
+        conn = sqlite3.connect(partial)
+        try:
+            with conn:
+                conn.executescript(BASE_SCHEMA)
+                for column, kind, _ in RUN_PROPERTIES:
+                    conn.execute(f"ALTER TABLE runs ADD {column} {kind}")
+                conn.executemany("INSERT INTO enums VALUES (?, ?, ?)",
+                                 [("status", k, s) for k, s in enumerate(STATUSES)])
+                for n in names:
+                    _experiment(conn, n, specs[n], runs[n])
+        finally:
+            conn.close()
+        partial.replace(out)
+    except (OSError, sqlite3.Error) as exc:     # a folder one cannot create files in
+        with contextlib.suppress(OSError):
+            partial.unlink(missing_ok=True)
+        from ..inputs.errors import InputError
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise InputError(f"--ompl-db: cannot write {out}: {reason}; nothing is left half "
+                         f"written") from None
     return out
 
 
