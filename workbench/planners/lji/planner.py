@@ -580,9 +580,10 @@ class LJIPlanner(Planner):
         1. a coarse plan that reaches the goal, at once (the fine grid continues from it,
            usually a few steps);
         2. once every start is screened, the coarse plan nearest to the goal (|e| +
-           violation; unless its homotopy took no step): on the coarse grid, whose controls are less flexible and whose
-           control bounds (on longer intervals' Bernstein coefficients) more conservative,
-           the homotopy can crawl or stop where the fine grid goes on;
+           violation; unless its homotopy took no step): on the coarse grid, whose controls
+           are less flexible and whose control bounds (on longer intervals' Bernstein
+           coefficients) more conservative, the homotopy can crawl or stop where the fine
+           grid goes on;
         3. then the starts themselves, nearest to the goal on the coarse grid first (the
            coarse run predicts the fine one's: the same continuous problem).
 
