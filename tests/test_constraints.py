@@ -184,6 +184,13 @@ def test_the_lji_plans_the_constrained_task(paper_plan):
     assert r.extra["start"] >= 0 and r.extra["margin"] >= 1e-4
 
 
+def _src_constrained(**keys):
+    """src_constrained.yaml with some of its top-level keys replaced."""
+    data = yaml.safe_load(CONSTRAINED.read_text())
+    data.update(keys)
+    return problem_from_dict(data, base_dir=CONSTRAINED.parent)
+
+
 def test_the_lji_screens_its_starts_on_a_coarse_grid(constrained, tmp_path):
     """src_constrained's own constraints on N = 64: the starts are screened in order on
     N / 4 = 16, the fine grid continues from the screened plans in the order of
@@ -215,10 +222,9 @@ def test_the_lji_screens_its_starts_on_a_coarse_grid(constrained, tmp_path):
     assert "continued from its plan on N = 16" in r.message
     # a warm start from that plan meets the goal on N = 64 already: no screening, no step
     r.save(tmp_path / "plan")
-    data = yaml.safe_load(CONSTRAINED.read_text())
-    data["initial_control"] = {"result": str(tmp_path / "plan" / "result.json")}
-    warm = solve(problem_from_dict(data, base_dir=CONSTRAINED.parent), solver="lji",
-                 settings={"N": 64, "verbose": False})
+    warm = solve(_src_constrained(initial_control={"result": str(tmp_path / "plan" /
+                                                                 "result.json")}),
+                 solver="lji", settings={"N": 64, "verbose": False})
     assert warm.success and warm.iterations == 0 and warm.extra["screened"] == []
     assert "skipped" in warm.extra["starts"][0]["screen"]
     times = np.linspace(0, constrained.T, 201)
@@ -257,11 +263,8 @@ def test_the_fine_grid_meets_the_screened_plans_in_their_order(monkeypatch):
 
     monkeypatch.setattr(LJIPlanner, "_constrained", script)
     monkeypatch.setattr(LJIPlanner, "_random_starts", constant_starts)
-    data = yaml.safe_load(CONSTRAINED.read_text())
-    data["initial_control"] = {"constant": [0.0, 0.0]}
-    problem = problem_from_dict(data, base_dir=CONSTRAINED.parent)
-    r = solve(problem, solver="lji_energy", settings={"N": 64, "starts": 4,
-                                                      "verbose": False})
+    r = solve(_src_constrained(initial_control={"constant": [0.0, 0.0]}), solver="lji_energy",
+              settings={"N": 64, "starts": 4, "verbose": False})
     order = [(2, "coarse plan"), (1, "coarse plan"), (2, "start"), (1, "start"),
              (4, "start"), (0, "start"), (3, "start")]
     assert seen == order
@@ -275,9 +278,7 @@ def test_the_fine_grid_meets_the_screened_plans_in_their_order(monkeypatch):
 def test_without_screening_the_fine_grid_runs_the_raw_starts():
     """``screen: 1`` (and a grid too coarse to screen on, N / screen < 16) is the search
     over the raw starts: the same plan bit for bit, no screening listed."""
-    data = yaml.safe_load(CONSTRAINED.read_text())
-    data["constraints"] = SMALL_CONSTRAINED
-    problem = problem_from_dict(data, base_dir=CONSTRAINED.parent)
+    problem = _src_constrained(constraints=SMALL_CONSTRAINED)
     runs = [solve(problem, solver="lji", settings={"N": 32, "screen": screen,
                                                    "verbose": False}) for screen in (1, 4)]
     for r in runs:
@@ -297,9 +298,7 @@ def test_a_descent_the_homotopy_cannot_undo_keeps_the_feasible_plan(monkeypatch)
     def nowhere(self, stepper, U, x, Z, used, history, log):
         return np.full_like(U, np.nan), used, "replaced by the test"
 
-    data = yaml.safe_load(CONSTRAINED.read_text())
-    data["constraints"] = SMALL_CONSTRAINED
-    problem = problem_from_dict(data, base_dir=CONSTRAINED.parent)
+    problem = _src_constrained(constraints=SMALL_CONSTRAINED)
     settings = {"N": 20, "degree": 2, "max_iter": 40, "verbose": False}
     plain = solve(problem, solver="lji", settings=settings)
     monkeypatch.setattr(LJIPlanner, "_constrained_energy", nowhere)

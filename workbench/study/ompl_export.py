@@ -25,6 +25,7 @@ import json
 import sqlite3
 from pathlib import Path
 
+from ..inputs.errors import InputError
 from ..planners.status import Status
 from .sweep.report import load_sweeps
 
@@ -74,7 +75,6 @@ def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> Pat
     specs, names, runs = load_sweeps(db_path, sweep)
     out = Path(out)
     if not out.parent.is_dir() or out.is_dir():
-        from ..inputs.errors import InputError
         raise InputError(f"--ompl-db: {out} is a folder or its folder does not exist; name a "
                          f"file in an existing folder")
     partial = out.with_name(out.name + ".partial")
@@ -96,7 +96,6 @@ def write(db_path: str | Path, out: str | Path, sweep: str | None = None) -> Pat
     except (OSError, sqlite3.Error) as exc:     # a folder one cannot create files in
         with contextlib.suppress(OSError):
             partial.unlink(missing_ok=True)
-        from ..inputs.errors import InputError
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise InputError(f"--ompl-db: cannot write {out}: {reason}; nothing is left half "
                          f"written") from None
