@@ -156,3 +156,40 @@ def test_a_step_keeps_a_bounded_number_of_solvers_and_the_same_steps(monkeypatch
     for gamma, dU in zip((1.0, 0.5, 0.25), kept):
         assert np.abs(small(g, G, J, e, gamma, 10.0).dU - dU).max() <= 1e-12
         assert len(small._solvers) == 1
+
+
+@pytest.mark.parametrize("guess", ["none", "every second lower", "every third upper",
+                                   "the last"])
+def test_bounds_held_from_any_guess_give_the_solution_slsqp_finds(guess):
+    """The energy step's programme (|u| <= 0.12, gamma = 1/16: some control bounds active at
+    its solution, not all) solved with bounds held from a guess -- none, every second bound
+    held at its lower side (a programme with no solution: then the whole one is solved),
+    every third at its upper side (some released: their multipliers have the wrong sign),
+    or those the last programme ended on: the step is the one SciPy's SLSQP finds for the
+    whole programme, min 1/2 |U + dU|_W^2 over the linearised end point and constraints."""
+    from scipy.optimize import minimize
+    step, g, G, J, e, (cs, pb) = _linearised(bound=0.12)
+    U = cs.node_values(pb.initial_control).ravel()
+    gamma, w = 1 / 16, step.w
+    floor = _floor(step, g, gamma)
+    oracle = minimize(lambda d: 0.5 * np.sum(w * (U + d) ** 2), np.zeros(len(U)),
+                      jac=lambda d: w * (U + d), method="SLSQP",
+                      constraints=[{"type": "eq", "fun": lambda d: J @ d + gamma * e,
+                                    "jac": lambda d: J},
+                                   {"type": "ineq", "fun": lambda d: G @ d + g - floor,
+                                    "jac": lambda d: G}],
+                      options={"ftol": 1e-14, "maxiter": 500})
+    assert oracle.success
+    if guess == "the last":
+        step(g, G, J, e, gamma, 10.0, U=U)
+    elif guess != "none":
+        step._at_bound = np.zeros(step.nu, dtype=int)
+        if guess == "every second lower":
+            step._at_bound[::2] = -1
+        else:
+            step._at_bound[::3] = 1
+    result = step(g, G, J, e, gamma, 10.0, U=U)
+    assert result.solved
+    assert np.abs(result.dU - oracle.x).max() <= 1e-6 * (1 + np.abs(oracle.x).max())
+    held = np.count_nonzero(step._at_bound)
+    assert 0 < held < step.nu                   # the solution ends on some bounds, not all

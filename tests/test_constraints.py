@@ -310,6 +310,65 @@ def test_a_descent_the_homotopy_cannot_undo_keeps_the_feasible_plan(monkeypatch)
     assert np.array_equal(kept.control(times), plain.control(times))
 
 
+def test_lji_energy_holds_the_saturated_bounds_and_ends_where_whole_programmes_do(
+        constrained, monkeypatch):
+    """lji_energy on src_constrained (N = 64), whose minimum-energy plan saturates the
+    actuator limits over much of the horizon: the descent's programmes are solved first
+    with the bounds the last one ended on held (programmes in the free unknowns only), and
+    the descent ends where the same descent of whole programmes does: the same steps, the
+    same plan to 1e-7 of the control, verified (the dense re-simulation)."""
+    from workbench.planners.lji.constrained_step import ConstrainedStep
+    sizes, solver = [], ConstrainedStep._solver
+
+    def spy(self, name, rows, free=None):
+        sizes.append(free)
+        return solver(self, name, rows, free)
+
+    monkeypatch.setattr(ConstrainedStep, "_solver", spy)
+    settings = {"N": 64, "verbose": False}
+    held = solve(constrained, solver="lji_energy", settings=settings)
+    assert any(free is not None for free in sizes)            # held programmes were solved
+    whole_only = ConstrainedStep._solve_bounded
+    monkeypatch.setattr(ConstrainedStep, "_solve_bounded",
+                        lambda self, *args, hold: whole_only(self, *args, hold=False))
+    whole = solve(constrained, solver="lji_energy", settings=settings)
+    for r in (held, whole):
+        assert r.success, r.message
+        assert "a first-order point of minimum energy" in r.extra["energy_descent"]
+        assert min(m["margin"] for m in r.verification.margins) >= 0
+    assert held.iterations == whole.iterations
+    assert abs(held.energy - whole.energy) <= 1e-9 * whole.energy
+    times = np.linspace(0, constrained.T, 401)
+    a, b = held.control(times), whole.control(times)
+    assert np.abs(a - b).max() <= 1e-7 * np.abs(b).max()
+
+
+def test_refine_false_keeps_the_constrained_lji_on_its_grid(monkeypatch):
+    """``refine: false`` under constraints: where the plan meets the collocated goal but
+    the re-simulation misses it, the constrained LJI does not continue on a finer grid (as
+    without constraints) and says so (status not_verified, naming the setting); with the
+    default the same search verifies on finer grids."""
+    from workbench.planners.lji.planner import LJIPlanner
+    grids, grid = [], LJIPlanner._grid
+
+    def spy(self, N):
+        grids.append(N)
+        return grid(self, N)
+
+    monkeypatch.setattr(LJIPlanner, "_grid", spy)
+    problem = _src_constrained(constraints=SMALL_CONSTRAINED)
+    settings = {"N": 20, "degree": 2, "max_iter": 40, "verbose": False}
+    kept = solve(problem, solver="lji", settings={**settings, "refine": False})
+    assert kept.status is Status.NOT_VERIFIED and not kept.success
+    assert "refine is off" in kept.message
+    assert kept.endpoint_error > problem.tolerance
+    assert set(grids) == {20}
+    grids.clear()
+    refined = solve(problem, solver="lji", settings=settings)
+    assert refined.success and refined.endpoint_error <= problem.tolerance
+    assert max(grids) > 20
+
+
 def test_the_lji_refuses_a_path_length_budget(src_paper):
     r = solve(_with_constraints({"path_length": 3.0}), solver="lji")
     assert r.status is Status.NOT_APPLICABLE and "path-length budget" in r.message

@@ -61,6 +61,7 @@ class ConstrainedStep:
         self.state_g = ca.Function("gq", [q], [gq, ca.jacobian(gq, q)]) if gq.numel() else None
         self._state_maps, self._solvers = {}, OrderedDict()
         self._needed = None            # the rows the last programme ended with
+        self._at_bound = None          # its bounds on z held: -1 lower, +1 upper, 0 neither
         u = ca.SX.sym("u", m)
         gu = constraints.control_g(model, u)
         self.n_control = gu.numel()
@@ -90,6 +91,7 @@ class ConstrainedStep:
         values = block[None, None] * cs.r[None, :, None, None]      # r_c: R = diag(r)
         self.H = ca.DM(ca.Sparsity.triplet(self.nu, self.nu, rows_.tolist(), cols_.tolist()),
                        np.broadcast_to(values, k.shape).ravel()[np.lexsort((rows_, cols_))])
+        self._H = np.array(self.H)
         # which of z each control row bounds (+1: from below, -1: from above)
         rows = np.zeros((N, d, self.n_control), dtype=int)
         side = np.zeros_like(rows)
@@ -185,14 +187,64 @@ class ConstrainedStep:
             floor = self.margin - (1.0 - gamma) * shortfall[chosen]
             lba = np.concatenate([-gamma * e, floor - g[chosen]])
             uba = np.concatenate([-gamma * e, np.full(len(floor), np.inf)])
-            qp = self._solver("daqp", len(A))
-            sol = qp.named(h=self.H.nonzeros(), g=linear, a=A, lba=lba, uba=uba, lbx=lbx,
-                           ubx=ubx)
-            return sol["x"].ravel(), gamma, bool(qp.stats().get("success", False)), \
-                sol["lam_a"].ravel()[:n]
+            z, lam, solved = self._solve_bounded(linear, A, lba, uba, lbx, ubx,
+                                                 hold=U is not None)
+            return z, gamma, solved, lam[:n]
 
         dU, solved, lam = self._generate(solve, g, G, rows, shortfall, gamma)
         return Step(dU, solved, int(keep.sum()), lam)
+
+    def _solve_bounded(self, linear, A, lba, uba, lbx, ubx, hold: bool):
+        """The step's programme, min 1/2 z^T H z + linear^T z subject to lba <= A z <= uba
+        and lbx <= z <= ubx, by DAQP.  With ``hold`` (the energy steps, whose solutions
+        change little from one to the next), first with the bounds the last programme ended
+        on held fixed: a programme in the other unknowns only (where the controls saturate,
+        as in minimum-energy plans under actuator limits, half of them or more; DAQP's work
+        grows with the cube of its unknowns and with the active set it builds), then with
+        every held bound whose multiplier has the wrong sign released, until none has: the
+        KKT conditions of the whole programme then hold, and, H being positive definite,
+        its solution is the unique one.  Where the programme with held bounds has no
+        solution, the whole one is solved.  (The homotopy's steps, whose step lengths and
+        active bounds change from one programme to the next, solve the whole one: holding
+        made src_station's constrained LJI 2.3 times slower.)  Returns z, the rows'
+        multipliers and whether it was solved; keeps the bounds the solution ends on."""
+        held = np.zeros(self.nu, dtype=int) if self._at_bound is None or not hold else \
+            self._at_bound.copy()
+        held[(held < 0) & ~np.isfinite(lbx)] = 0
+        held[(held > 0) & ~np.isfinite(ubx)] = 0
+        while True:
+            free = held == 0
+            if free.all() or not free.any():
+                qp = self._solver("daqp", len(A))
+                sol = qp.named(h=self.H.nonzeros(), g=linear, a=A, lba=lba, uba=uba,
+                               lbx=lbx, ubx=ubx)
+                z, lam, bound = sol["x"].ravel(), sol["lam_a"].ravel(), sol["lam_x"].ravel()
+                solved = bool(qp.stats().get("success", False))
+                break
+            fixed = np.where(held < 0, lbx, ubx) * ~free
+            Hf = self._H[np.ix_(free, free)]
+            qp = self._solver("daqp", len(A), int(free.sum()))
+            shift = A @ fixed
+            sol = qp.named(h=Hf.ravel(order="F"), g=(linear + self._H @ fixed)[free],
+                           a=A[:, free], lba=lba - shift, uba=uba - shift, lbx=lbx[free],
+                           ubx=ubx[free])
+            if not qp.stats().get("success", False):
+                held[:] = 0
+                continue
+            z = fixed.copy()
+            z[free] = sol["x"].ravel()
+            lam = sol["lam_a"].ravel()
+            # the held bounds' multipliers: H z + linear + A^T lam + lam_x = 0
+            bound = -(self._H @ z + linear + A.T @ lam)
+            bound[free] = sol["lam_x"].ravel()
+            tol = RELEASE_TOLERANCE * (1.0 + np.abs(bound).max())
+            wrong = ((held < 0) & (bound > tol)) | ((held > 0) & (bound < -tol))
+            if not wrong.any():
+                solved = True
+                break
+            held[wrong] = 0
+        self._at_bound = np.sign(bound).astype(int) * (bound != 0)
+        return z, lam, solved
 
     def largest_gamma(self, g, G, J, e, gamma: float, radius: float) -> float:
         """The largest step length gamma' <= gamma for which the programme of
@@ -222,14 +274,16 @@ class ConstrainedStep:
         _, solved, length = self._generate(solve, g, G, rows, shortfall, gamma, length=True)
         return min(max(length, 0.0), gamma) if solved else float("nan")
 
-    def _solver(self, name: str, rows: int) -> ArrayFunction:
-        """DAQP for the step's programme (unknowns z), HiGHS for the step length's (z and
-        gamma), one per row count, called through numpy buffers (:class:`ArrayFunction`);
-        the SOLVERS most recently used are kept (each holds a dense rows x unknowns buffer)."""
-        key = (name, rows)
+    def _solver(self, name: str, rows: int, free: int | None = None) -> ArrayFunction:
+        """DAQP for the step's programme (unknowns z, or ``free`` of them with a dense
+        Hessian), HiGHS for the step length's (z and gamma), one per size, called through
+        numpy buffers (:class:`ArrayFunction`); the SOLVERS most recently used are kept
+        (each holds a dense rows x unknowns buffer)."""
+        key = (name, rows, free)
         if key not in self._solvers:
-            nz = self.nu + (name == "highs")
-            h = self.H.sparsity() if name == "daqp" else ca.Sparsity(nz, nz)
+            nz = self.nu + (name == "highs") if free is None else free
+            h = ca.Sparsity.dense(nz, nz) if free is not None else \
+                self.H.sparsity() if name == "daqp" else ca.Sparsity(nz, nz)
             options = {"error_on_fail": False}
             if name == "highs":
                 options["highs"] = {"output_flag": False}
@@ -324,6 +378,9 @@ class Step(NamedTuple):
     multipliers: np.ndarray
 
 
+RELEASE_TOLERANCE = 1e-9
+"""A held bound is released when its multiplier has the wrong sign by more than this,
+relative to 1 + the largest multiplier of a bound."""
 SOLVERS = 16
 """Solvers (one per programme size) a step keeps built."""
 MAX_ROUNDS = 50

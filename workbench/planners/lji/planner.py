@@ -537,7 +537,8 @@ class LJIPlanner(Planner):
                         extra["energy_descent"] = self._energy_note
                     return PlanOutcome(status, f"{message} (from {where}, margin {margin:g})",
                                        plan, total + self._screen_steps, history, err, extra)
-                if not broken and verification is not None and 2 * cs.N <= s["max_N"]:
+                if not broken and verification is not None and s["refine"] and \
+                        2 * cs.N <= s["max_N"]:
                     log(f"  the re-simulation misses the goal by "
                         f"{verification.endpoint_error:.2e}: continuing on N = {2 * cs.N}")
                     self.cs, self.inverse = self._grid(2 * cs.N)
@@ -545,9 +546,12 @@ class LJIPlanner(Planner):
                     continue
                 if margin >= 1e-2 or not broken:
                     miss = f"violates {broken[0]['constraint']}" if broken else "misses the goal"
+                    hint = ("raise constraint_margin or N" if broken else
+                            "raise max_N" if s["refine"] else
+                            "refine is off: set refine: true or raise N")
                     status, message = Status.NOT_VERIFIED, (
                         f"the plan meets the constraints at the check points but the "
-                        f"re-simulation {miss}; raise max_N or constraint_margin")
+                        f"re-simulation {miss}; {hint}")
                     break
                 margin *= 10
                 log(f"  between the check points {broken[0]['constraint']} is violated by "
