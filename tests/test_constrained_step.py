@@ -15,13 +15,14 @@ from workbench.planners.lji.collocation import CollocatedSystem, scheme
 from workbench.planners.lji.constrained_step import ConstrainedStep
 
 
-def _linearised(bound: float, N: int = 8, heading_limit: bool = False):
-    """A unicycle's step on N intervals, controls bounded by +-bound (and its heading by
-    theta <= 0.3), from a constant control that ends far from (1, 0.5, 0): the programme
-    and its rows at that control."""
+def _linearised(bound: float, N: int = 8, heading_limit: bool = False,
+                bounded=("v", "omega")):
+    """A unicycle's step on N intervals, the ``bounded`` controls bounded by +-bound (and
+    its heading by theta <= 0.3), from a constant control that ends far from (1, 0.5, 0):
+    the programme and its rows at that control."""
     data = {"model": "unicycle", "horizon": 4, "start": [0, 0, 0], "goal": [1.0, 0.5, 0.0],
             "initial_control": {"constant": [0.1, 0.05]},
-            "constraints": {"controls": {"v": [-bound, bound], "omega": [-bound, bound]}}}
+            "constraints": {"controls": {name: [-bound, bound] for name in bounded}}}
     if heading_limit:
         data["constraints"]["states"] = {"theta": [-1.0, 0.3]}
     pb = problem_from_dict(data)
@@ -158,17 +159,21 @@ def test_a_step_keeps_a_bounded_number_of_solvers_and_the_same_steps(monkeypatch
         assert len(small._solvers) == 1
 
 
+@pytest.mark.parametrize("bounded", [("v", "omega"), ("omega",)])
 @pytest.mark.parametrize("guess", ["none", "every second lower", "every third upper",
                                    "the last"])
-def test_bounds_held_from_any_guess_give_the_solution_slsqp_finds(guess):
-    """The energy step's programme (|u| <= 0.12, gamma = 1/16: some control bounds active at
-    its solution, not all) solved with bounds held from a guess -- none, every second bound
-    held at its lower side (a programme with no solution: then the whole one is solved),
-    every third at its upper side (some released: their multipliers have the wrong sign),
-    or those the last programme ended on: the step is the one SciPy's SLSQP finds for the
-    whole programme, min 1/2 |U + dU|_W^2 over the linearised end point and constraints."""
+def test_bounds_held_from_any_guess_give_the_solution_slsqp_finds(guess, bounded,
+                                                                  monkeypatch):
+    """The energy step's programme (|u| <= 0.12 for both controls, or for omega only, the
+    other's coefficients unbounded; gamma = 1/16: some bounds active at its solution, not
+    all) solved with bounds held from a guess -- none, every second bound held at its
+    lower side (a programme with no solution: then the whole one is solved), every third
+    at its upper side (some released: their multipliers have the wrong sign, and held
+    infinite bounds are not held), or those the last programme ended on (one programme
+    with them held): the step is the one SciPy's SLSQP finds for the whole programme,
+    min 1/2 |U + dU|_W^2 over the linearised end point and constraints."""
     from scipy.optimize import minimize
-    step, g, G, J, e, (cs, pb) = _linearised(bound=0.12)
+    step, g, G, J, e, (cs, pb) = _linearised(bound=0.12, bounded=bounded)
     U = cs.node_values(pb.initial_control).ravel()
     gamma, w = 1 / 16, step.w
     floor = _floor(step, g, gamma)
@@ -188,8 +193,14 @@ def test_bounds_held_from_any_guess_give_the_solution_slsqp_finds(guess):
             step._at_bound[::2] = -1
         else:
             step._at_bound[::3] = 1
+    sizes, solver = [], ConstrainedStep._solver
+    monkeypatch.setattr(ConstrainedStep, "_solver",
+                        lambda self, name, rows, free=None: sizes.append(free) or
+                        solver(self, name, rows, free))
     result = step(g, G, J, e, gamma, 10.0, U=U)
     assert result.solved
     assert np.abs(result.dU - oracle.x).max() <= 1e-6 * (1 + np.abs(oracle.x).max())
     held = np.count_nonzero(step._at_bound)
     assert 0 < held < step.nu                   # the solution ends on some bounds, not all
+    if guess == "the last":
+        assert len(sizes) == 1 and sizes[0] is not None and sizes[0] < step.nu

@@ -91,7 +91,7 @@ class ConstrainedStep:
         values = block[None, None] * cs.r[None, :, None, None]      # r_c: R = diag(r)
         self.H = ca.DM(ca.Sparsity.triplet(self.nu, self.nu, rows_.tolist(), cols_.tolist()),
                        np.broadcast_to(values, k.shape).ravel()[np.lexsort((rows_, cols_))])
-        self._H = np.array(self.H)
+        self._block = block
         # which of z each control row bounds (+1: from below, -1: from above)
         rows = np.zeros((N, d, self.n_control), dtype=int)
         side = np.zeros_like(rows)
@@ -203,15 +203,16 @@ class ConstrainedStep:
         grows with the cube of its unknowns and with the active set it builds), then with
         every held bound whose multiplier has the wrong sign released, until none has: the
         KKT conditions of the whole programme then hold, and, H being positive definite,
-        its solution is the unique one.  Where the programme with held bounds has no
-        solution, the whole one is solved.  (The homotopy's steps, whose step lengths and
-        active bounds change from one programme to the next, solve the whole one: holding
-        made src_station's constrained LJI 2.3 times slower.)  Returns z, the rows'
+        its solution is the unique one.  Each round releases a held bound or ends, so at
+        most (held bounds + 2) programmes are solved.  Where the programme with held bounds
+        has no solution, the whole one is solved.  Only finite bounds of a proper interval
+        (lbx <= ubx) are held.  (The homotopy's steps, whose step lengths and active bounds
+        change from one programme to the next, solve the whole one.)  Returns z, the rows'
         multipliers and whether it was solved; keeps the bounds the solution ends on."""
         held = np.zeros(self.nu, dtype=int) if self._at_bound is None or not hold else \
             self._at_bound.copy()
-        held[(held < 0) & ~np.isfinite(lbx)] = 0
-        held[(held > 0) & ~np.isfinite(ubx)] = 0
+        held[((held < 0) & ~np.isfinite(lbx)) | ((held > 0) & ~np.isfinite(ubx))
+             | (lbx > ubx)] = 0
         while True:
             free = held == 0
             if free.all() or not free.any():
@@ -220,31 +221,44 @@ class ConstrainedStep:
                                lbx=lbx, ubx=ubx)
                 z, lam, bound = sol["x"].ravel(), sol["lam_a"].ravel(), sol["lam_x"].ravel()
                 solved = bool(qp.stats().get("success", False))
-                break
-            fixed = np.where(held < 0, lbx, ubx) * ~free
-            Hf = self._H[np.ix_(free, free)]
+                self._at_bound = np.sign(bound).astype(int)
+                return z, lam, solved
+            fixed = np.where(held < 0, lbx, np.where(held > 0, ubx, 0.0))
             qp = self._solver("daqp", len(A), int(free.sum()))
             shift = A @ fixed
-            sol = qp.named(h=Hf.ravel(order="F"), g=(linear + self._H @ fixed)[free],
-                           a=A[:, free], lba=lba - shift, uba=uba - shift, lbx=lbx[free],
-                           ubx=ubx[free])
-            if not qp.stats().get("success", False):
+            sol = qp.named(h=self._hessian_part(free).ravel(order="F"),
+                           g=(linear + self._times_H(fixed))[free], a=A[:, free],
+                           lba=lba - shift, uba=uba - shift, lbx=lbx[free], ubx=ubx[free])
+            if not qp.stats().get("success", False) or not np.all(np.isfinite(sol["x"])):
                 held[:] = 0
                 continue
             z = fixed.copy()
             z[free] = sol["x"].ravel()
             lam = sol["lam_a"].ravel()
             # the held bounds' multipliers: H z + linear + A^T lam + lam_x = 0
-            bound = -(self._H @ z + linear + A.T @ lam)
+            terms = (self._times_H(z), linear, A.T @ lam)
+            bound = -sum(terms)
             bound[free] = sol["lam_x"].ravel()
-            tol = RELEASE_TOLERANCE * (1.0 + np.abs(bound).max())
+            tol = RELEASE_TOLERANCE * max(max(np.abs(t).max() for t in terms), 1e-300)
             wrong = ((held < 0) & (bound > tol)) | ((held > 0) & (bound < -tol))
             if not wrong.any():
-                solved = True
-                break
+                self._at_bound = np.where(free, np.sign(bound).astype(int), held)
+                return z, lam, True
             held[wrong] = 0
-        self._at_bound = np.sign(bound).astype(int) * (bound != 0)
-        return z, lam, solved
+
+    def _times_H(self, z: np.ndarray) -> np.ndarray:
+        """H z, H block diagonal: one (d, d) block per interval and control, times r_c."""
+        N, m = self.cs.N, self.model.m
+        Z = z.reshape(N, -1, m)
+        return (np.einsum("pq,kqc->kpc", self._block, Z) * self.cs.r).ravel()
+
+    def _hessian_part(self, free: np.ndarray) -> np.ndarray:
+        """H's rows and columns of the unknowns ``free`` (a mask), dense."""
+        d, m = self.cs.scheme.degree, self.model.m
+        f = np.flatnonzero(free)
+        k, p, c = f // (d * m), (f // m) % d, f % m
+        same = (k[:, None] == k[None, :]) & (c[:, None] == c[None, :])
+        return np.where(same, self._block[p[:, None], p[None, :]] * self.cs.r[c][:, None], 0.0)
 
     def largest_gamma(self, g, G, J, e, gamma: float, radius: float) -> float:
         """The largest step length gamma' <= gamma for which the programme of
@@ -282,8 +296,10 @@ class ConstrainedStep:
         key = (name, rows, free)
         if key not in self._solvers:
             nz = self.nu + (name == "highs") if free is None else free
-            h = ca.Sparsity.dense(nz, nz) if free is not None else \
-                self.H.sparsity() if name == "daqp" else ca.Sparsity(nz, nz)
+            if free is not None:
+                h = ca.Sparsity.dense(nz, nz)
+            else:
+                h = self.H.sparsity() if name == "daqp" else ca.Sparsity(nz, nz)
             options = {"error_on_fail": False}
             if name == "highs":
                 options["highs"] = {"output_flag": False}
@@ -380,12 +396,13 @@ class Step(NamedTuple):
 
 RELEASE_TOLERANCE = 1e-9
 """A held bound is released when its multiplier has the wrong sign by more than this,
-relative to 1 + the largest multiplier of a bound."""
+relative to the largest term of the stationarity condition (H z, the linear term, A^T lam)."""
 SOLVERS = 16
 """Solvers (one per programme size) a step keeps built."""
 MAX_ROUNDS = 50
 """Rounds of row generation in a step's programme (each adds the rows it violated)."""
 ROW_TOLERANCE = 1e-9
 """A row left out is violated when the step's linearisation misses it by more than this
-(relative to 1 + |floor|): DAQP's own feasibility tolerance is finer."""
+(relative to 1 + |floor|); the rows in the programme hold to DAQP's own feasibility
+tolerance (its primal_tol, 1e-6), which is coarser."""
 
