@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+import yaml
 
 from conftest import ROOT
 from workbench import load_problem, problem_from_dict
@@ -559,3 +560,28 @@ def test_a_malformed_box_in_an_equivalence_file_is_one_line(tmp_path, capsys, bo
     assert main(["check", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("nhplan: error: ") and ".box" in err[0]
+
+
+def test_a_model_whose_values_overflow_gives_a_status_and_no_library_noise(tmp_path):
+    """A model file with a coefficient of 1e308 (a valid number; the dynamics overflow at
+    the first step): each planner ends with a status (exit 1), and the terminal shows only
+    nhplan's lines -- no LAPACK complaint about NaN ("DLASCL ... illegal value", printed by
+    the compiled library to standard output), no CasADi warning ("Inf detected"), no
+    numpy RuntimeWarning (the LJI stops at a linearisation it cannot step on, the
+    re-simulation's integrator fails quietly and says so in the status)."""
+    from workbench.models import LIBRARY
+    model = (LIBRARY / "unicycle.yaml").read_text()
+    data = yaml.safe_load(model)
+    data["affine"]["G"]["omega"][0] = 1e308
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(data))
+    (tmp_path / "task.yaml").write_text(
+        "model: {file: m.yaml}\nhorizon: 10\nstart: [0, 0, 0]\ngoal: [0, 0, pi]\n")
+    for planner in ("lji", "ipopt"):
+        run = subprocess.run(NHPLAN + ["solve", "task.yaml", "--solver", planner, "--quiet",
+                                       "--out", "out"], cwd=tmp_path, capture_output=True,
+                             text=True, timeout=120)
+        assert run.returncode == 1, (planner, run.stdout, run.stderr)
+        assert run.stderr == "", (planner, run.stderr)
+        assert "DLASCL" not in run.stdout and "illegal value" not in run.stdout, run.stdout
+        status = next(line for line in run.stdout.splitlines() if "status" in line)
+        assert "diverged" in status if planner == "lji" else "solver_error" in status

@@ -651,7 +651,7 @@ def cmd_bench_fuzz(args) -> int:
     for o in found["defects"]:
         print(f"  DEFECT {o.case.describe()[:160]}: {one_line(o.defect, 300)}")
     print(f"  defects: {len(found['defects'])} (tracebacks, hangs, writes outside --out, "
-          f"unclear errors, unverified plans passed as verified)")
+          f"library noise, unclear errors, unverified plans passed as verified)")
     return EXIT_OK if not found["defects"] else EXIT_FAILED
 
 

@@ -64,7 +64,9 @@ def _segment_integrator(rhs: ca.Function, control: Control, samples: int, tol: f
     grid = list(np.linspace(0.0, 1.0, samples + 1)[1:])
     opts = {"abstol": tol, "reltol": tol, "linear_multistep_method": method,
             "max_num_steps": ADAMS_STEPS if method == "adams" else BDF_STEPS,
-            "disable_internal_warnings": True}
+            "disable_internal_warnings": True, "show_eval_warnings": False}
+    # (a right-hand side that overflows is CVODES' error, which the caller reports: not
+    # also CasADi's warning on the terminal)
     F = ca.integrator("segment", "cvodes", dae, 0.0, grid, opts)
     _CACHE[key] = (F, rhs, control.function)   # keep the keyed objects alive
     return F

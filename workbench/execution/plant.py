@@ -28,4 +28,4 @@ def plant_segment(model, control_fn: ca.Function, tol: float):
            "ode": h * ca.vertcat(rhs, ca.sumsqr(u))}
     return ca.integrator("plant", "cvodes", dae, 0.0, 1.0,
                          {"abstol": tol, "reltol": tol, "max_num_steps": 100000,
-                          "disable_internal_warnings": True})
+                          "disable_internal_warnings": True, "show_eval_warnings": False})

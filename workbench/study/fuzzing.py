@@ -6,7 +6,8 @@ each mutant and checks what a user may rely on (issue 14):
   the tolerance), or exit code 1 with a planner failure (a status, no plan passed off), or
   for ``check``/``models`` their verdicts;
 * never a traceback or internal error (exit 3), never a run over the time limit, never a
-  file created or changed outside ``--out``.
+  file created or changed outside ``--out``, never a compiled library's own message on
+  the terminal (:data:`LIBRARY_NOISE`, caught at the file descriptors).
 
 Each case is a small tree (problems/, configs/, results/) with one file mutated by one to
 three operations: a value replaced by a hostile one (huge or non-finite numbers, formulas
@@ -53,6 +54,10 @@ HOSTILE = [
 TEXT_OPERATIONS = ("flip", "truncate", "encode", "alias_bomb", "self_alias", "duplicate_line",
                    "control_key", "tab")
 MESSAGE_LIMIT = 700
+LIBRARY_NOISE = ("** On entry to", "WARNING(\"", "RuntimeWarning:")
+"""What compiled libraries and numpy print on their own (LAPACK's complaint about its
+arguments, CasADi's warnings, numpy's floating-point warnings): a user sees it beside
+nhplan's status, which should say all there is to say."""
 
 
 @dataclass
@@ -624,9 +629,16 @@ def _limit_memory() -> None:
 
 
 def _child(main, argv, folder, conn) -> None:
+    """Run one case: Python's output caught in buffers, and what compiled libraries write
+    to the process's standard output and error (LAPACK's or CasADi's messages, which a
+    user of the command line sees as well) caught at file descriptors 1 and 2 and judged
+    with it."""
     _limit_memory()
     os.chdir(folder)
     out, err = io.StringIO(), io.StringIO()
+    native = [tempfile.TemporaryFile() for _ in range(2)]
+    for fd, stream in zip((1, 2), native):
+        os.dup2(stream.fileno(), fd)
     try:
         with redirect_stdout(out), redirect_stderr(err):
             rc = main(argv)
@@ -634,7 +646,11 @@ def _child(main, argv, folder, conn) -> None:
         rc = exc.code
     except BaseException as exc:                 # noqa: BLE001 - a traceback is the finding
         rc = f"exception {type(exc).__name__}: {str(exc)[:200]}"
-    conn.send((rc, out.getvalue()[-20000:], err.getvalue()[-20000:]))
+    for stream in native:
+        stream.seek(0)
+    outputs = out.getvalue() + native[0].read().decode("utf-8", "replace")
+    errors = err.getvalue() + native[1].read().decode("utf-8", "replace")
+    conn.send((rc, outputs[-20000:], errors[-20000:]))
     conn.close()
     os._exit(0)                        # no atexit handlers of the parent in the child
 
@@ -742,6 +758,9 @@ def _judge(case, rc, stdout, stderr, seconds, folder, before) -> Outcome:
         return outcome("defect", f"exit {rc}: {stderr.strip()[-300:]}")
     if "Traceback" in stderr:
         return outcome("defect", "a traceback on stderr")
+    noise = next((n for n in LIBRARY_NOISE if n in stdout or n in stderr), None)
+    if noise is not None:
+        return outcome("defect", f"a library's own message on the terminal ({noise!r})")
     if rc == 2 and case.argv[0] == "sweep" and "--db" in case.argv:
         db = case.argv[case.argv.index("--db") + 1]
         if db in case.files and (folder / db).is_file() and \

@@ -65,6 +65,22 @@ from ...inputs.validation import (Field, Schema, boolean, choice, int_between, n
 from ..base import PlanOutcome, Planner, register, settings_key
 
 
+def _finite(lin: dict) -> bool:
+    """Whether the linearisation (the matrices (7) at the nodes and the interval maps) is
+    finite and below LARGEST: a model whose values overflow at the control gives inf or
+    NaN, or entries whose products in the weights of (15) do, on which no step of (18) is
+    defined (and LAPACK prints its complaints to the terminal)."""
+    return all(np.isfinite(lin[key]).all() and np.abs(lin[key]).max(initial=0) < LARGEST
+               for key in ("A", "B", "Ax", "Bu"))
+
+
+LARGEST = 1e100
+"""The largest entry of a linearisation the LJI steps on (products of two stay finite)."""
+NOT_FINITE = ("the linearisation (7) is not finite, or too large to step on, at this "
+              "control (the model's values overflow); check the model's coefficients, or "
+              "start from another initial control")
+
+
 def _any(value, where):
     return value
 
@@ -418,6 +434,9 @@ class LJIPlanner(Planner):
                 return (Status.DIVERGED, f"the end-point error grew to {err:.3e}; use a smaller "
                         f"step, or another initial control", U, used, err)
             lin = cs.linearise(x, Z, U)
+            if not _finite(lin):
+                history.append(row)
+                return Status.DIVERGED, NOT_FINITE, U, used, err
             null = self._null_part(lin, U, E) if s["energy_step"] else None
             # the last POLISH steps of the budget only drive the error down
             descending = null is not None and used < s["max_iter"] - POLISH
@@ -712,6 +731,8 @@ class LJIPlanner(Planner):
                         f"under the constraints", U, used, err)
             radius = s["trust"] * max(self._norm(U), reference)
             lin = cs.linearise(x, Z, U)
+            if not (np.isfinite(err) and np.isfinite(viol) and _finite(lin)):
+                return Status.DIVERGED, NOT_FINITE, U, used, err
             J, (g, G) = residual_rows(cs.jacobian_rows(lin), E), stepper.rows(U, x, Z, lin)
             while True:
                 step = stepper(g, G, J, e, gamma, radius)
@@ -763,6 +784,9 @@ class LJIPlanner(Planner):
             e, E = self._end(x[-1])
             err, viol, energy = float(np.linalg.norm(e)), stepper.violation(U, x, Z), cs.energy(U)
             lin = cs.linearise(x, Z, U)
+            if not _finite(lin):
+                note = f"{NOT_FINITE}; kept the last control"
+                break
             J, (g, G) = residual_rows(cs.jacobian_rows(lin), E), stepper.rows(U, x, Z, lin)
             radius = s["trust"] * max(self._norm(U), reference)
             dU, ok, rows, lam = stepper(g, G, J, e, 1.0, radius, U=U)
