@@ -111,6 +111,38 @@ def test_fatrop_meets_the_constraints_like_ipopt(src_paper):
     assert b.message.startswith("fatrop from")
 
 
+def test_no_solve_starts_after_time_limit(src_paper, monkeypatch):
+    """``time_limit`` bounds the planner's solves in all: the task of the test above, whose
+    plan at the first margin violates a constraint between the nodes (the planner then
+    solves again with a margin ten times wider), with the clock past the time limit once
+    the first solve is done: no second solve, the margin left at its first value, and the
+    driver's verification does not pass the plan."""
+    import types
+    import yaml
+    from conftest import ROOT
+    from workbench import problem_from_dict
+    import workbench.planners.ipopt as module
+    data = yaml.safe_load((ROOT / "problems" / "src_paper.yaml").read_text())
+    data["constraints"] = {"states": {"theta1": [-0.5, 2.0]},
+                           "controls": {"dtheta1": [-0.6, 0.6], "dtheta2": [-0.6, 0.6]},
+                           "path": [{"name": "keep_out",
+                                     "circle": {"center": [0.4, 1.0], "radius": 0.15}}]}
+    pb = problem_from_dict(data, base_dir=ROOT / "problems")
+    clock = iter([0.0])                          # the start; then far past any time limit
+    monkeypatch.setattr(module, "time",
+                        types.SimpleNamespace(perf_counter=lambda: next(clock, 1e12)))
+    starts, solve_from = [], module.IpoptPlanner._solve_from
+    monkeypatch.setattr(module.IpoptPlanner, "_solve_from",
+                        lambda self, *args: starts.append(args[1]) or solve_from(self, *args))
+    lines = []
+    r = solve(pb, solver="ipopt", settings={"N": 60, "M": 2, "retry_from": [],
+                                            "expand": True}, log=lines.append)
+    assert len(starts) == 1
+    assert r.extra["constraint_margin"] == 1e-4
+    assert any("time_limit has passed" in line for line in lines)
+    assert not r.success
+
+
 def test_fatrop_refuses_a_path_length_budget(src_paper):
     import yaml
     from conftest import ROOT

@@ -49,6 +49,8 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import time
+
 import casadi as ca
 import numpy as np
 
@@ -226,9 +228,11 @@ SCHEMA = Schema(
           f"(defaults: {DEFAULT_IPOPT_OPTIONS})"),
     Field("time_limit", positive_number, 600.0, "a safety net: the longest one IPOPT solve "
           "may run, in seconds of wall-clock time (IPOPT's max_wall_time; then status "
-          "time_limit); the work is bounded by IPOPT's max_iter, so a busy machine does not "
-          "change the plan (the hard suite's base rotation by -pi, 2401 iterations, takes 26 s "
-          "on an idle 2-core machine and passed the former 120 s at load 8)"),
+          "time_limit), and no further solve (a retry, a wider margin) starts once it has "
+          "passed since the planner's start, so its solves take less than twice it; the work "
+          "is bounded by IPOPT's max_iter, so a busy machine does not change the plan (the "
+          "hard suite's base rotation by -pi, 2401 iterations, takes 26 s on an idle 2-core "
+          "machine and passed the former 120 s at load 8)"),
     Field("initial_guess", _guess, None, "{planner: NAME}: start from that planner's verified "
           "plan; {result: FILE}: from a result file; default: the problem's initial control"),
     Field("constraint_margin", nonnegative_number, 1e-4, "with constraints: state and path "
@@ -687,17 +691,25 @@ class IpoptPlanner(Planner):
         return pb.initial_control, "the initial control", guess["planner"]
 
     def plan(self) -> PlanOutcome:
+        """The NLP from the first guess; where IPOPT fails, once more from the first
+        ``retry_from`` planner's verified plan; where the verification finds a constraint
+        violated between the nodes, again with a wider margin (:meth:`_widen_margin`).  No
+        solve after the first starts once ``time_limit`` has passed since the start, so
+        the planner's own solves take less than twice ``time_limit`` in all."""
         self._bounds(self.settings["N"], self.settings["degree"])
         self.margin = self.settings["constraint_margin"]
+        self._deadline = time.perf_counter() + self.settings["time_limit"]
         control, origin, used = self._first_guess()
         outcome = self._solve_from(control, origin)
         if outcome.success or outcome.status is Status.TIME_LIMIT:   # a retry would double it
             return self._widen_margin(outcome)
         for other in self.settings["retry_from"]:
+            if time.perf_counter() > self._deadline:
+                break
             if other == used or self.consult_applies(other) is not None:
                 continue
             result = self.consult(other)
-            if not result.success:
+            if not result.success or time.perf_counter() > self._deadline:
                 continue
             self.log(f"ipopt: {outcome.status} from {origin}; restarting from the verified "
                      f"{other} plan")
@@ -719,6 +731,10 @@ class IpoptPlanner(Planner):
             verification = self._verify(outcome.control)
             broken = [] if verification is None else violations(pb, verification)
             if not broken or self.margin >= 1e-2:
+                break
+            if time.perf_counter() > self._deadline:
+                self.log(f"ipopt: between the nodes {describe_violation(worst_violation(broken))}"
+                         f"; time_limit has passed: no solve with a wider margin")
                 break
             self.log(f"ipopt: between the nodes {describe_violation(worst_violation(broken))}"
                      f"; solving again with margin {10 * self.margin:g}")
