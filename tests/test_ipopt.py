@@ -84,14 +84,8 @@ def test_fatrop_finds_ipopts_minimum_on_the_double_integrator(settings):
         assert b.energy == pytest.approx(discrete_minimum_energy(40), rel=1e-9)
 
 
-def test_fatrop_meets_the_constraints_like_ipopt(src_paper):
-    """A joint limit, actuator limits and a keep-out circle (rows at nodes and sub-steps,
-    Bernstein rows) sorted into fatrop's stages: the same minimum as IPOPT's, verified, by
-    the same margin search.  N = 60 with 2 RK4 steps per interval: both widen the margin
-    once, to 1e-3 (197 and 335 iterations, 2.8 s for the two; with 4 steps, the smallest
-    grid tried (40, 50, 60, 70, 80, 100) whose plans verify at the first margin, 333 and
-    422, 5.0 s); expanded, as the shipped settings' ``expand: auto`` does under
-    constraints."""
+def _src_paper_constrained():
+    """The paper's task with a joint limit, actuator limits and a keep-out circle."""
     import yaml
     from conftest import ROOT
     from workbench import problem_from_dict
@@ -100,7 +94,18 @@ def test_fatrop_meets_the_constraints_like_ipopt(src_paper):
                            "controls": {"dtheta1": [-0.6, 0.6], "dtheta2": [-0.6, 0.6]},
                            "path": [{"name": "keep_out",
                                      "circle": {"center": [0.4, 1.0], "radius": 0.15}}]}
-    pb = problem_from_dict(data, base_dir=ROOT / "problems")
+    return problem_from_dict(data, base_dir=ROOT / "problems")
+
+
+def test_fatrop_meets_the_constraints_like_ipopt(src_paper):
+    """A joint limit, actuator limits and a keep-out circle (rows at nodes and sub-steps,
+    Bernstein rows) sorted into fatrop's stages: the same minimum as IPOPT's, verified, by
+    the same margin search.  N = 60 with 2 RK4 steps per interval: both widen the margin
+    once, to 1e-3 (197 and 335 iterations, 2.8 s for the two; with 4 steps, the smallest
+    grid tried (40, 50, 60, 70, 80, 100) whose plans verify at the first margin, 333 and
+    422, 5.0 s); expanded, as the shipped settings' ``expand: auto`` does under
+    constraints."""
+    pb = _src_paper_constrained()
     settings = {"N": 60, "M": 2, "retry_from": [], "expand": True}
     a = solve(pb, solver="ipopt", settings=settings)
     b = solve(pb, solver="ipopt", settings={**settings, "solver": "fatrop"})
@@ -118,16 +123,8 @@ def test_no_solve_starts_after_time_limit(src_paper, monkeypatch):
     the first solve is done: no second solve, the margin left at its first value, and the
     driver's verification does not pass the plan."""
     import types
-    import yaml
-    from conftest import ROOT
-    from workbench import problem_from_dict
     import workbench.planners.ipopt as module
-    data = yaml.safe_load((ROOT / "problems" / "src_paper.yaml").read_text())
-    data["constraints"] = {"states": {"theta1": [-0.5, 2.0]},
-                           "controls": {"dtheta1": [-0.6, 0.6], "dtheta2": [-0.6, 0.6]},
-                           "path": [{"name": "keep_out",
-                                     "circle": {"center": [0.4, 1.0], "radius": 0.15}}]}
-    pb = problem_from_dict(data, base_dir=ROOT / "problems")
+    pb = _src_paper_constrained()
     clock = iter([0.0])                          # the start; then far past any time limit
     monkeypatch.setattr(module, "time",
                         types.SimpleNamespace(perf_counter=lambda: next(clock, 1e12)))
