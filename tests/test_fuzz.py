@@ -112,3 +112,44 @@ def test_the_judge_catches_a_refused_sweep_that_changed_its_database(corpus, tmp
     conn.close()
     found = fuzzing._judge(case, 0, "", "", 1.0, tmp_path, fuzzing._snapshot(tmp_path))
     assert "without their run" in found.defect
+
+
+SCRIPT = '''
+import ctypes, sys
+from workbench.study import fuzzing
+
+def main(argv):
+    print("nhplan's own line")
+    ctypes.CDLL(None).printf(b" ** On entry to DLASCL parameter number  4 had an illegal value\\n")
+    return 0
+
+case = fuzzing.Case(0, "test", "none", [], {}, ["models"])
+running = fuzzing._Running(case, False, 60.0, main)
+while not running.done():
+    pass
+outcome = running.finish()
+print(outcome.verdict, "|", outcome.defect)
+'''
+
+
+def test_the_harness_counts_a_compiled_library_s_message_as_a_defect(tmp_path):
+    """A case whose run prints, as OpenBLAS does for LAPACK, a line through C's printf
+    (buffered in full when standard output is a file, as in a user's shell without
+    PYTHONUNBUFFERED): the harness catches it at the file descriptor, flushed before the
+    child ends, and judges it a defect (library noise), where Python's own lines alone
+    are accepted."""
+    import os
+    import subprocess
+    import sys
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    run = subprocess.run([sys.executable, "-c", SCRIPT], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    verdict, defect = run.stdout.strip().splitlines()[-1].split(" | ")
+    assert verdict == "defect" and "library's own message" in defect, run.stdout
+    quiet = SCRIPT.replace('    ctypes.CDLL(None).printf(b" ** On entry to DLASCL parameter '
+                           'number  4 had an illegal value\\n")\n', "")
+    assert quiet != SCRIPT
+    run = subprocess.run([sys.executable, "-c", quiet], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert run.stdout.strip().splitlines()[-1].startswith("accepted"), run.stdout

@@ -801,8 +801,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, default=2, help="cases at a time (default 2)")
     p.add_argument("--time-limit", type=float, default=1260.0, help="seconds before a case "
                    "counts as a hang (default 1260: above the planners' safety nets, the LJI's "
-                   "300 s and ipopt's, whose solves end within twice its 600 s, with a minute "
-                   "to verify)")
+                   "300 s and ipopt's, whose own solves end within twice its 600 s, with a "
+                   "minute to verify)")
     p.add_argument("--root", default=".", help="a checkout of nhplan (its problems/, configs/)")
     p.set_defaults(run=cmd_bench_fuzz)
     p = sub.add_parser("bench", help="benchmark build and solve times")

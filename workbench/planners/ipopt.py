@@ -228,9 +228,10 @@ SCHEMA = Schema(
           f"(defaults: {DEFAULT_IPOPT_OPTIONS})"),
     Field("time_limit", positive_number, 600.0, "a safety net: the longest one IPOPT solve "
           "may run, in seconds of wall-clock time (IPOPT's max_wall_time; then status "
-          "time_limit), and no further solve (a retry, a wider margin) starts once it has "
-          "passed since the planner's start, so its solves take less than twice it; the work "
-          "is bounded by IPOPT's max_iter, so a busy machine does not change the plan (the "
+          "time_limit), and no further IPOPT solve (a retry, a wider margin) starts once it "
+          "has passed since the planner's start, so its own solves end within twice it (a "
+          "consulted planner has its own safety net); the work is bounded by IPOPT's "
+          "max_iter, so a busy machine does not change a plan whose solves end within it (the "
           "hard suite's base rotation by -pi, 2401 iterations, takes 26 s on an idle 2-core "
           "machine and passed the former 120 s at load 8)"),
     Field("initial_guess", _guess, None, "{planner: NAME}: start from that planner's verified "
@@ -694,8 +695,9 @@ class IpoptPlanner(Planner):
         """The NLP from the first guess; where IPOPT fails, once more from the first
         ``retry_from`` planner's verified plan; where the verification finds a constraint
         violated between the nodes, again with a wider margin (:meth:`_widen_margin`).  No
-        solve after the first starts once ``time_limit`` has passed since the start, so
-        the planner's own solves take less than twice ``time_limit`` in all."""
+        IPOPT solve after the first starts once ``time_limit`` has passed since the start,
+        so the planner's own solves end within twice ``time_limit`` (a consulted planner,
+        the retry's or the initial guess's, runs within its own safety net)."""
         self._bounds(self.settings["N"], self.settings["degree"])
         self.margin = self.settings["constraint_margin"]
         self._deadline = time.perf_counter() + self.settings["time_limit"]

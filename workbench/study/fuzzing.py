@@ -646,6 +646,7 @@ def _child(main, argv, folder, conn) -> None:
         rc = exc.code
     except BaseException as exc:                 # noqa: BLE001 - a traceback is the finding
         rc = f"exception {type(exc).__name__}: {str(exc)[:200]}"
+    _flush_native_streams()
     for stream in native:
         stream.seek(0)
     outputs = out.getvalue() + native[0].read().decode("utf-8", "replace")
@@ -653,6 +654,19 @@ def _child(main, argv, folder, conn) -> None:
     conn.send((rc, outputs[-20000:], errors[-20000:]))
     conn.close()
     os._exit(0)                        # no atexit handlers of the parent in the child
+
+
+def _flush_native_streams() -> None:
+    """Python's and C's buffered standard streams written out: C's stdout into a file is
+    fully buffered (OpenBLAS prints LAPACK's complaints with printf), and the child ends
+    with os._exit, which would drop what is still in the buffer."""
+    import ctypes
+    sys.__stdout__.flush()
+    sys.__stderr__.flush()
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):           # no C library to ask: nothing buffered there
+        pass
 
 
 class _Running:

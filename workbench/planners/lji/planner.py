@@ -75,7 +75,10 @@ def _finite(lin: dict) -> bool:
 
 
 LARGEST = 1e100
-"""The largest entry of a linearisation the LJI steps on (products of two stay finite)."""
+"""The largest entry of a linearisation the LJI steps on: a first guard, under which the
+products of two entries in the weights of (15) stay finite (the Gramian multiplies many
+interval maps and can still grow past the floating-point range; the inverse then reports
+a singular Gramian: a coefficient of 1e60 in a model gives status singular_control)."""
 NOT_FINITE = ("the linearisation (7) is not finite, or too large to step on, at this "
               "control (the model's values overflow); check the model's coefficients, or "
               "start from another initial control")

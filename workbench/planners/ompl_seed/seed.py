@@ -87,7 +87,7 @@ def tracking_control(problem, poses: np.ndarray, indices: list[int], intervals: 
     solver = ca.nlpsol("seed", "ipopt", {"x": ca.veccat(X, U), "f": cost,
                                          "g": ca.vertcat(*gaps)},
                        {"ipopt": {"print_level": 0, "sb": "yes", "max_iter": max_iter},
-                        "print_time": False})
+                        "print_time": False, "show_eval_warnings": False})
     sol = solver(x0=np.concatenate([guess_x.ravel(order="F"), np.zeros(model.m * N)]),
                  lbx=np.concatenate([np.tile(lo_x, N), np.tile(lo_u, N)]),
                  ubx=np.concatenate([np.tile(hi_x, N), np.tile(hi_u, N)]), lbg=0, ubg=0)
