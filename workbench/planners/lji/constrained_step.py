@@ -32,7 +32,10 @@ Solved by DAQP (a dual active-set method, through CasADi's conic interface; on o
 programmes qpOASES took 26 s and OSQP 12 s against DAQP's 0.2 s; ProxQP and PIQP are faster
 on feasible programmes but slow to give up on infeasible ones, which the homotopy meets
 when it shortens its step: PIQP made src_constrained's LJI 6 times slower, and once called
-a feasible programme infeasible).  The driver's dense re-simulation decides whether the
+a feasible programme infeasible).  The energy steps' programmes are solved first with the
+bounds the last one ended on held (:meth:`ConstrainedStep._solve_bounded`: the same
+solution, in a programme of the free unknowns; src_constrained's lji_energy 3 times
+faster).  The driver's dense re-simulation decides whether the
 margin was enough between the check points.
 """
 
